@@ -1,0 +1,136 @@
+"""`tipqp generate`: model files -> generated/<robot>/, swapped in only when every stage succeeded."""
+
+from __future__ import annotations
+
+import filecmp
+import os
+import shutil
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+import scipy.sparse as sp
+
+from ..errors import TipqpError
+from ..model.planner_config import PlannerConfig, load_planner_config
+from ..paths import repo_root
+from ..symbolic.exporter import export_rigid_body
+from ..symbolic.functions import build_functions
+from . import casadi_code
+from .manifest import input_record, read_manifest, sha256_file, write_manifest
+from .osqp_code import write_osqp
+
+
+@dataclass
+class GenerateResult:
+    robot: str
+    outdir: Path
+    input_hash: str
+    regenerated: bool
+
+
+def nominal_inputs(cfg: PlannerConfig) -> dict:
+    """A representative state for OSQP's fixed data scaling (values only; the pattern is structural)."""
+    q = np.clip(np.zeros(cfg.nq), cfg.q_lo, cfg.q_hi)
+    return {
+        "q": q, "qd_prev": np.zeros(cfg.nq), "g_C": np.array([0.0, 0.0, -9.81]),
+        "load": np.zeros(len(cfg.loads)), "task_vel": np.zeros(cfg.ntask), "lambda": 1.0,
+        "tpc_on": 1.0, "csp": cfg.csp.reshape(-1),
+    }
+
+
+def to_csc(dm: ca.DM) -> sp.csc_matrix:
+    """A CasADi matrix as scipy CSC with CasADi's structural pattern kept (explicit zeros too)."""
+    s = dm.sparsity()
+    return sp.csc_matrix((np.array(dm.nonzeros(), dtype=float), np.array(s.row()), np.array(s.colind())), shape=dm.shape)
+
+
+def generate_into(cfg: PlannerConfig, record: dict, outdir: Path) -> None:
+    # The exporter's serialized functions are an intermediate: they live beside the new code
+    # only until the swap, so a test generating into tmp_path writes nothing elsewhere.
+    rb = export_rigid_body(cfg.urdf, cfg.frames, outdir.parent / (outdir.name + ".export"))
+    info = rb.pop("model_info")
+    functions = build_functions(rb, info, cfg)
+    files = []
+    files += casadi_code.write_casadi_c(functions, cfg.robot, outdir)
+    files += casadi_code.write_function_table(functions, cfg.robot, outdir)
+    files += casadi_code.write_robot_header(cfg, functions, record["input_hash"], outdir)
+    nom = functions["qp"](**nominal_inputs(cfg))
+    qp_info = write_osqp(
+        outdir / "osqp", to_csc(nom["P"]), np.array(nom["qlin"]).ravel(), to_csc(nom["A"]),
+        np.array(nom["l"]).ravel(), np.array(nom["u"]).ravel(), cfg.solver, prefix=f"tipqp_{cfg.robot}_",
+    )
+    qp = functions["qp"]
+    qp_record = {
+        "n": qp.size1_out("P"), "m": qp.size1_out("A"), "P_nnz": qp.nnz_out("P"), "A_nnz": qp.nnz_out("A"),
+        "osqp": qp_info,
+    }
+    hashes = {
+        p.relative_to(outdir).as_posix(): sha256_file(p)
+        for p in sorted(outdir.rglob("*")) if p.is_file()
+    }
+    sigs = {k: casadi_code.signature(f) for k, f in sorted(functions.items())}
+    write_manifest(outdir / "manifest.json", record, sigs, qp_record, hashes)
+
+
+def is_fresh(outdir: Path, record: dict) -> bool:
+    man = read_manifest(outdir / "manifest.json")
+    if not man or man.get("input_hash") != record["input_hash"]:
+        return False
+    for relpath, digest in man.get("files", {}).items():
+        f = outdir / relpath
+        if not f.is_file() or sha256_file(f) != digest:
+            return False
+    return True
+
+
+def generate(config: Path, out_root: Path | None = None, force: bool = False) -> GenerateResult:
+    cfg = load_planner_config(config)
+    out_root = Path(out_root) if out_root else repo_root() / "generated"
+    outdir = out_root / cfg.robot
+    record = input_record(cfg)
+    if not force and is_fresh(outdir, record):
+        return GenerateResult(cfg.robot, outdir, record["input_hash"], False)
+    out_root.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{cfg.robot}.tmp-", dir=out_root))
+    try:
+        generate_into(cfg, record, tmp)
+        _swap_in(tmp, outdir)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    finally:
+        shutil.rmtree(tmp.parent / (tmp.name + ".export"), ignore_errors=True)
+    return GenerateResult(cfg.robot, outdir, record["input_hash"], True)
+
+
+def _swap_in(new: Path, target: Path) -> None:
+    """Replace target by new with renames only, so an interruption leaves one complete copy."""
+    os.chmod(new, 0o755)
+    old = None
+    if target.exists():
+        old = target.with_name(f".{target.name}.old-{os.getpid()}")
+        os.rename(target, old)
+    os.rename(new, target)
+    if old is not None:
+        shutil.rmtree(old, ignore_errors=True)
+
+
+def check(config: Path) -> list[str]:
+    """Regenerate into a temporary folder and list every file that differs from generated/."""
+    cfg = load_planner_config(config)
+    committed = repo_root() / "generated" / cfg.robot
+    with tempfile.TemporaryDirectory() as d:
+        res = generate(config, Path(d), force=True)
+        fresh = res.outdir
+        names = {p.relative_to(fresh).as_posix() for p in fresh.rglob("*") if p.is_file()}
+        if committed.exists():
+            names |= {p.relative_to(committed).as_posix() for p in committed.rglob("*") if p.is_file()}
+        diffs = []
+        for n in sorted(names):
+            a, b = fresh / n, committed / n
+            if not (a.is_file() and b.is_file() and filecmp.cmp(a, b, shallow=False)):
+                diffs.append(n)
+        return diffs

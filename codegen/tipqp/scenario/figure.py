@@ -1,0 +1,78 @@
+"""The paper's figure panels (a)-(e) from a log, plus a top view of the ZMP inside the CSP."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+
+def _rates(ax, t, log, cols, prefix, title, unit="rad/s"):
+    for c in [c for c in cols if c.startswith(prefix)]:
+        ax.plot(t, log[:, cols.index(c)], lw=1.2, label=c.removeprefix("qd_"))
+    ax.set_title(title, loc="left", fontsize=10)
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel(unit)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, ncol=2, loc="best")
+
+
+def draw_figure(log: np.ndarray, cols: list[str], csp: np.ndarray, out: Path, title: str = "") -> None:
+    t = log[:, cols.index("t")]
+    fig, axes = plt.subplots(2, 3, figsize=(15, 8.5), constrained_layout=True)
+    (a, b, c), (d, e, f) = axes
+    _rates(a, t, log, cols, "qd_w", "(a) wheel rotation rates")
+    _rates(b, t, log, cols, "qd_l", "(b) left arm joint rates")
+    _rates(c, t, log, cols, "qd_r", "(c) right arm joint rates")
+
+    d.plot(t, log[:, cols.index("u_norm")], color="k", lw=1.4)
+    d.set_title("(d) norm of the virtual power vector u", loc="left", fontsize=10)
+    d.set_xlabel("t (s)")
+    d.set_ylabel("|u| (N m s)")
+    d.grid(alpha=0.3)
+
+    zx = log[:, cols.index("zmp_x")]
+    e.plot(t, zx, color="tab:blue", lw=1.4, label="ZMP x")
+    e.axhline(csp[:, 0].max(), color="tab:red", ls="--", lw=1, label="CSP extent in x")
+    e.axhline(csp[:, 0].min(), color="tab:red", ls="--", lw=1)
+    e.set_title("(e) x coordinate of the ZMP in frame C", loc="left", fontsize=10)
+    e.set_xlabel("t (s)")
+    e.set_ylabel("m")
+    e.grid(alpha=0.3)
+    e.legend(fontsize=8)
+
+    poly = np.vstack([csp[:, :2], csp[:1, :2]])
+    f.plot(poly[:, 0], poly[:, 1], color="tab:red", lw=1.2, label="CSP")
+    zy = log[:, cols.index("zmp_y")]
+    f.plot(zx, zy, color="tab:blue", lw=1.2, label="ZMP path")
+    f.plot(zx[:1], zy[:1], "o", color="tab:green", label="start")
+    f.plot(zx[-1:], zy[-1:], "s", color="tab:purple", label="end")
+    f.set_aspect("equal", adjustable="datalim")
+    f.set_title("ZMP in frame C, top view", loc="left", fontsize=10)
+    f.set_xlabel("x (m)")
+    f.set_ylabel("y (m)")
+    f.grid(alpha=0.3)
+    f.legend(fontsize=8)
+    if title:
+        fig.suptitle(title)
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+
+
+def write_csv(log: np.ndarray, cols: list[str], out: Path) -> None:
+    """Floats with repr precision so a rerun of the same scenario gives the same bytes."""
+    ints = {"qp_status", "qp_iter"}
+    with open(out, "w") as fh:
+        fh.write(",".join(cols) + "\n")
+        for row in log:
+            fh.write(",".join(str(int(v)) if c in ints else repr(float(v)) for c, v in zip(cols, row)) + "\n")
+
+
+def read_csv(path: Path) -> tuple[np.ndarray, list[str]]:
+    with open(path) as fh:
+        cols = fh.readline().strip().split(",")
+    return np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2), cols

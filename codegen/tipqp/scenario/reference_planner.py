@@ -1,0 +1,126 @@
+"""The Python reference planner: CasADi numeric evaluation + OSQP's Python interface.
+
+It runs the same loop as the compiled runtime (runtime/src/) but shares none of its C code,
+so agreement between the two checks the generated C, the OSQP embedded code and the loop.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import osqp
+import scipy.sparse as sp
+from scipy.spatial.transform import Rotation
+
+from .scenario import Scenario
+
+STATUS_OK = 0
+
+
+def se2_step(pose, V_C, dt):
+    """Exact SE(2) exponential of the constant body twist (vx, vy, wz) over dt."""
+    x, y, yaw = pose
+    vx, vy, wz = V_C[0], V_C[1], V_C[5]
+    th = wz * dt
+    if abs(th) > 1e-9:
+        a, b = np.sin(th) / wz, (1.0 - np.cos(th)) / wz
+    else:
+        a, b = dt * (1.0 - th * th / 6.0), dt * th / 2.0
+    dx, dy = a * vx - b * vy, b * vx + a * vy
+    c, s = np.cos(yaw), np.sin(yaw)
+    return np.array([x + c * dx - s * dy, y + s * dx + c * dy, yaw + th])
+
+
+def rz(yaw):
+    c, s = np.cos(yaw), np.sin(yaw)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def csc_of(dm):
+    s = dm.sparsity()
+    return sp.csc_matrix((np.array(dm.nonzeros(), float), np.array(s.row()), np.array(s.colind())), shape=dm.shape)
+
+
+def log_columns(cfg) -> list[str]:
+    ees = [e.suffix for e in cfg.end_effectors]
+    return (
+        ["t", "zmp_x", "zmp_y", "zmp_z", "u_norm"] + [f"u_{i + 1}" for i in range(cfg.ns)]
+        + [f"ee_pos_err_{e}" for e in ees] + [f"ee_rot_err_{e}" for e in ees]
+        + ["qp_status", "qp_iter", "step_us"] + [f"qd_{s}" for s in cfg.suffixes] + [f"q_{s}" for s in cfg.suffixes]
+        + ["base_x", "base_y", "base_yaw", "prim_res", "dual_res"]
+    )
+
+
+class ReferencePlanner:
+    def __init__(self, functions: dict, cfg, osqp_settings: dict):
+        self.f = functions
+        self.cfg = cfg
+        self.settings = {k: v for k, v in osqp_settings.items() if k != "verbose"}
+        self.solver = None
+
+    def ee_world(self, q, pose):
+        p_C, R_C = self.f["fk"](q)
+        nee = len(self.cfg.end_effectors)
+        p_C = np.array(p_C).reshape(nee, 3)
+        R_C = np.array(R_C).reshape(nee, 3, 3).transpose(0, 2, 1)  # column-major blocks
+        Rz = rz(pose[2])
+        return np.array([pose[0], pose[1], 0.0]) + p_C @ Rz.T, np.einsum("ij,ejk->eik", Rz, R_C)
+
+    def task_twist(self, q, pose, ref_p, ref_R, gain):
+        p_W, R_W = self.ee_world(q, pose)
+        Rz = rz(pose[2])
+        dt = self.cfg.dt
+        out = []
+        for k, ee in enumerate(self.cfg.end_effectors):
+            v = gain * (ref_p[k] - p_W[k]) / dt
+            w = gain * Rotation.from_matrix(ref_R[k] @ R_W[k].T).as_rotvec() / dt
+            twist = np.concatenate([Rz.T @ v, Rz.T @ w])
+            out.append(twist[: ee.dim])
+        return np.concatenate(out)
+
+    def solve(self, P, qlin, A, l, u):
+        P, A = csc_of(P), csc_of(A)
+        qlin, l, u = (np.array(x).ravel() for x in (qlin, l, u))
+        if self.solver is None:
+            # Structural zeros must survive setup so later value updates fit the same pattern.
+            P0, A0 = P.copy(), A.copy()
+            P0.data[P0.data == 0.0] = 1e-30
+            A0.data[A0.data == 0.0] = 1e-30
+            self.solver = osqp.OSQP()
+            self.solver.setup(P0, qlin, A0, l, u, verbose=False, **self.settings)
+            if self.solver.update is not None:
+                self.solver.update(Px=P.data, Ax=A.data)
+        else:
+            self.solver.update(q=qlin, l=l, u=u, Px=P.data, Ax=A.data)
+        return self.solver.solve()
+
+    def run(self, sc: Scenario):
+        cfg = self.cfg
+        dt = cfg.dt
+        q, qd_prev, pose = sc.q0.copy(), np.zeros(cfg.nq), sc.base0.copy()
+        csp = sc.csp.reshape(-1)
+        rows = []
+        for k in range(sc.n_steps):
+            t0 = time.perf_counter()
+            task = self.task_twist(q, pose, sc.ee_ref_p[k + 1], sc.ee_ref_R[k + 1], sc.task_gain)
+            data = self.f["qp"](q, qd_prev, sc.g_C, sc.load[k], task, sc.lam[k], float(sc.tpc_on), csp)
+            res = self.solve(*data)
+            status = STATUS_OK if res.info.status_val in (1,) else res.info.status_val
+            qd = np.array(res.x, dtype=float)
+            mon = self.f["monitor"](q, qd_prev, qd, sc.g_C, sc.load[k], csp)
+            u, zmp, V_C = (np.array(x).ravel() for x in (mon[0], mon[2], mon[3]))
+            step_us = (time.perf_counter() - t0) * 1e6
+            p_W, R_W = self.ee_world(q, pose)
+            pos_err = np.linalg.norm(sc.ee_ref_p[k] - p_W, axis=1)
+            rot_err = [np.linalg.norm(Rotation.from_matrix(sc.ee_ref_R[k][e] @ R_W[e].T).as_rotvec()) for e in range(len(p_W))]
+            rows.append(np.concatenate([
+                [k * dt], zmp, [np.linalg.norm(u)], u, pos_err, rot_err,
+                [status, res.info.iter, step_us], qd, q, pose, [res.info.prim_res, res.info.dual_res],
+            ]))
+            if status != STATUS_OK or not np.all(np.isfinite(qd)):
+                return status, np.array(rows), log_columns(cfg)
+            q = q + dt * qd
+            pose = se2_step(pose, V_C, dt)
+            qd_prev = qd
+        return STATUS_OK, np.array(rows), log_columns(cfg)

@@ -1,0 +1,74 @@
+"""`tipqp run`: a scenario through the compiled planner (or the Python reference), log + figure."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import TipqpError
+from ..runtime_build import require_fresh
+from ..symbolic.model import load_symbolic_model
+from .figure import draw_figure, write_csv
+from .reference_planner import ReferencePlanner
+from .scenario import Scenario, load_scenario
+
+
+def load_scenario_config(path: Path):
+    from ..model.fields import Table, load_toml
+    from ..model.planner_config import load_planner_config
+
+    path = Path(path).resolve()
+    sc = Table(load_toml(path), path).table("scenario")
+    return load_planner_config((path.parent / sc.string("model")).resolve())
+
+
+def run_compiled(sc: Scenario, lib: Path):
+    from ..runtime.binding import Planner
+
+    return Planner(lib).run_scenario(sc)
+
+
+def run_reference(sc: Scenario, sym, man: dict):
+    settings = man["qp"]["osqp"]["settings"]
+    return ReferencePlanner(sym.functions, sc.cfg, settings).run(sc)
+
+
+def summarize(sc: Scenario, status, log: np.ndarray, cols: list[str]) -> dict:
+    c = {n: i for i, n in enumerate(cols)}
+    us = log[:, [c[f"u_{i + 1}"] for i in range(sc.cfg.ns)]]
+    pos = log[:, [c[f"ee_pos_err_{e.suffix}"] for e in sc.cfg.end_effectors]]
+    return {
+        "status": "ok" if status == 0 else f"failed (status {int(status)})",
+        "steps": int(len(log)),
+        "max_u": float(us.max()),
+        "max_ee_pos_err_m": float(pos.max()),
+        "median_step_us": float(np.median(log[:, c["step_us"]])),
+        "zmp_x_range": [float(log[:, c["zmp_x"]].min()), float(log[:, c["zmp_x"]].max())],
+    }
+
+
+def run_scenario(path: Path, out: Path, force: bool = False, steps: int | None = None, planner: str = "compiled") -> dict:
+    out = Path(out)
+    if out.exists() and not force:
+        raise TipqpError(out, None, "an output folder that does not exist yet", "an existing folder", hint="pass --force to overwrite it")
+    cfg = load_scenario_config(path)
+    man = require_fresh(cfg)
+    sym = load_symbolic_model(cfg)
+    sc = load_scenario(path, fk=sym.fk, n_steps=steps)
+    if planner == "compiled":
+        from ..runtime_build import build_for_config
+
+        status, log, cols = run_compiled(sc, build_for_config(sc.cfg.file))
+    else:
+        status, log, cols = run_reference(sc, sym, man)
+    if out.exists():
+        shutil.rmtree(out)
+    out.mkdir(parents=True)
+    write_csv(log, cols, out / "log.csv")
+    draw_figure(log, cols, sc.csp, out / "figure.png", sc.title or sc.name)
+    summary = summarize(sc, status, log, cols)
+    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    return summary

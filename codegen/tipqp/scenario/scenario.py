@@ -1,0 +1,118 @@
+"""A scenario file (scenarios/*.toml) turned into the per-step arrays the planners consume."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import TipqpError
+from ..model.fields import Table, load_toml
+from ..model.planner_config import PlannerConfig, load_planner_config
+from ..model.polygon import check_csp
+from .profiles import lambda_profile, quintic
+
+
+@dataclass
+class Scenario:
+    file: Path
+    name: str
+    cfg: PlannerConfig
+    n_steps: int
+    q0: np.ndarray
+    base0: np.ndarray           # x, y, yaw of C in the world
+    g_C: np.ndarray
+    tpc_on: bool
+    task_gain: float
+    csp: np.ndarray             # ns x 3
+    lam: np.ndarray             # n_steps
+    load: np.ndarray            # n_steps x nload
+    ee_ref_p: np.ndarray        # (n_steps + 1) x nee x 3 (world)
+    ee_ref_R: np.ndarray        # (n_steps + 1) x nee x 3 x 3
+    title: str = ""
+
+    @property
+    def t(self) -> np.ndarray:
+        return np.arange(self.n_steps) * self.cfg.dt
+
+
+def load_scenario(path: Path, fk=None, n_steps: int | None = None) -> Scenario:
+    """fk(q) -> (ee_p (nee,3), ee_R (nee,3,3)) in C; needed to anchor the task at the start pose."""
+    path = Path(path).resolve()
+    top = Table(load_toml(path), path)
+    sc = top.table("scenario")
+    cfg = load_planner_config((path.parent / sc.string("model")).resolve())
+    title = sc.string("title", "")
+    duration = sc.number("duration", lo=0.0, lo_open=True)
+    tpc = sc.boolean("tpc")
+    sc.finish()
+    dt = cfg.dt
+    total = int(round(duration / dt))
+    n = total if n_steps is None else min(n_steps, total)
+
+    ini = top.table("initial")
+    q0 = np.radians(ini.vector("q_deg", cfg.nq))
+    base0 = np.array(ini.vector("base_pose", 3, [0.0, 0.0, 0.0]))
+    g_C = np.array(ini.vector("gravity", 3, [0.0, 0.0, -9.81]))
+    ini.finish()
+    for j in range(cfg.nq):
+        if not cfg.q_lo[j] - 1e-12 <= q0[j] <= cfg.q_hi[j] + 1e-12:
+            raise TipqpError(
+                path, f"initial.q_deg[{j}]",
+                f"{cfg.joints[j]} within its scaled range [{np.degrees(cfg.q_lo[j]):.6g}, {np.degrees(cfg.q_hi[j]):.6g}] deg",
+                float(np.degrees(q0[j])),
+            )
+
+    csp = cfg.csp
+    if top.has("support"):
+        sup = top.table("support")
+        csp = check_csp(sup.raw("csp"), cfg.normal, path, "support.csp")
+        sup.finish()
+        if len(csp) != cfg.ns:
+            raise TipqpError(path, "support.csp", f"{cfg.ns} vertices (the generated code's edge count)", len(csp))
+
+    t = np.arange(n) * dt
+    lt = top.table("lambda")
+    kind = lt.string("profile", choices=["none", "constant", "bell", "ramp"])
+    lam = lambda_profile(
+        kind, t,
+        lambda_m=lt.number("lambda_m", 0.0, lo=0.0), period=lt.number("period", duration, lo=0.0, lo_open=True),
+        value=lt.number("value", 0.0, lo=0.0), rate=lt.number("rate", 0.0, lo=0.0),
+    )
+    lt.finish()
+
+    ld = top.table("load")
+    law = ld.string("law", choices=["none", "ramp"])
+    rate = ld.number("rate", 0.0)
+    ld.finish()
+    nload = len(cfg.loads)
+    load = np.zeros((n, nload)) if law == "none" else np.outer(rate * t, np.ones(nload))
+
+    task = top.table("task")
+    tkind = task.string("kind", choices=["hold", "reach_plane_x"])
+    gain = task.number("feedback_gain", 1.0, lo=0.0, hi=1.0, lo_open=True)
+    target = task.number("target_x", 0.0)
+    period = task.number("period", duration, lo=0.0, lo_open=True)
+    task.finish()
+    top.finish()
+
+    if fk is None:
+        raise ValueError("load_scenario needs the forward kinematics to anchor the task")
+    p_C, R_C = fk(q0)
+    Rz = _rz(base0[2])
+    p0 = np.array([base0[0], base0[1], 0.0]) + p_C @ Rz.T
+    R0 = np.einsum("ij,ejk->eik", Rz, R_C)
+    tk = np.arange(n + 1) * dt
+    ref_p = np.repeat(p0[None], n + 1, axis=0)
+    if tkind == "reach_plane_x":
+        goal = p0.copy()
+        goal[:, 0] = target
+        ref_p = p0[None] + quintic(tk / period)[:, None, None] * (goal - p0)[None]
+    ref_R = np.repeat(R0[None], n + 1, axis=0)
+    return Scenario(path, path.stem, cfg, n, q0, base0, g_C, tpc, gain, csp, lam, load, ref_p, ref_R, title)
+
+
+def _rz(yaw: float) -> np.ndarray:
+    c, s = np.cos(yaw), np.sin(yaw)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])

@@ -1,0 +1,112 @@
+"""Pinocchio's rigid-body algorithms as CasADi Functions, via the C++ exporter.
+
+The PyPI `pin` wheel has no `pinocchio.casadi` module, so codegen/exporter/ (C++) runs
+Pinocchio on casadi::SX and saves the graphs. It is compiled once per install against the
+pin and casadi wheels (a few minutes) and reused until its sources or the wheels change.
+"""
+
+from __future__ import annotations
+
+import fcntl
+import hashlib
+import importlib.metadata
+import importlib.util
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import casadi as ca
+
+from ..errors import TipqpError
+from ..paths import build_dir as _project_build_dir
+
+SOURCE_DIR = Path(__file__).resolve().parents[2] / "exporter"
+SOURCES = ("CMakeLists.txt", "export_rigid_body.cpp")
+BINARY_NAME = "tipqp_exporter"
+STAMP_NAME = "tipqp_exporter.stamp"
+FUNCTIONS = ("rnea", "crba", "com", "frames", "jacobians", "bodies")
+
+
+class ExporterError(TipqpError, RuntimeError):
+    """The exporter could not be built or rejected its input."""
+
+
+def _wheel_dirs() -> tuple[Path, Path]:
+    """(cmeel prefix holding Pinocchio's CMake config, casadi's CMake config dir)."""
+    pin_spec = importlib.util.find_spec("pinocchio")
+    casadi_spec = importlib.util.find_spec("casadi")
+    if pin_spec is None or casadi_spec is None or pin_spec.origin is None:
+        raise ExporterError(None, found="the pin and casadi wheels must be installed (pip install pin casadi)")
+    # The wheel installs the Python package inside the prefix: <prefix>/lib/pythonX.Y/site-packages/pinocchio.
+    prefix = next((p for p in Path(pin_spec.origin).resolve().parents
+                   if (p / "lib" / "cmake" / "pinocchio" / "pinocchioConfig.cmake").is_file()), None)
+    casadi_cmake = Path(next(iter(casadi_spec.submodule_search_locations))) / "cmake"
+    if prefix is None or not (casadi_cmake / "casadi-config.cmake").is_file():
+        raise ExporterError(None, found="cannot find the CMake configs shipped in the pin/casadi wheels",
+                            hint=f"looked near {pin_spec.origin} and in {casadi_cmake}")
+    return prefix, casadi_cmake
+
+
+def _stamp(prefix: Path, casadi_cmake: Path) -> str:
+    """Changes when the sources, the wheels or their location change (the binary has an absolute RPATH)."""
+    h = hashlib.sha256()
+    for name in SOURCES:
+        h.update(name.encode() + b"\0" + (SOURCE_DIR / name).read_bytes() + b"\0")
+    for dist in ("pin", "casadi"):
+        h.update(f"{dist}={importlib.metadata.version(dist)}\0".encode())
+    h.update(f"{prefix}\0{casadi_cmake}\0".encode())
+    return h.hexdigest()
+
+
+def exporter_binary(build_dir: Path | None = None) -> Path:
+    """Path of the built exporter; compiles it first if missing or out of date."""
+    build = Path(build_dir) if build_dir is not None else _project_build_dir() / "exporter"
+    build.mkdir(parents=True, exist_ok=True)
+    binary = build / BINARY_NAME
+    prefix, casadi_cmake = _wheel_dirs()
+    want = _stamp(prefix, casadi_cmake)
+    stamp = build / STAMP_NAME
+    # Concurrent callers (pytest-xdist, parallel CLI runs) wait for one build.
+    with open(build / ".lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if binary.is_file() and stamp.is_file() and stamp.read_text().strip() == want:
+            return binary
+        cmake = shutil.which("cmake")
+        if cmake is None:
+            raise ExporterError(None, found="cmake is not on PATH", hint="install cmake (>= 3.16) and a C++17 compiler")
+        print(f"tipqp: compiling the Pinocchio->CasADi exporter into {build} "
+              "(once per install; takes a few minutes and ~4 GiB of memory)", file=sys.stderr, flush=True)
+        stamp.unlink(missing_ok=True)
+        # Build output goes to stderr (fd 2) so stdout stays clean for callers.
+        try:
+            subprocess.run([cmake, "-S", str(SOURCE_DIR), "-B", str(build), "-DCMAKE_BUILD_TYPE=Release",
+                            f"-DCMAKE_PREFIX_PATH={prefix}", f"-Dcasadi_DIR={casadi_cmake}"],
+                           check=True, stdout=2)
+            subprocess.run([cmake, "--build", str(build), "--target", BINARY_NAME], check=True, stdout=2)
+        except subprocess.CalledProcessError as e:
+            raise ExporterError(SOURCE_DIR, found=f"building the exporter failed ({e})",
+                                hint="the compiler output is above") from e
+        stamp.write_text(want + "\n")
+        print("tipqp: exporter built", file=sys.stderr, flush=True)
+    return binary
+
+
+def export_rigid_body(urdf: Path, frames: list[str], outdir: Path, *, build_dir: Path | None = None) -> dict:
+    """Run the exporter; return {name: casadi.Function for FUNCTIONS} plus "model_info" (dict).
+
+    Written to outdir: <name>.casadi for each function and model_info.json.
+    """
+    bad = [f for f in frames if not f or "," in f]
+    if bad:
+        raise ExporterError(urdf, "frames", "non-empty link names without commas", bad)
+    binary = exporter_binary(build_dir)
+    outdir = Path(outdir)
+    proc = subprocess.run([str(binary), str(urdf), str(outdir), "--frames", ",".join(frames)],
+                          capture_output=True, text=True)
+    if proc.returncode != 0:
+        raise ExporterError(urdf, found=f"exporter failed (exit {proc.returncode}): {proc.stderr.strip()}")
+    result: dict = {name: ca.Function.load(str(outdir / f"{name}.casadi")) for name in FUNCTIONS}
+    result["model_info"] = json.loads((outdir / "model_info.json").read_text())
+    return result

@@ -1,0 +1,185 @@
+"""The paper's quantities composed in CasADi from Pinocchio's rigid-body terms.
+
+Everything is written in the trunk frame C with the trunk at the identity (left invariance,
+paper sec. 2): the only outside information is the gravity vector expressed in C.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from ..model.planner_config import PlannerConfig
+
+OSQP_INFTY = 1e30  # OSQP treats bounds at or beyond this as infinite
+
+
+@dataclass
+class Symbols:
+    q: ca.SX
+    qd_prev: ca.SX
+    qd: ca.SX
+    g_C: ca.SX
+    load: ca.SX
+    csp: ca.SX
+    task_vel: ca.SX
+    lam: ca.SX
+    tpc_on: ca.SX
+
+
+def make_symbols(cfg: PlannerConfig) -> Symbols:
+    nq = cfg.nq
+    return Symbols(
+        q=ca.SX.sym("q", nq), qd_prev=ca.SX.sym("qd_prev", nq), qd=ca.SX.sym("qd", nq),
+        g_C=ca.SX.sym("g_C", 3), load=ca.SX.sym("load", len(cfg.loads)), csp=ca.SX.sym("csp", 3 * cfg.ns),
+        task_vel=ca.SX.sym("task_vel", cfg.ntask), lam=ca.SX.sym("lambda", 1), tpc_on=ca.SX.sym("tpc_on", 1),
+    )
+
+
+class RigidBody:
+    """Pinocchio's functions re-indexed to the planner's joint order and velocity map."""
+
+    def __init__(self, functions: dict, info: dict, cfg: PlannerConfig):
+        self.f = functions
+        self.cfg = cfg
+        by_name = {j["name"]: j for j in info["joints"]}
+        self.nv = int(info["nv"])
+        # Position in Pinocchio's joint-angle vector (nv - 6 entries) of each planner joint.
+        self.pin_index = [int(by_name[n]["idx_v"]) - 6 for n in cfg.joints]
+        sel = np.zeros((self.nv - 6, cfg.nq))
+        for j, k in enumerate(self.pin_index):
+            sel[k, j] = 1.0
+        nw = len(cfg.wheel_joints)
+        # v_full = S qd: the trunk's body twist V_C = P qd_w on top of the joint rates.
+        S = np.zeros((self.nv, cfg.nq))
+        S[:6, :nw] = cfg.P
+        S[6:, :] = sel
+        self.S = ca.DM(S)
+        self.sel = ca.DM(sel)
+        self.frame_index = {name: i for i, name in enumerate(info["frames"])}
+
+    def q_pin(self, q):
+        return ca.mtimes(self.sel, q)
+
+    def base_rows_M(self, q):
+        """First six rows of the mass matrix mapped to planner rates: F^S's acceleration part."""
+        M = self.f["crba"](self.q_pin(q))
+        return ca.mtimes(M[:6, :], self.S)
+
+    def base_bias(self, q, qd, g_C):
+        """Free-flyer RNEA rows at zero acceleration: -(gravity) + velocity terms, in C."""
+        tau = self.f["rnea"](self.q_pin(q), ca.mtimes(self.S, qd), ca.SX.zeros(self.nv), g_C)
+        return tau[:6]
+
+    def frame_pose(self, q, name):
+        p, R = self.f["frames"](self.q_pin(q))
+        i = self.frame_index[name]
+        return p[:, i], R[:, 3 * i : 3 * i + 3]
+
+    def frame_jacobian(self, q, name):
+        """LOCAL_WORLD_ALIGNED Jacobian over planner rates (base motion included through P)."""
+        J = self.f["jacobians"](self.q_pin(q))
+        i = self.frame_index[name]
+        return ca.mtimes(J[6 * i : 6 * i + 6, :], self.S)
+
+
+def load_wrench(rb: RigidBody, q, g_C, load):
+    """F^M in C: each load point pulled along gravity with the given magnitude (N)."""
+    ghat = g_C / ca.norm_2(g_C)
+    F = ca.SX.zeros(6)
+    for k, lp in enumerate(rb.cfg.loads):
+        p, _ = rb.frame_pose(q, lp.frame)
+        f = load[k] * ghat
+        F += ca.vertcat(f, ca.cross(p, f))
+    return F
+
+
+def tipover_twists(csp_flat, ns: int):
+    """Xi (6 x ns): edge i joins vertex i to i+1 (counter-clockwise); its twist turns about the
+    edge with e_i from vertex i+1 to i, so xi_i^T F^S <= 0 exactly when the ZMP is inside (eq. 23)."""
+    V = ca.reshape(csp_flat, 3, ns)
+    cols = []
+    for i in range(ns):
+        p, p_next = V[:, i], V[:, (i + 1) % ns]
+        e = (p - p_next) / ca.norm_2(p - p_next)
+        cols.append(ca.vertcat(-ca.cross(e, p), e))
+    return ca.horzcat(*cols)
+
+
+def zmp_on_plane(F_S, p0, n):
+    """Eq. 21 solved in closed form: the point of the plane (p0, n) where F^S's moment is normal."""
+    f, tau = F_S[:3], F_S[3:]
+    tau0 = tau - ca.cross(p0, f)
+    return p0 + ca.cross(n, tau0) / ca.dot(n, f)
+
+
+def tpc_matrices(rb: RigidBody, s: Symbols):
+    """A_T, B_T of eq. 46 (u = A_T qd - B_T = dt * Xi^T F^S with the finite-difference acceleration)."""
+    cfg = rb.cfg
+    Xi = tipover_twists(s.csp, cfg.ns)
+    M6S = rb.base_rows_M(s.q)
+    n6 = rb.base_bias(s.q, s.qd_prev, s.g_C) - load_wrench(rb, s.q, s.g_C, s.load)
+    A_T = ca.mtimes(Xi.T, M6S)
+    B_T = ca.mtimes(A_T, s.qd_prev) - cfg.dt * ca.mtimes(Xi.T, n6)
+    return A_T, B_T, M6S, n6
+
+
+def support_wrench(rb: RigidBody, s: Symbols, M6S, n6):
+    """F^S = F^I - F^G - F^M (eq. 16) at q(t - dt) with qdd = (qd - qd_prev)/dt."""
+    return ca.mtimes(M6S, (s.qd - s.qd_prev) / rb.cfg.dt) + n6
+
+
+def task_jacobian(rb: RigidBody, q):
+    """Eq. 29's J over [qd_w, qd_l, qd_r]: each end-effector's [v; w] (or v) in C."""
+    rows = [rb.frame_jacobian(q, ee.frame)[: ee.dim, :] for ee in rb.cfg.end_effectors]
+    return ca.vertcat(*rows)
+
+
+def joint_rate_bounds(cfg: PlannerConfig, q, qd_prev):
+    """Eqs. 31-35: the tightest of range, velocity and acceleration limits, as rate bounds."""
+    dt = cfg.dt
+    lo_terms, hi_terms = [], []
+    for j in range(cfg.nq):
+        lo = [-cfg.beta * cfg.qd_max[j], qd_prev[j] - dt * cfg.gamma * cfg.qdd_max[j]]
+        hi = [cfg.beta * cfg.qd_max[j], qd_prev[j] + dt * cfg.gamma * cfg.qdd_max[j]]
+        if np.isfinite(cfg.q_lo[j]):
+            lo.append((cfg.q_lo[j] - q[j]) / dt)
+        if np.isfinite(cfg.q_hi[j]):
+            hi.append((cfg.q_hi[j] - q[j]) / dt)
+        lo_terms.append(_fold(ca.fmax, lo))
+        hi_terms.append(_fold(ca.fmin, hi))
+    return ca.vertcat(*lo_terms), ca.vertcat(*hi_terms)
+
+
+def _fold(op, xs):
+    out = xs[0]
+    for x in xs[1:]:
+        out = op(out, x)
+    return out
+
+
+def qp_data(rb: RigidBody, s: Symbols):
+    """Eqs. 39-41 in OSQP's form with u eliminated: min qd'W qd + lambda |A_T qd - B_T|^2
+    s.t. J qd = task_vel, A_T qd <= B_T (when tpc_on), joint rate bounds.
+
+    Substituting u = A_T qd - B_T is the same problem as (39)-(41), but the solver's
+    tolerance then applies to A_T qd - B_T itself, so the safety rows hold to eps, not to
+    eps plus an equality residual.
+    """
+    cfg = rb.cfg
+    A_T, B_T, _, _ = tpc_matrices(rb, s)
+    J = task_jacobian(rb, s.q)
+    Wd = ca.diag(ca.DM(cfg.W))
+    H = 2 * (Wd + s.lam * ca.mtimes(A_T.T, A_T))
+    P = ca.triu(H)
+    qlin = -2 * s.lam * ca.mtimes(A_T.T, B_T)
+    lo_b, hi_b = joint_rate_bounds(cfg, s.q, s.qd_prev)
+    # Entries that are symbolically zero (a left-arm joint in the right task) are dropped from
+    # the pattern; every other entry stays, whatever its value at a given state.
+    A = ca.sparsify(ca.vertcat(J, A_T, ca.SX.eye(cfg.nq)))
+    tpc_hi = ca.if_else(s.tpc_on > 0.5, B_T, OSQP_INFTY * ca.DM.ones(cfg.ns))
+    l = ca.vertcat(s.task_vel, -OSQP_INFTY * ca.DM.ones(cfg.ns), lo_b)
+    u = ca.vertcat(s.task_vel, tpc_hi, hi_b)
+    return P, qlin, A, l, u

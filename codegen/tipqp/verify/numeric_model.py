@@ -1,0 +1,68 @@
+"""Pinocchio's double-precision model of the same URDF, indexed like the planner."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+
+class NumericModel:
+    def __init__(self, cfg, info):
+        self.cfg = cfg
+        self.model = pin.buildModelFromUrdf(str(cfg.urdf), pin.JointModelFreeFlyer())
+        self.data = self.model.createData()
+        by_name = {j["name"]: j for j in info["joints"]}
+        self.idx = [int(by_name[n]["idx_v"]) for n in cfg.joints]
+        nw = len(cfg.wheel_joints)
+        self.S = np.zeros((self.model.nv, cfg.nq))
+        self.S[:6, :nw] = cfg.P
+        for j, k in enumerate(self.idx):
+            self.S[k, j] = 1.0
+        self.frame_ids = {f: self.model.getFrameId(f) for f in cfg.frames}
+
+    def q_pin(self, q):
+        dq = np.zeros(self.model.nv)
+        dq[self.idx] = q
+        return pin.integrate(self.model, pin.neutral(self.model), dq)
+
+    def load_points(self, q, g_C, load):
+        """(p_C, f_C) of each load point: pulled along gravity with the given magnitude."""
+        pin.framesForwardKinematics(self.model, self.data, self.q_pin(q))
+        ghat = g_C / np.linalg.norm(g_C)
+        return [
+            (np.array(self.data.oMf[self.frame_ids[lp.frame]].translation), load[k] * ghat)
+            for k, lp in enumerate(self.cfg.loads)
+        ]
+
+    def support_wrench(self, q, qd_prev, qd, g_C, load):
+        """F^S from Pinocchio's floating-base RNEA (first six rows) minus the load wrenches."""
+        self.model.gravity.linear = np.asarray(g_C, float)
+        qdd = (qd - qd_prev) / self.cfg.dt
+        tau = pin.rnea(self.model, self.data, self.q_pin(q), self.S @ qd_prev, self.S @ qdd)
+        F = np.array(tau[:6])
+        for p, f in self.load_points(q, g_C, load):
+            F -= np.concatenate([f, np.cross(p, f)])
+        return F
+
+    def kinematics(self, q, qd_prev, qd):
+        qdd = (qd - qd_prev) / self.cfg.dt
+        pin.forwardKinematics(self.model, self.data, self.q_pin(q), self.S @ qd_prev, self.S @ qdd)
+
+    def com(self, q):
+        return np.array(pin.centerOfMass(self.model, self.data, self.q_pin(q)))
+
+    def frame_pose(self, q, name):
+        pin.framesForwardKinematics(self.model, self.data, self.q_pin(q))
+        M = self.data.oMf[self.frame_ids[name]]
+        return np.array(M.translation), np.array(M.rotation)
+
+    def frame_jacobian(self, q, name):
+        qp = self.q_pin(q)
+        pin.computeJointJacobians(self.model, self.data, qp)
+        pin.updateFramePlacements(self.model, self.data)
+        J = pin.getFrameJacobian(self.model, self.data, self.frame_ids[name], pin.LOCAL_WORLD_ALIGNED)
+        return np.array(J) @ self.S
+
+    def mass_matrix(self, q):
+        M = pin.crba(self.model, self.data, self.q_pin(q))
+        return np.triu(M) + np.triu(M, 1).T

@@ -1,0 +1,66 @@
+# libtipqp_<robot>.so = this runtime + the robot's generated CasADi C + its OSQP embedded code.
+#   cmake -S runtime -B BUILD -DTIPQP_GENERATED_DIR=/abs/generated/omms -DTIPQP_ROBOT=omms
+cmake_minimum_required(VERSION 3.16)
+project(tipqp_runtime LANGUAGES C)
+
+set(TIPQP_GENERATED_DIR "" CACHE PATH "generated/<robot> folder written by tipqp generate")
+set(TIPQP_ROBOT "" CACHE STRING "robot name (the TIPQP_API prefix is tipqp_<robot>_)")
+option(TIPQP_SANITIZE "build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+
+if(NOT TIPQP_ROBOT MATCHES "^[A-Za-z][A-Za-z0-9_]*$")
+  message(FATAL_ERROR "TIPQP_ROBOT must be a C identifier, got '${TIPQP_ROBOT}'")
+endif()
+set(GEN "${TIPQP_GENERATED_DIR}")
+set(OSQP_DIR "${GEN}/osqp")
+foreach(f robot.h functions.h functions.c osqp/osqp_configure.h osqp/tipqp_osqp_config.h)
+  if(NOT EXISTS "${GEN}/${f}")
+    message(FATAL_ERROR "TIPQP_GENERATED_DIR='${GEN}' lacks ${f}: run `tipqp generate` first")
+  endif()
+endforeach()
+
+set(CMAKE_C_STANDARD 99)
+set(CMAKE_C_STANDARD_REQUIRED ON)
+set(CMAKE_C_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}")
+
+# every top-level .c of the generated folder is CasADi output or its struct table
+file(GLOB CASADI_SOURCES CONFIGURE_DEPENDS "${GEN}/*.c")
+file(GLOB OSQP_SOURCES CONFIGURE_DEPENDS "${OSQP_DIR}/src/*.c" "${OSQP_DIR}/*workspace.c")
+set(RUNTIME_SOURCES
+  src/memory.c src/step.c src/run.c src/osqp_glue.c src/casadi_sparsity.c src/geometry.c
+  src/fallback.c src/status.c)
+
+set(STRICT -Wall -Wextra -Werror)
+set(OSQP_INCLUDES "${OSQP_DIR}" "${OSQP_DIR}/inc/public" "${OSQP_DIR}/inc/private")
+if(TIPQP_SANITIZE)
+  set(SAN -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+endif()
+
+# OSQP's own sources: -O2 but default warnings only (they are OSQP's, not ours to fix)
+add_library(tipqp_osqp OBJECT ${OSQP_SOURCES})
+target_include_directories(tipqp_osqp PRIVATE ${OSQP_INCLUDES})
+target_compile_options(tipqp_osqp PRIVATE -O2 ${SAN})
+
+add_library(tipqp_casadi OBJECT ${CASADI_SOURCES})
+target_include_directories(tipqp_casadi PRIVATE "${GEN}")
+target_compile_options(tipqp_casadi PRIVATE -O2 ${STRICT} ${SAN})
+
+set(LIB tipqp_${TIPQP_ROBOT})
+add_library(${LIB} SHARED ${RUNTIME_SOURCES} $<TARGET_OBJECTS:tipqp_osqp> $<TARGET_OBJECTS:tipqp_casadi>)
+target_include_directories(${LIB} PRIVATE include src "${GEN}")
+target_include_directories(${LIB} SYSTEM PRIVATE ${OSQP_INCLUDES})  # -Werror stays on our code
+target_compile_options(${LIB} PRIVATE -O2 ${STRICT} ${SAN})
+target_link_libraries(${LIB} PRIVATE m)
+
+# export exactly the public API of include/tipqp/planner.h; OSQP's osqp_* and CasADi's symbols
+# stay local so they cannot interpose with another OSQP in the same process (e.g. Python's osqp)
+set(EXPORTS memory_size init step run log_cols dims status_str)
+set(MAP "{\n  global:\n")
+foreach(s ${EXPORTS})
+  string(APPEND MAP "    tipqp_${TIPQP_ROBOT}_${s};\n")
+endforeach()
+string(APPEND MAP "  local: *;\n};\n")
+file(WRITE "${CMAKE_BINARY_DIR}/exports.map" "${MAP}")
+target_link_options(${LIB} PRIVATE "-Wl,--version-script=${CMAKE_BINARY_DIR}/exports.map" -Wl,--no-undefined ${SAN})
+set_target_properties(${LIB} PROPERTIES LINK_DEPENDS "${CMAKE_BINARY_DIR}/exports.map")

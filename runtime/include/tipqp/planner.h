@@ -1,0 +1,119 @@
+/* tipqp runtime: one QP per control step for the robot whose generated folder it is built with.
+ *
+ * Every exported symbol is tipqp_<robot>_<name>, spelled TIPQP_API(name) (robot.h). The caller
+ * owns all memory: init carves every work array out of one caller-given block, and nothing is
+ * allocated afterwards. OSQP's embedded workspace is a static object of the library, so one
+ * library instance serves one planner at a time (init resets it: warm start and rho).
+ */
+#ifndef TIPQP_PLANNER_H
+#define TIPQP_PLANNER_H
+
+#include <stddef.h>
+
+#include "robot.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* Numbers are stable (they are written to logs); new codes are appended. */
+typedef enum tipqp_status {
+  TIPQP_OK = 0,
+  TIPQP_ERR_NULL_ARG = 1,             /* a required pointer is NULL, or the planner is not initialised */
+  TIPQP_ERR_MEM_TOO_SMALL = 2,        /* memory block or log buffer smaller than required */
+  TIPQP_ERR_PATTERN_MISMATCH = 3,     /* CasADi function shapes/sparsity differ from robot.h or OSQP's matrices */
+  TIPQP_ERR_NONFINITE_INPUT = 4,      /* NaN or Inf in a step input */
+  TIPQP_ERR_EVAL = 5,                 /* a generated function failed or returned NaN/Inf data */
+  TIPQP_ERR_QP_PRIMAL_INFEASIBLE = 6, /* OSQP primal infeasible (also l > u in the QP data) */
+  TIPQP_ERR_QP_DUAL_INFEASIBLE = 7,   /* OSQP dual infeasible */
+  TIPQP_ERR_QP_MAX_ITER = 8,          /* OSQP reached max_iter (also "solved inaccurate") */
+  TIPQP_ERR_QP_NONFINITE = 9,         /* OSQP returned NaN/Inf in the solution */
+  TIPQP_ERR_QP_OTHER = 10,            /* any other OSQP failure (update error, non-convex, ...) */
+  TIPQP_ERR_INPUT_RANGE = 11,         /* finite input out of its range (task_gain not in (0,1], tpc_on not 0/1) */
+  TIPQP_STATUS_COUNT = 12
+} tipqp_status;
+
+typedef struct tipqp_planner tipqp_planner; /* opaque; lives inside the caller's memory block */
+
+/* Sizes of this build (robot.h), for bindings that cannot read the macros. */
+typedef struct tipqp_dims {
+  int nq, nwheel, ns, nee, ntask, nload;
+  int qp_n, qp_m, p_nnz, a_nnz;
+  int log_cols;
+  double dt;
+  const char *robot;
+  const char *manifest_hash;
+} tipqp_dims;
+
+/* One control step at t_k. Arrays are caller-owned; sizes in brackets. */
+typedef struct tipqp_step_input {
+  const double *q;         /* [TIPQP_NQ] joint angles at t_k */
+  const double *qd_prev;   /* [TIPQP_NQ] rates applied over [t_{k-1}, t_k] */
+  const double *base_pose; /* [3] x, y, yaw of frame C in the world (odometry) */
+  const double *g_C;       /* [3] gravity expressed in C */
+  const double *load;      /* [TIPQP_NLOAD] load parameters (may be NULL when TIPQP_NLOAD == 0) */
+  const double *ee_ref_p;  /* [3*TIPQP_NEE] world EE positions wanted at t_{k+1} */
+  const double *ee_ref_R;  /* [9*TIPQP_NEE] world EE rotations wanted at t_{k+1}, column-major */
+  double lambda;           /* cost weight passed to the generated qp function */
+  int tpc_on;              /* 1: tip-over constraint rows active, 0: off */
+  double task_gain;        /* in (0, 1]; 1 = deadbeat: reach the reference in one step */
+} tipqp_step_input;
+
+/* Results of one step; every array must be caller-provided (sizes in brackets). */
+typedef struct tipqp_step_output {
+  double *qd;   /* [TIPQP_NQ] command over [t_k, t_{k+1}] (fallback command on failure) */
+  double *u;    /* [TIPQP_NS] tip-over indicators A_T qd - B_T */
+  double *zmp;  /* [3] ZMP on the support plane, in C */
+  double *F_S;  /* [6] support wrench in C (linear first) */
+  double *V_C;  /* [6] trunk body twist produced by qd (linear first) */
+  double *ee_p; /* [3*TIPQP_NEE] world EE positions at t_k */
+  double *ee_R; /* [9*TIPQP_NEE] world EE rotations at t_k, column-major */
+  int qp_iter;      /* OSQP iterations (0 if the QP was not solved) */
+  int osqp_status;  /* raw OSQP status_val (0 if the QP was not solved) */
+  double prim_res;  /* OSQP primal residual (unscaled) */
+  double dual_res;  /* OSQP dual residual (unscaled) */
+  double max_viol;  /* max over rows of violation of l <= A qd <= u, on the CasADi data */
+} tipqp_step_output;
+
+/* A whole scenario for run(); per-step arrays are row-major, one row per step or time. */
+typedef struct tipqp_scenario {
+  size_t n_steps;          /* number of steps n */
+  const double *q0;        /* [TIPQP_NQ] angles at t_0 */
+  const double *qd0;       /* [TIPQP_NQ] rates before t_0; NULL = at rest */
+  double base0[3];         /* x, y, yaw of C at t_0 */
+  double g_C[3];           /* gravity in C (constant over the scenario) */
+  const double *lambda;    /* [n] */
+  const double *load;      /* [n*TIPQP_NLOAD] (may be NULL when TIPQP_NLOAD == 0) */
+  const double *ee_ref_p;  /* [(n+1)*3*TIPQP_NEE] reference at t_0..t_n */
+  const double *ee_ref_R;  /* [(n+1)*9*TIPQP_NEE] reference at t_0..t_n, column-major */
+  int tpc_on;              /* for every step */
+  double task_gain;        /* for every step */
+} tipqp_scenario;
+
+/* Text of a status code; allocates nothing; never NULL ("unknown status" for bad codes). */
+const char *TIPQP_API(status_str)(tipqp_status s);
+
+/* Fills *out with this build's sizes; allocates nothing; TIPQP_ERR_NULL_ARG. */
+tipqp_status TIPQP_API(dims)(tipqp_dims *out);
+
+/* Bytes init needs (work arrays of every function + QP buffers + alignment slack); allocates nothing. */
+size_t TIPQP_API(memory_size)(void);
+
+/* Carves the planner out of mem[size] (caller-owned, any alignment), checks CasADi/OSQP patterns, resets OSQP; allocates nothing; NULL_ARG, MEM_TOO_SMALL, PATTERN_MISMATCH. */
+tipqp_status TIPQP_API(init)(void *mem, size_t size, tipqp_planner **out);
+
+/* One control step: fk, task twist, qp, OSQP update + warm-started solve, monitor; allocates nothing; every status but MEM_TOO_SMALL/PATTERN_MISMATCH; outputs always finite. */
+tipqp_status TIPQP_API(step)(tipqp_planner *p, const tipqp_step_input *in, tipqp_step_output *out);
+
+/* Doubles per row of run()'s log; allocates nothing. */
+size_t TIPQP_API(log_cols)(void);
+
+/* Runs a scenario: step k with reference k+1, integrates q and the SE(2) base pose, writes log row k (log[log_rows*log_cols], caller-owned); stops after the first failing step (its row is written); allocates nothing; step's codes, NULL_ARG, MEM_TOO_SMALL (log_rows < n_steps). */
+tipqp_status TIPQP_API(run)(tipqp_planner *p, const tipqp_scenario *sc, double *log, size_t log_rows,
+                            size_t *rows_written);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif /* TIPQP_PLANNER_H */

@@ -1,0 +1,85 @@
+/* Private types of the tipqp runtime: the planner layout and the helpers shared by its files.
+ * Internal functions are TIPQP_API(priv_*) so that a static link cannot clash either; the shared
+ * library exports only the public API (version script in CMakeLists.txt). */
+#ifndef TIPQP_INTERNAL_H
+#define TIPQP_INTERNAL_H
+
+#include <stddef.h>
+
+#include "functions.h"
+#include "robot.h"
+#include "tipqp/planner.h"
+
+/* Work arrays of one generated CasADi function, carved from the planner's block. */
+typedef struct tipqp_fn_ws {
+  const tipqp_casadi_fn *fn;
+  const casadi_real **arg;
+  casadi_real **res;
+  casadi_int *iw;
+  casadi_real *w;
+} tipqp_fn_ws;
+
+/* Sizes (in elements) of every array of the planner, from the functions' work() calls. */
+typedef struct tipqp_layout {
+  casadi_int sz_arg[3], sz_res[3], sz_iw[3], sz_w[3]; /* qp, monitor, fk */
+  size_t bytes;                                        /* total, without the alignment slack */
+} tipqp_layout;
+
+#define TIPQP_MAGIC 0x74697071u /* "tipq": marks an initialised planner */
+
+struct tipqp_planner {
+  unsigned magic;
+  tipqp_fn_ws qp, monitor, fk;
+  /* qp outputs (CasADi order and pattern) */
+  double *Px, *qlin, *Ax, *l, *u;
+  double *task_vel;   /* [TIPQP_NTASK] desired task twist in C */
+  double *x;          /* [TIPQP_QP_N] OSQP solution copy */
+  double *Ax_qd;      /* [TIPQP_QP_M] A x, for the row-violation check */
+  double *ee_p_C;     /* [3*NEE] fk outputs in C */
+  double *ee_R_C;     /* [9*NEE] */
+  double *last_safe;  /* [NQ] last command that came from a solved QP (for the fallback) */
+  int have_last_safe;
+};
+
+/* memory.c */
+void TIPQP_API(priv_layout)(tipqp_layout *L);
+
+/* casadi_sparsity.c: CasADi's compressed sparsity ([nrow, ncol, colind.., row..] or [nrow, ncol, 1] = dense) */
+int TIPQP_API(priv_sp_is_dense_vec)(const casadi_int *sp, casadi_int n);
+casadi_int TIPQP_API(priv_sp_nnz)(const casadi_int *sp);
+void TIPQP_API(priv_sp_entry)(const casadi_int *sp, casadi_int k, casadi_int *row, casadi_int *col);
+void TIPQP_API(priv_sp_mv)(const casadi_int *sp, const double *val, const double *v, double *y);
+
+/* osqp_glue.c: the only file that sees OSQP's headers */
+typedef struct tipqp_qp_result {
+  int solve_flag; /* osqp_solve's return value */
+  int status_val; /* OSQP status */
+  int iter;
+  double prim_res, dual_res;
+} tipqp_qp_result;
+int TIPQP_API(priv_osqp_pattern_ok)(const casadi_int *spP, const casadi_int *spA);
+void TIPQP_API(priv_osqp_reset)(void);
+double TIPQP_API(priv_osqp_infty)(void);
+int TIPQP_API(priv_osqp_update)(const double *Px, const double *Ax, const double *q, const double *l,
+                                const double *u);
+void TIPQP_API(priv_osqp_solve)(double *x, tipqp_qp_result *r);
+tipqp_status TIPQP_API(priv_osqp_status_map)(const tipqp_qp_result *r);
+
+/* geometry.c */
+void TIPQP_API(priv_rz)(double yaw, double Rz[9]);
+void TIPQP_API(priv_matmul3)(const double A[9], const double B[9], double C[9]);
+void TIPQP_API(priv_matvec3)(const double A[9], const double x[3], double y[3]);
+void TIPQP_API(priv_matTvec3)(const double A[9], const double x[3], double y[3]);
+void TIPQP_API(priv_mul_ABt3)(const double A[9], const double B[9], double C[9]);
+void TIPQP_API(priv_log_so3)(const double R[9], double w[3]);
+double TIPQP_API(priv_rot_angle)(const double R[9]);
+void TIPQP_API(priv_se2_step)(const double pose[3], double vx, double vy, double wz, double dt,
+                              double out[3]);
+
+/* fallback.c: the command sent when the QP cannot give one (issue 6 replaces this policy) */
+void TIPQP_API(priv_fallback)(const tipqp_planner *p, const tipqp_step_input *in, double qd[TIPQP_NQ]);
+
+/* util: finite checks */
+int TIPQP_API(priv_all_finite)(const double *v, size_t n);
+
+#endif /* TIPQP_INTERNAL_H */

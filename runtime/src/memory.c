@@ -1,0 +1,150 @@
+/* memory_size and init: the planner and all its work arrays are carved from one caller block,
+ * and the generated functions are checked against robot.h and OSQP's generated matrices. */
+#include <stdint.h>
+#include <string.h>
+
+#include "internal.h"
+
+#define TIPQP_ALIGN 16u /* >= alignment of double, pointers and long long on the targets we build for */
+
+typedef struct cursor {
+  unsigned char *base; /* NULL: only measure */
+  size_t off;
+} cursor;
+
+static void *take(cursor *c, size_t bytes) {
+  void *p = c->base ? c->base + c->off : NULL;
+  c->off += (bytes + TIPQP_ALIGN - 1) / TIPQP_ALIGN * TIPQP_ALIGN;
+  return p;
+}
+
+static const tipqp_casadi_fn *fn_of(int i) {
+  return i == 0 ? &TIPQP_FN_QP : (i == 1 ? &TIPQP_FN_MONITOR : &TIPQP_FN_FK);
+}
+
+/* Walks the layout once: with c->base == NULL it only measures, else it assigns p's pointers. */
+static void carve(cursor *c, const tipqp_layout *L, tipqp_planner *p) {
+  tipqp_fn_ws *ws[3];
+  int i;
+  if (p) {
+    ws[0] = &p->qp;
+    ws[1] = &p->monitor;
+    ws[2] = &p->fk;
+  }
+  for (i = 0; i < 3; i++) {
+    const casadi_real **arg = take(c, (size_t)L->sz_arg[i] * sizeof(*arg));
+    casadi_real **res = take(c, (size_t)L->sz_res[i] * sizeof(*res));
+    casadi_int *iw = take(c, (size_t)L->sz_iw[i] * sizeof(*iw));
+    casadi_real *w = take(c, (size_t)L->sz_w[i] * sizeof(*w));
+    if (p) *ws[i] = (tipqp_fn_ws){.fn = fn_of(i), .arg = arg, .res = res, .iw = iw, .w = w};
+  }
+  double *d[] = {
+      take(c, TIPQP_P_NNZ * sizeof(double)),     take(c, TIPQP_QP_N * sizeof(double)),
+      take(c, TIPQP_A_NNZ * sizeof(double)),     take(c, TIPQP_QP_M * sizeof(double)),
+      take(c, TIPQP_QP_M * sizeof(double)),      take(c, TIPQP_NTASK * sizeof(double)),
+      take(c, TIPQP_QP_N * sizeof(double)),      take(c, TIPQP_QP_M * sizeof(double)),
+      take(c, 3 * TIPQP_NEE * sizeof(double)),   take(c, 9 * TIPQP_NEE * sizeof(double)),
+      take(c, TIPQP_NQ * sizeof(double)),
+  };
+  if (p) {
+    p->Px = d[0], p->qlin = d[1], p->Ax = d[2], p->l = d[3], p->u = d[4], p->task_vel = d[5];
+    p->x = d[6], p->Ax_qd = d[7], p->ee_p_C = d[8], p->ee_R_C = d[9], p->last_safe = d[10];
+  }
+}
+
+void TIPQP_API(priv_layout)(tipqp_layout *L) {
+  int i;
+  for (i = 0; i < 3; i++) {
+    L->sz_arg[i] = L->sz_res[i] = L->sz_iw[i] = L->sz_w[i] = 0;
+    if (fn_of(i)->work(&L->sz_arg[i], &L->sz_res[i], &L->sz_iw[i], &L->sz_w[i]) != 0)
+      L->sz_arg[i] = -1; /* flagged; init reports a pattern mismatch */
+  }
+  cursor c = {.base = NULL, .off = 0};
+  take(&c, sizeof(tipqp_planner));
+  for (i = 0; i < 3; i++)
+    if (L->sz_arg[i] < 0 || L->sz_res[i] < 0 || L->sz_iw[i] < 0 || L->sz_w[i] < 0) {
+      L->bytes = c.off;
+      return;
+    }
+  carve(&c, L, NULL);
+  L->bytes = c.off;
+}
+
+size_t TIPQP_API(memory_size)(void) {
+  tipqp_layout L;
+  TIPQP_API(priv_layout)(&L);
+  return L.bytes + TIPQP_ALIGN; /* slack to align an arbitrary caller pointer */
+}
+
+/* 1 if fn has n_in dense inputs of sizes in[] and its dense outputs (skip[] marks sparse ones) have sizes out[]. */
+static int ports_ok(const tipqp_casadi_fn *fn, int n_in, const casadi_int *in, int n_out,
+                    const casadi_int *out, const int *skip) {
+  int i;
+  if (fn->n_in != n_in || fn->n_out != n_out) return 0;
+  for (i = 0; i < n_in; i++)
+    if (!TIPQP_API(priv_sp_is_dense_vec)(fn->sparsity_in(i), in[i])) return 0;
+  for (i = 0; i < n_out; i++)
+    if (!skip[i] && !TIPQP_API(priv_sp_is_dense_vec)(fn->sparsity_out(i), out[i])) return 0;
+  return 1;
+}
+
+static int matrix_ok(const casadi_int *sp, casadi_int nrow, casadi_int ncol, casadi_int nnz, int upper) {
+  casadi_int k, r, c;
+  if (!sp || sp[0] != nrow || sp[1] != ncol || TIPQP_API(priv_sp_nnz)(sp) != nnz) return 0;
+  for (k = 0; upper && k < nnz; k++) {
+    TIPQP_API(priv_sp_entry)(sp, k, &r, &c);
+    if (r > c) return 0;
+  }
+  return 1;
+}
+
+static int task_dims_ok(void) {
+  static const int dims[TIPQP_NEE] = TIPQP_EE_TASK_DIM;
+  int i, sum = 0;
+  for (i = 0; i < TIPQP_NEE; i++) {
+    if (dims[i] != 3 && dims[i] != 6) return 0;
+    sum += dims[i];
+  }
+  return sum == TIPQP_NTASK && TIPQP_QP_N == TIPQP_NQ;
+}
+
+static int patterns_ok(void) {
+  const casadi_int qp_in[] = {TIPQP_NQ, TIPQP_NQ, 3, TIPQP_NLOAD, TIPQP_NTASK, 1, 1};
+  const casadi_int qp_out[] = {0, TIPQP_QP_N, 0, TIPQP_QP_M, TIPQP_QP_M};
+  const int qp_skip[] = {1, 0, 1, 0, 0};
+  const casadi_int mon_in[] = {TIPQP_NQ, TIPQP_NQ, TIPQP_NQ, 3, TIPQP_NLOAD};
+  const casadi_int mon_out[] = {TIPQP_NS, 6, 3, 6};
+  const casadi_int fk_in[] = {TIPQP_NQ};
+  const casadi_int fk_out[] = {3 * TIPQP_NEE, 9 * TIPQP_NEE};
+  const int none[] = {0, 0, 0, 0};
+  const tipqp_casadi_fn *qp = &TIPQP_FN_QP;
+  if (!task_dims_ok()) return 0;
+  if (!ports_ok(qp, 7, qp_in, 5, qp_out, qp_skip)) return 0;
+  if (!ports_ok(&TIPQP_FN_MONITOR, 5, mon_in, 4, mon_out, none)) return 0;
+  if (!ports_ok(&TIPQP_FN_FK, 1, fk_in, 2, fk_out, none)) return 0;
+  if (!matrix_ok(qp->sparsity_out(0), TIPQP_QP_N, TIPQP_QP_N, TIPQP_P_NNZ, 1)) return 0;
+  if (!matrix_ok(qp->sparsity_out(2), TIPQP_QP_M, TIPQP_QP_N, TIPQP_A_NNZ, 0)) return 0;
+  return TIPQP_API(priv_osqp_pattern_ok)(qp->sparsity_out(0), qp->sparsity_out(2));
+}
+
+tipqp_status TIPQP_API(init)(void *mem, size_t size, tipqp_planner **out) {
+  tipqp_layout L;
+  if (!mem || !out) return TIPQP_ERR_NULL_ARG;
+  *out = NULL;
+  TIPQP_API(priv_layout)(&L);
+  size_t pad = (size_t)((TIPQP_ALIGN - (uintptr_t)mem % TIPQP_ALIGN) % TIPQP_ALIGN);
+  if (size < pad || size - pad < L.bytes) return TIPQP_ERR_MEM_TOO_SMALL;
+  if (L.sz_arg[0] < 0 || L.sz_arg[1] < 0 || L.sz_arg[2] < 0 || !patterns_ok())
+    return TIPQP_ERR_PATTERN_MISMATCH;
+  unsigned char *base = (unsigned char *)mem + pad;
+  memset(base, 0, L.bytes); /* all-zero bytes are 0.0 / NULL on the IEEE-754 targets we build for */
+  tipqp_planner *p = (tipqp_planner *)base;
+  cursor c = {.base = base, .off = 0};
+  take(&c, sizeof(tipqp_planner));
+  carve(&c, &L, p);
+  p->have_last_safe = 0;
+  TIPQP_API(priv_osqp_reset)();
+  p->magic = TIPQP_MAGIC;
+  *out = p;
+  return TIPQP_OK;
+}

@@ -1,0 +1,47 @@
+/* Status texts, build sizes and small shared helpers. */
+#include <math.h>
+
+#include "internal.h"
+
+const char *TIPQP_API(status_str)(tipqp_status s) {
+  static const char *const text[TIPQP_STATUS_COUNT] = {
+      [TIPQP_OK] = "ok",
+      [TIPQP_ERR_NULL_ARG] = "null argument or planner not initialised",
+      [TIPQP_ERR_MEM_TOO_SMALL] = "memory block or log buffer too small",
+      [TIPQP_ERR_PATTERN_MISMATCH] = "generated CasADi functions do not match robot.h or OSQP's matrices",
+      [TIPQP_ERR_NONFINITE_INPUT] = "non-finite input",
+      [TIPQP_ERR_EVAL] = "generated function evaluation failed or gave non-finite data",
+      [TIPQP_ERR_QP_PRIMAL_INFEASIBLE] = "QP primal infeasible",
+      [TIPQP_ERR_QP_DUAL_INFEASIBLE] = "QP dual infeasible",
+      [TIPQP_ERR_QP_MAX_ITER] = "QP not solved to tolerance within max_iter",
+      [TIPQP_ERR_QP_NONFINITE] = "QP solution not finite",
+      [TIPQP_ERR_QP_OTHER] = "QP solver failure",
+      [TIPQP_ERR_INPUT_RANGE] = "input out of range",
+  };
+  if ((int)s < 0 || (int)s >= TIPQP_STATUS_COUNT) return "unknown status";
+  return text[s];
+}
+
+size_t TIPQP_API(log_cols)(void) {
+  /* t, zmp(3), u_norm, u(ns), pos err(nee), rot err(nee), status, iter, step_us, qd(nq), q(nq),
+     base(3), prim_res, dual_res */
+  return (size_t)(1 + 3 + 1 + TIPQP_NS + 2 * TIPQP_NEE + 3 + 2 * TIPQP_NQ + 3 + 2);
+}
+
+tipqp_status TIPQP_API(dims)(tipqp_dims *out) {
+  if (!out) return TIPQP_ERR_NULL_ARG;
+  *out = (tipqp_dims){
+      .nq = TIPQP_NQ, .nwheel = TIPQP_NWHEEL, .ns = TIPQP_NS, .nee = TIPQP_NEE,
+      .ntask = TIPQP_NTASK, .nload = TIPQP_NLOAD, .qp_n = TIPQP_QP_N, .qp_m = TIPQP_QP_M,
+      .p_nnz = TIPQP_P_NNZ, .a_nnz = TIPQP_A_NNZ, .log_cols = (int)TIPQP_API(log_cols)(),
+      .dt = TIPQP_DT, .robot = TIPQP_ROBOT_NAME, .manifest_hash = TIPQP_MANIFEST_HASH,
+  };
+  return TIPQP_OK;
+}
+
+int TIPQP_API(priv_all_finite)(const double *v, size_t n) {
+  size_t i;
+  for (i = 0; i < n; i++)
+    if (!isfinite(v[i])) return 0;
+  return 1;
+}

@@ -1,0 +1,162 @@
+/* One control step: fk -> world EE poses -> task twist in C -> qp data -> OSQP -> monitor. */
+#include <math.h>
+#include <string.h>
+
+#include "internal.h"
+
+#define FIN TIPQP_API(priv_all_finite)
+
+static int eval(tipqp_fn_ws *ws, const double *const *in, double *const *out) {
+  casadi_int i;
+  for (i = 0; i < ws->fn->n_in; i++) ws->arg[i] = in[i];
+  for (i = 0; i < ws->fn->n_out; i++) ws->res[i] = out[i];
+  return ws->fn->eval(ws->arg, ws->res, ws->iw, ws->w, 0);
+}
+
+static int outputs_present(const tipqp_step_output *o) {
+  return o->qd && o->u && o->zmp && o->F_S && o->V_C && o->ee_p && o->ee_R;
+}
+
+static int inputs_present(const tipqp_step_input *in) {
+  return in->q && in->qd_prev && in->base_pose && in->g_C && (in->load || TIPQP_NLOAD == 0) &&
+         in->ee_ref_p && in->ee_ref_R;
+}
+
+static void clear_outputs(tipqp_step_output *o) {
+  memset(o->qd, 0, TIPQP_NQ * sizeof(double));
+  memset(o->u, 0, TIPQP_NS * sizeof(double));
+  memset(o->zmp, 0, 3 * sizeof(double));
+  memset(o->F_S, 0, 6 * sizeof(double));
+  memset(o->V_C, 0, 6 * sizeof(double));
+  memset(o->ee_p, 0, 3 * TIPQP_NEE * sizeof(double));
+  memset(o->ee_R, 0, 9 * TIPQP_NEE * sizeof(double));
+  o->qp_iter = 0, o->osqp_status = 0;
+  o->prim_res = o->dual_res = o->max_viol = 0.0;
+}
+
+static tipqp_status check_inputs(const tipqp_step_input *in) {
+  if (!FIN(in->q, TIPQP_NQ) || !FIN(in->qd_prev, TIPQP_NQ) || !FIN(in->base_pose, 3) ||
+      !FIN(in->g_C, 3) || (TIPQP_NLOAD > 0 && !FIN(in->load, TIPQP_NLOAD)) ||
+      !FIN(in->ee_ref_p, 3 * TIPQP_NEE) || !FIN(in->ee_ref_R, 9 * TIPQP_NEE) ||
+      !isfinite(in->lambda) || !isfinite(in->task_gain))
+    return TIPQP_ERR_NONFINITE_INPUT;
+  if (!(in->task_gain > 0.0 && in->task_gain <= 1.0) || (in->tpc_on != 0 && in->tpc_on != 1))
+    return TIPQP_ERR_INPUT_RANGE;
+  return TIPQP_OK;
+}
+
+/* EE poses in the world (p_W = [x, y, 0] + Rz p_C, R_W = Rz R_C) and the task twist in C. */
+static void ee_and_task(tipqp_planner *p, const tipqp_step_input *in, tipqp_step_output *out) {
+  static const int dims[TIPQP_NEE] = TIPQP_EE_TASK_DIM;
+  double Rz[9], d[3], w[3], E[9];
+  double k = in->task_gain / TIPQP_DT;
+  int e, i, row = 0;
+  TIPQP_API(priv_rz)(in->base_pose[2], Rz);
+  for (e = 0; e < TIPQP_NEE; e++) {
+    double *pW = out->ee_p + 3 * e, *RW = out->ee_R + 9 * e;
+    TIPQP_API(priv_matvec3)(Rz, p->ee_p_C + 3 * e, pW);
+    pW[0] += in->base_pose[0];
+    pW[1] += in->base_pose[1];
+    TIPQP_API(priv_matmul3)(Rz, p->ee_R_C + 9 * e, RW);
+    for (i = 0; i < 3; i++) d[i] = k * (in->ee_ref_p[3 * e + i] - pW[i]);
+    TIPQP_API(priv_matTvec3)(Rz, d, p->task_vel + row);
+    row += 3;
+    if (dims[e] == 6) {
+      TIPQP_API(priv_mul_ABt3)(in->ee_ref_R + 9 * e, RW, E); /* world-frame rotation error */
+      TIPQP_API(priv_log_so3)(E, w);
+      for (i = 0; i < 3; i++) w[i] *= k;
+      TIPQP_API(priv_matTvec3)(Rz, w, p->task_vel + row);
+      row += 3;
+    }
+  }
+}
+
+/* QP data from the generated function, checked and clipped to OSQP's infinity. */
+static tipqp_status qp_data(tipqp_planner *p, const tipqp_step_input *in) {
+  double tpc = in->tpc_on ? 1.0 : 0.0, inf = TIPQP_API(priv_osqp_infty)();
+  const double *args[] = {in->q, in->qd_prev, in->g_C, in->load, p->task_vel, &in->lambda, &tpc};
+  double *res[] = {p->Px, p->qlin, p->Ax, p->l, p->u};
+  int i;
+  if (eval(&p->qp, args, res) != 0) return TIPQP_ERR_EVAL;
+  if (!FIN(p->Px, TIPQP_P_NNZ) || !FIN(p->qlin, TIPQP_QP_N) || !FIN(p->Ax, TIPQP_A_NNZ))
+    return TIPQP_ERR_EVAL;
+  for (i = 0; i < TIPQP_QP_M; i++) {
+    if (isnan(p->l[i]) || isnan(p->u[i]) || p->l[i] == INFINITY || p->u[i] == -INFINITY)
+      return TIPQP_ERR_EVAL;
+    if (p->l[i] < -inf) p->l[i] = -inf;
+    if (p->u[i] > inf) p->u[i] = inf;
+    if (p->l[i] > p->u[i]) return TIPQP_ERR_QP_PRIMAL_INFEASIBLE; /* OSQP would reject the update */
+  }
+  return TIPQP_OK;
+}
+
+static double max_violation(const tipqp_planner *p) {
+  double v = 0.0;
+  int i;
+  TIPQP_API(priv_sp_mv)(p->qp.fn->sparsity_out(2), p->Ax, p->x, p->Ax_qd);
+  for (i = 0; i < TIPQP_QP_M; i++) {
+    if (p->l[i] - p->Ax_qd[i] > v) v = p->l[i] - p->Ax_qd[i];
+    if (p->Ax_qd[i] - p->u[i] > v) v = p->Ax_qd[i] - p->u[i];
+  }
+  return v;
+}
+
+static tipqp_status plan(tipqp_planner *p, const tipqp_step_input *in, tipqp_step_output *out) {
+  const double *fk_in[] = {in->q};
+  double *fk_out[] = {p->ee_p_C, p->ee_R_C};
+  tipqp_qp_result r;
+  tipqp_status st;
+  if (eval(&p->fk, fk_in, fk_out) != 0 || !FIN(p->ee_p_C, 3 * TIPQP_NEE) || !FIN(p->ee_R_C, 9 * TIPQP_NEE))
+    return TIPQP_ERR_EVAL;
+  ee_and_task(p, in, out);
+  if ((st = qp_data(p, in)) != TIPQP_OK) return st;
+  if (TIPQP_API(priv_osqp_update)(p->Px, p->Ax, p->qlin, p->l, p->u) != 0) return TIPQP_ERR_QP_OTHER;
+  TIPQP_API(priv_osqp_solve)(p->x, &r);
+  out->qp_iter = r.iter, out->osqp_status = r.status_val;
+  out->prim_res = r.prim_res, out->dual_res = r.dual_res;
+  if ((st = TIPQP_API(priv_osqp_status_map)(&r)) != TIPQP_OK) return st;
+  if (!FIN(p->x, TIPQP_QP_N)) return TIPQP_ERR_QP_NONFINITE;
+  out->max_viol = max_violation(p);
+  memcpy(out->qd, p->x, TIPQP_NQ * sizeof(double));
+  return TIPQP_OK;
+}
+
+static int monitor(tipqp_planner *p, const tipqp_step_input *in, tipqp_step_output *out) {
+  const double *args[] = {in->q, in->qd_prev, out->qd, in->g_C, in->load};
+  double *res[] = {out->u, out->F_S, out->zmp, out->V_C};
+  return eval(&p->monitor, args, res) == 0 && FIN(out->u, TIPQP_NS) && FIN(out->F_S, 6) &&
+         FIN(out->zmp, 3) && FIN(out->V_C, 6);
+}
+
+tipqp_status TIPQP_API(step)(tipqp_planner *p, const tipqp_step_input *in, tipqp_step_output *out) {
+  tipqp_status st;
+  if (!p || p->magic != TIPQP_MAGIC || !in || !out || !outputs_present(out)) return TIPQP_ERR_NULL_ARG;
+  clear_outputs(out);
+  if (!inputs_present(in)) return TIPQP_ERR_NULL_ARG;
+  if ((st = check_inputs(in)) != TIPQP_OK) {
+    TIPQP_API(priv_fallback)(p, in, out->qd); /* inputs unusable: no generated function is run */
+    return st;
+  }
+  st = plan(p, in, out);
+  if (st == TIPQP_OK) {
+    memcpy(p->last_safe, out->qd, TIPQP_NQ * sizeof(double));
+    p->have_last_safe = 1;
+  } else {
+    TIPQP_API(priv_fallback)(p, in, out->qd);
+    out->max_viol = 0.0;
+    if (st >= TIPQP_ERR_QP_PRIMAL_INFEASIBLE && st <= TIPQP_ERR_QP_OTHER)
+      TIPQP_API(priv_osqp_reset)(); /* do not warm-start the next step from a failed solve */
+  }
+  /* the monitor reports what the output command does, also for the fallback command */
+  if (!monitor(p, in, out)) {
+    memset(out->u, 0, TIPQP_NS * sizeof(double));
+    memset(out->F_S, 0, 6 * sizeof(double));
+    memset(out->zmp, 0, 3 * sizeof(double));
+    memset(out->V_C, 0, 6 * sizeof(double));
+    if (st == TIPQP_OK) {
+      TIPQP_API(priv_fallback)(p, in, out->qd);
+      st = TIPQP_ERR_EVAL;
+    }
+  }
+  return st;
+}

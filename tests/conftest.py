@@ -1,0 +1,44 @@
+"""Make the `tipqp` package importable from the checkout (codegen/tipqp) without an install."""
+
+import sys
+from pathlib import Path
+
+_CODEGEN = Path(__file__).resolve().parents[1] / "codegen"
+if str(_CODEGEN) not in sys.path:
+    sys.path.insert(0, str(_CODEGEN))
+
+import pytest  # noqa: E402
+
+
+@pytest.fixture(scope="session")
+def omms_cfg():
+    from tipqp.model.planner_config import load_planner_config
+    from tipqp.paths import repo_root
+
+    return load_planner_config(repo_root() / "scenarios" / "omms" / "planner.toml")
+
+
+@pytest.fixture(scope="session")
+def omms_sym(omms_cfg, tmp_path_factory):
+    """The symbolic reference (the exporter binary is built once per install, not here)."""
+    from tipqp.symbolic.model import load_symbolic_model
+
+    return load_symbolic_model(omms_cfg, tmp_path_factory.mktemp("export"))
+
+
+@pytest.fixture(scope="session")
+def omms_casadi_lib(omms_cfg, tmp_path_factory):
+    from tipqp.runtime_build import generated_dir
+    from tipqp.verify.c_functions import compile_generated
+
+    return compile_generated(generated_dir(omms_cfg), tmp_path_factory.mktemp("casadi_lib"), "omms")
+
+
+@pytest.fixture(scope="session")
+def omms_runtime_lib(omms_cfg, tmp_path_factory):
+    """The compiled runtime, built once per test session from the committed generated code."""
+    from tipqp.build import build_runtime
+    from tipqp.runtime_build import generated_dir, require_fresh
+
+    require_fresh(omms_cfg)
+    return build_runtime(generated_dir(omms_cfg), tmp_path_factory.mktemp("runtime"), omms_cfg.robot)

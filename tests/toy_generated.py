@@ -1,0 +1,194 @@
+"""A toy `generated/<robot>/` folder that follows docs/architecture.md, for runtime tests.
+
+The toy robot: 2 "wheel" joints driving a planar base twist, a 2-joint arm (shoulder yaw, elbow
+pitch) with one end-effector and a position-only task, 3 tip-over rows built from a toy support
+wrench. Every function has the architecture's signature; the C is written by CasADi's
+CodeGenerator and the struct table / robot.h by hand, as the real generator does.
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+from tipqp.generate.osqp_code import casadi_to_csc, write_osqp
+
+ROBOT = "toy"
+NQ, NWHEEL, NS, NEE, NLOAD = 4, 2, 3, 1, 2
+EE_TASK_DIM = (3,)
+NTASK = sum(EE_TASK_DIM)
+DT = 0.01
+JOINTS = ["w1", "w2", "s", "e"]
+EES = ["t"]
+
+# base twist V_C = PW qd_wheels (linear first): vx, vy and a yaw rate
+PW = np.zeros((6, 2))
+PW[0, 0], PW[1, 1], PW[5, 0], PW[5, 1] = 0.2, 0.15, 0.3, -0.3
+L1, L2, H, X0 = 0.4, 0.3, 0.5, 0.1
+MASS, D_EDGE = 20.0, (0.3, 0.25, 0.2)
+QD_MAX = np.array([5.0, 5.0, 2.0, 2.0])
+Q_MIN, Q_MAX = np.array([-2.0, -1.2]), np.array([2.0, 1.2])
+W_DIAG = np.array([1.0, 1.0, 0.5, 0.5])
+W_TASK, TASK_BAND = 100.0, 5.0
+
+CODEGEN_OPTS = {"with_header": True, "casadi_real": "double", "casadi_int": "long long int"}
+FN_OPTS = {"cse": True}
+
+
+def _rz(a):
+    c, s = ca.cos(a), ca.sin(a)
+    return ca.vertcat(ca.horzcat(c, -s, 0), ca.horzcat(s, c, 0), ca.horzcat(0, 0, 1))
+
+
+def _ry(a):
+    c, s = ca.cos(a), ca.sin(a)
+    return ca.vertcat(ca.horzcat(c, 0, s), ca.horzcat(0, 1, 0), ca.horzcat(-s, 0, c))
+
+
+def _ee(q):
+    r = L1 + L2 * ca.cos(q[3])
+    p = ca.vertcat(X0 + r * ca.cos(q[2]), r * ca.sin(q[2]), H + L2 * ca.sin(q[3]))
+    return p, _rz(q[2]) @ _ry(-q[3])
+
+
+def _base_twist(qd):
+    return ca.DM(PW) @ qd[:NWHEEL]
+
+
+def _support_wrench(q, qd_prev, qdd, g_C, load):
+    """Toy F^S in C: the trunk + a point load at the EE, with a centripetal term from qd_prev."""
+    p, _ = _ee(q)
+    com = (MASS * ca.vertcat(0, 0, 0.3) + load[0] * p) / (MASS + load[0])
+    wz = (ca.DM(PW) @ qd_prev[:NWHEEL])[5]
+    jc = ca.jacobian(com, q)
+    acc = jc @ qdd + ca.vertcat(_base_twist(qdd)[0:2], 0) - wz**2 * ca.vertcat(com[0], com[1], 0)
+    f = (MASS + load[0]) * (acc - g_C)
+    tau = ca.cross(com, f) + ca.vertcat(0, load[1], 0) * f[2]
+    return ca.vertcat(f, tau)
+
+
+def _xi():
+    xi = np.zeros((6, 3))
+    xi[2, :] = [-D_EDGE[0], -D_EDGE[1], -D_EDGE[2]]
+    xi[4, 0], xi[4, 1], xi[3, 2] = -1.0, 1.0, 1.0
+    return ca.DM(xi)
+
+
+def toy_functions() -> dict[str, ca.Function]:
+    q, qd_prev, qd = ca.SX.sym("q", NQ), ca.SX.sym("qd_prev", NQ), ca.SX.sym("qd", NQ)
+    g_C, load = ca.SX.sym("g_C", 3), ca.SX.sym("load", NLOAD)
+    task_vel, lam, tpc_on = ca.SX.sym("task_vel", NTASK), ca.SX.sym("lambda"), ca.SX.sym("tpc_on")
+    p, R = _ee(q)
+
+    # task: EE velocity in C = base linear velocity + w x p + arm Jacobian
+    V = _base_twist(qd)
+    v_task = V[0:3] + ca.cross(V[3:6], p) + ca.jacobian(p, q) @ qd
+    J = ca.jacobian(v_task, qd)
+
+    F_S = _support_wrench(q, qd_prev, (qd - qd_prev) / DT, g_C, load)
+    u_expr = DT * (_xi().T @ F_S)
+    A_T = ca.jacobian(u_expr, qd)
+    B_T = -ca.substitute(u_expr, qd, ca.DM.zeros(NQ))
+
+    # cost: tracking w_t |J qd - v|^2 + lambda |qd - qd_prev|_W^2 + a q-dependent coupling g g^T
+    # (sin(q3) makes structural entries of P that are numerically zero at q = 0)
+    gv = 0.5 * ca.vertcat(0, 0, ca.sin(q[3]), ca.cos(q[2]))
+    W = ca.diag(ca.DM(W_DIAG))
+    P = ca.triu(W_TASK * J.T @ J + lam * W + gv @ gv.T + 0.01 * ca.DM.eye(NQ))
+    qlin = -W_TASK * J.T @ task_vel - lam * W @ qd_prev
+
+    lo_q = ca.vertcat(-QD_MAX[:2], ca.fmax(-QD_MAX[2:], (Q_MIN - q[2:]) / DT))
+    hi_q = ca.vertcat(QD_MAX[:2], ca.fmin(QD_MAX[2:], (Q_MAX - q[2:]) / DT))
+    tpc_u = ca.if_else(tpc_on > 0.5, B_T, ca.inf * ca.DM.ones(NS))
+    A = ca.vertcat(J, A_T, ca.SX.eye(NQ))
+    # task rows: |J qd - v| <= TASK_BAND (a hard band keeps the toy feasible while TPC rows bind)
+    lo = ca.vertcat(task_vel - TASK_BAND, -ca.inf * ca.DM.ones(NS), lo_q)
+    hi = ca.vertcat(task_vel + TASK_BAND, tpc_u, hi_q)
+
+    f = F_S
+    zmp = ca.vertcat(-f[4] / f[2], f[3] / f[2], 0)
+    u_mon = A_T @ qd - B_T
+    return {
+        "qp": ca.Function(f"tipqp_{ROBOT}_qp", [q, qd_prev, g_C, load, task_vel, lam, tpc_on],
+                          [P, qlin, A, lo, hi],
+                          ["q", "qd_prev", "g_C", "load", "task_vel", "lambda", "tpc_on"],
+                          ["P", "qlin", "A", "l", "u"], FN_OPTS),
+        "monitor": ca.Function(f"tipqp_{ROBOT}_monitor", [q, qd_prev, qd, g_C, load],
+                               [u_mon, F_S, zmp, _base_twist(qd)],
+                               ["q", "qd_prev", "qd", "g_C", "load"], ["u", "F_S", "zmp", "V_C"], FN_OPTS),
+        "fk": ca.Function(f"tipqp_{ROBOT}_fk", [q], [p, ca.reshape(R, 9, 1)], ["q"], ["ee_p", "ee_R"], FN_OPTS),
+    }
+
+
+_EVAL_SIG = re.compile(r"^(static int casadi_f\d+\(const casadi_real\*\* arg, casadi_real\*\* res, "
+                       r"casadi_int\* iw, casadi_real\* w, int mem\) \{)$", re.M)
+_RELEASE_SIG = re.compile(r"^(CASADI_SYMBOL_EXPORT void \w+_release\(int mem\) \{)$", re.M)
+
+
+def _write_casadi(fns, outdir: Path):
+    base = f"tipqp_{ROBOT}_casadi"  # the file name sets CasADi's internal symbol prefix
+    cg = ca.CodeGenerator(base + ".c", CODEGEN_OPTS)
+    for k in sorted(fns):
+        cg.add(fns[k])
+    cg.generate(str(outdir) + "/")
+    c = outdir / (base + ".c")
+    # CasADi ignores some standard arguments; -Wextra -Werror wants them used
+    text = _EVAL_SIG.sub(r"\1\n  (void)arg; (void)res; (void)iw; (void)w; (void)mem;", c.read_text())
+    c.write_text(_RELEASE_SIG.sub(r"\1\n  (void)mem;", text))
+    return base
+
+
+def _write_tables(fns, base, outdir: Path):
+    h = [f"#ifndef TIPQP_{ROBOT.upper()}_FUNCTIONS_H", f"#define TIPQP_{ROBOT.upper()}_FUNCTIONS_H",
+         f'#include "{base}.h"',
+         "typedef struct tipqp_casadi_fn {", "  const char *name;",
+         "  int (*eval)(const casadi_real **arg, casadi_real **res, casadi_int *iw, casadi_real *w, int mem);",
+         "  int (*work)(casadi_int *sz_arg, casadi_int *sz_res, casadi_int *sz_iw, casadi_int *sz_w);",
+         "  const casadi_int *(*sparsity_in)(casadi_int i);",
+         "  const casadi_int *(*sparsity_out)(casadi_int i);",
+         "  casadi_int n_in, n_out;", "} tipqp_casadi_fn;"]
+    c = ['#include "functions.h"']
+    for k in sorted(fns):
+        n = fns[k].name()
+        h.append(f"extern const tipqp_casadi_fn tipqp_{ROBOT}_fn_{k};")
+        c.append(f"const tipqp_casadi_fn tipqp_{ROBOT}_fn_{k} = {{ .name = \"{n}\", .eval = {n}, "
+                 f".work = {n}_work, .sparsity_in = {n}_sparsity_in, .sparsity_out = {n}_sparsity_out, "
+                 f".n_in = {fns[k].n_in()}, .n_out = {fns[k].n_out()} }};")
+    h.append("#endif")
+    (outdir / "functions.h").write_text("\n".join(h) + "\n")
+    (outdir / "functions.c").write_text("\n".join(c) + "\n")
+    qp = fns["qp"]
+    r = [f"#ifndef TIPQP_{ROBOT.upper()}_ROBOT_H", f"#define TIPQP_{ROBOT.upper()}_ROBOT_H",
+         f'#define TIPQP_ROBOT_NAME "{ROBOT}"', '#define TIPQP_MANIFEST_HASH "toy"',
+         f"#define TIPQP_API(name) tipqp_{ROBOT}_##name",
+         f"#define TIPQP_NQ {NQ}", f"#define TIPQP_NWHEEL {NWHEEL}", f"#define TIPQP_NS {NS}",
+         f"#define TIPQP_NEE {NEE}", f"#define TIPQP_NTASK {NTASK}", f"#define TIPQP_NLOAD {NLOAD}",
+         f"#define TIPQP_QP_N {qp.size1_out(0)}", f"#define TIPQP_QP_M {qp.size1_out(2)}",
+         f"#define TIPQP_P_NNZ {qp.nnz_out(0)}", f"#define TIPQP_A_NNZ {qp.nnz_out(2)}",
+         f"#define TIPQP_DT {DT!r}",
+         "#define TIPQP_EE_TASK_DIM {" + ", ".join(map(str, EE_TASK_DIM)) + "}",
+         f"#define TIPQP_FN_QP tipqp_{ROBOT}_fn_qp", f"#define TIPQP_FN_MONITOR tipqp_{ROBOT}_fn_monitor",
+         f"#define TIPQP_FN_FK tipqp_{ROBOT}_fn_fk", "#endif"]
+    (outdir / "robot.h").write_text("\n".join(r) + "\n")
+
+
+def nominal_qp(fns):
+    """QP data at the nominal point (q = 0 gives exact zeros at structural entries)."""
+    out = fns["qp"](np.zeros(NQ), np.zeros(NQ), [0, 0, -9.81], np.zeros(NLOAD), np.zeros(NTASK), 1.0, 1.0)
+    P, qlin, A, lo, hi = out
+    return (casadi_to_csc(P), np.array(qlin).ravel(), casadi_to_csc(A),
+            np.array(lo).ravel(), np.array(hi).ravel())
+
+
+def write_toy_generated(outdir: Path, osqp_settings: dict | None = None) -> dict:
+    """Write the whole toy generated folder; returns write_osqp's report."""
+    outdir = Path(outdir)
+    outdir.mkdir(parents=True, exist_ok=True)
+    fns = toy_functions()
+    base = _write_casadi(fns, outdir)
+    _write_tables(fns, base, outdir)
+    P, qlin, A, lo, hi = nominal_qp(fns)
+    return write_osqp(outdir / "osqp", P, qlin, A, lo, hi, osqp_settings, prefix=f"tipqp_{ROBOT}_")
