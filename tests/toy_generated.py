@@ -1,8 +1,8 @@
 """A toy `generated/<robot>/` folder that follows docs/architecture.md, for runtime tests.
 
 The toy robot: 2 "wheel" joints driving a planar base twist, a 2-joint arm (shoulder yaw, elbow
-pitch) with one end-effector and a position-only task, 3 tip-over rows built from a toy support
-wrench. Every function has the architecture's signature; the C is written by CasADi's
+pitch) with a tool ("t", position-only task) and a tilted camera on the upper arm ("c", full 6-D
+task, so the rotation-log path runs), 3 tip-over rows built from a toy support wrench. Every function has the architecture's signature; the C is written by CasADi's
 CodeGenerator and the struct table / robot.h by hand, as the real generator does.
 """
 
@@ -17,18 +17,20 @@ import numpy as np
 from tipqp.generate.osqp_code import casadi_to_csc, write_osqp
 
 ROBOT = "toy"
-NQ, NWHEEL, NS, NEE, NLOAD = 4, 2, 3, 1, 2
-EE_TASK_DIM = (3,)
+NQ, NWHEEL, NS, NEE, NLOAD = 4, 2, 3, 2, 2
+EE_TASK_DIM = (3, 6)
 NTASK = sum(EE_TASK_DIM)
 DT = 0.01
 JOINTS = ["w1", "w2", "s", "e"]
-EES = ["t"]
+EES = ["t", "c"]
 
 # base twist V_C = PW qd_wheels (linear first): vx, vy and a yaw rate
 PW = np.zeros((6, 2))
 PW[0, 0], PW[1, 1], PW[5, 0], PW[5, 1] = 0.2, 0.15, 0.3, -0.3
 L1, L2, H, X0 = 0.4, 0.3, 0.5, 0.1
-MASS, D_EDGE = 20.0, (0.3, 0.25, 0.2)
+MASS = 20.0
+# nominal support polygon (CCW seen from +z), one tip-over row per edge
+CSP = np.array([[0.3, 0.0, 0.0], [-0.25, 0.25, 0.0], [-0.25, -0.25, 0.0]])
 QD_MAX = np.array([5.0, 5.0, 2.0, 2.0])
 Q_MIN, Q_MAX = np.array([-2.0, -1.2]), np.array([2.0, 1.2])
 W_DIAG = np.array([1.0, 1.0, 0.5, 0.5])
@@ -48,10 +50,26 @@ def _ry(a):
     return ca.vertcat(ca.horzcat(c, 0, s), ca.horzcat(0, 1, 0), ca.horzcat(-s, 0, c))
 
 
+def _rx(a):
+    c, s = ca.cos(a), ca.sin(a)
+    return ca.vertcat(ca.horzcat(1, 0, 0), ca.horzcat(0, c, -s), ca.horzcat(0, s, c))
+
+
 def _ee(q):
+    """Tool: end of the arm, position task."""
     r = L1 + L2 * ca.cos(q[3])
     p = ca.vertcat(X0 + r * ca.cos(q[2]), r * ca.sin(q[2]), H + L2 * ca.sin(q[3]))
     return p, _rz(q[2]) @ _ry(-q[3])
+
+
+def _cam(q):
+    """Camera: on the upper arm, tilted, turning with both arm joints (full 6-D task)."""
+    p = ca.vertcat(X0 + 0.5 * L1 * ca.cos(q[2]), 0.5 * L1 * ca.sin(q[2]), H + 0.1)
+    return p, _rz(q[2]) @ _rx(0.4) @ _ry(0.5 * q[3])
+
+
+def _vee(S):
+    return ca.vertcat(S[2, 1], S[0, 2], S[1, 0])
 
 
 def _base_twist(qd):
@@ -70,31 +88,38 @@ def _support_wrench(q, qd_prev, qdd, g_C, load):
     return ca.vertcat(f, tau)
 
 
-def _xi():
-    xi = np.zeros((6, 3))
-    xi[2, :] = [-D_EDGE[0], -D_EDGE[1], -D_EDGE[2]]
-    xi[4, 0], xi[4, 1], xi[3, 2] = -1.0, 1.0, 1.0
-    return ca.DM(xi)
+def _xi(csp):
+    """Columns xi_j with xi_j^T F^S <= 0 <=> ZMP left of edge j (v_j -> v_{j+1}) of the CSP."""
+    cols = []
+    for j in range(NS):
+        v, w = csp[3 * j:3 * j + 3], csp[3 * ((j + 1) % NS):3 * ((j + 1) % NS) + 3]
+        ex, ey = w[0] - v[0], w[1] - v[1]
+        cols.append(ca.vertcat(0, 0, ex * v[1] - ey * v[0], -ex, -ey, 0))
+    return ca.horzcat(*cols)
 
 
 def toy_functions() -> dict[str, ca.Function]:
     q, qd_prev, qd = ca.SX.sym("q", NQ), ca.SX.sym("qd_prev", NQ), ca.SX.sym("qd", NQ)
     g_C, load = ca.SX.sym("g_C", 3), ca.SX.sym("load", NLOAD)
     task_vel, lam, tpc_on = ca.SX.sym("task_vel", NTASK), ca.SX.sym("lambda"), ca.SX.sym("tpc_on")
+    csp = ca.SX.sym("csp", 3 * NS)
     p, R = _ee(q)
+    pc, Rc = _cam(q)
 
-    # task: EE velocity in C = base linear velocity + w x p + arm Jacobian
+    # task twists in C: base twist carried to the frame + the arm's own motion
     V = _base_twist(qd)
-    v_task = V[0:3] + ca.cross(V[3:6], p) + ca.jacobian(p, q) @ qd
-    J = ca.jacobian(v_task, qd)
+    v_tool = V[0:3] + ca.cross(V[3:6], p) + ca.jacobian(p, q) @ qd
+    v_cam = V[0:3] + ca.cross(V[3:6], pc) + ca.jacobian(pc, q) @ qd
+    Rdot = ca.reshape(ca.jacobian(ca.reshape(Rc, 9, 1), q) @ qd, 3, 3)
+    w_cam = V[3:6] + _vee(Rdot @ Rc.T)
+    J = ca.jacobian(ca.vertcat(v_tool, v_cam, w_cam), qd)
 
     F_S = _support_wrench(q, qd_prev, (qd - qd_prev) / DT, g_C, load)
-    u_expr = DT * (_xi().T @ F_S)
+    u_expr = DT * (_xi(csp).T @ F_S)
     A_T = ca.jacobian(u_expr, qd)
     B_T = -ca.substitute(u_expr, qd, ca.DM.zeros(NQ))
 
     # cost: tracking w_t |J qd - v|^2 + lambda |qd - qd_prev|_W^2 + a q-dependent coupling g g^T
-    # (sin(q3) makes structural entries of P that are numerically zero at q = 0)
     gv = 0.5 * ca.vertcat(0, 0, ca.sin(q[3]), ca.cos(q[2]))
     W = ca.diag(ca.DM(W_DIAG))
     P = ca.triu(W_TASK * J.T @ J + lam * W + gv @ gv.T + 0.01 * ca.DM.eye(NQ))
@@ -112,14 +137,15 @@ def toy_functions() -> dict[str, ca.Function]:
     zmp = ca.vertcat(-f[4] / f[2], f[3] / f[2], 0)
     u_mon = A_T @ qd - B_T
     return {
-        "qp": ca.Function(f"tipqp_{ROBOT}_qp", [q, qd_prev, g_C, load, task_vel, lam, tpc_on],
+        "qp": ca.Function(f"tipqp_{ROBOT}_qp", [q, qd_prev, g_C, load, task_vel, lam, tpc_on, csp],
                           [P, qlin, A, lo, hi],
-                          ["q", "qd_prev", "g_C", "load", "task_vel", "lambda", "tpc_on"],
+                          ["q", "qd_prev", "g_C", "load", "task_vel", "lambda", "tpc_on", "csp"],
                           ["P", "qlin", "A", "l", "u"], FN_OPTS),
-        "monitor": ca.Function(f"tipqp_{ROBOT}_monitor", [q, qd_prev, qd, g_C, load],
+        "monitor": ca.Function(f"tipqp_{ROBOT}_monitor", [q, qd_prev, qd, g_C, load, csp],
                                [u_mon, F_S, zmp, _base_twist(qd)],
-                               ["q", "qd_prev", "qd", "g_C", "load"], ["u", "F_S", "zmp", "V_C"], FN_OPTS),
-        "fk": ca.Function(f"tipqp_{ROBOT}_fk", [q], [p, ca.reshape(R, 9, 1)], ["q"], ["ee_p", "ee_R"], FN_OPTS),
+                               ["q", "qd_prev", "qd", "g_C", "load", "csp"], ["u", "F_S", "zmp", "V_C"], FN_OPTS),
+        "fk": ca.Function(f"tipqp_{ROBOT}_fk", [q], [ca.vertcat(p, pc), ca.vertcat(ca.reshape(R, 9, 1), ca.reshape(Rc, 9, 1))],
+                          ["q"], ["ee_p", "ee_R"], FN_OPTS),
     }
 
 
@@ -177,7 +203,8 @@ def _write_tables(fns, base, outdir: Path):
 
 def nominal_qp(fns):
     """QP data at the nominal point (q = 0 gives exact zeros at structural entries)."""
-    out = fns["qp"](np.zeros(NQ), np.zeros(NQ), [0, 0, -9.81], np.zeros(NLOAD), np.zeros(NTASK), 1.0, 1.0)
+    out = fns["qp"](np.zeros(NQ), np.zeros(NQ), [0, 0, -9.81], np.zeros(NLOAD), np.zeros(NTASK), 1.0, 1.0,
+                    CSP.reshape(-1))
     P, qlin, A, lo, hi = out
     return (casadi_to_csc(P), np.array(qlin).ravel(), casadi_to_csc(A),
             np.array(lo).ravel(), np.array(hi).ravel())

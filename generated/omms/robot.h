@@ -3,7 +3,7 @@
 #define TIPQP_OMMS_ROBOT_H
 
 #define TIPQP_ROBOT_NAME "omms"
-#define TIPQP_MANIFEST_HASH "b61cb6b57cd0a9a38c17285243539a3baa005d48091081f845d92a30bf791469"
+#define TIPQP_MANIFEST_HASH "cfa4fd05ea84b1e7ae55b45f4f44395d49ec2b4903f3a3bd722d571848f5cc10"
 #define TIPQP_API(name) tipqp_omms_##name
 #define TIPQP_NQ 17
 #define TIPQP_NWHEEL 3

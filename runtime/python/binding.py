@@ -25,7 +25,7 @@ class Dims(C.Structure):
 
 class _StepInput(C.Structure):
     _fields_ = [("q", _dp), ("qd_prev", _dp), ("base_pose", _dp), ("g_C", _dp), ("load", _dp),
-                ("ee_ref_p", _dp), ("ee_ref_R", _dp), ("lambda_", C.c_double), ("tpc_on", C.c_int),
+                ("csp", _dp), ("ee_ref_p", _dp), ("ee_ref_R", _dp), ("lambda_", C.c_double), ("tpc_on", C.c_int),
                 ("task_gain", C.c_double)]
 
 
@@ -37,7 +37,7 @@ class _StepOutput(C.Structure):
 
 class _Scenario(C.Structure):
     _fields_ = [("n_steps", C.c_size_t), ("q0", _dp), ("qd0", _dp), ("base0", C.c_double * 3),
-                ("g_C", C.c_double * 3), ("lambda_", _dp), ("load", _dp), ("ee_ref_p", _dp),
+                ("g_C", C.c_double * 3), ("csp", _dp), ("lambda_", _dp), ("load", _dp), ("ee_ref_p", _dp),
                 ("ee_ref_R", _dp), ("tpc_on", C.c_int), ("task_gain", C.c_double)]
 
 
@@ -144,12 +144,13 @@ class Planner:
             self._p = C.c_void_p()
             raise PlannerError(st, self.status_str(st))
 
-    def step(self, q, qd_prev, base_pose, g_C, load, ee_ref_p, ee_ref_R, lam=1.0, tpc_on=True,
+    def step(self, q, qd_prev, base_pose, g_C, load, csp, ee_ref_p, ee_ref_R, lam=1.0, tpc_on=True,
              task_gain=1.0) -> StepResult:
+        """One step; csp is (ns, 3) or flat, ee_ref_R column-major per end-effector (9 each)."""
         d = self.dims
         ins = [_vec(q, d.nq, "q"), _vec(qd_prev, d.nq, "qd_prev"), _vec(base_pose, 3, "base_pose"),
-               _vec(g_C, 3, "g_C"), _vec(load, d.nload, "load"), _vec(ee_ref_p, 3 * d.nee, "ee_ref_p"),
-               _vec(ee_ref_R, 9 * d.nee, "ee_ref_R")]
+               _vec(g_C, 3, "g_C"), _vec(load, d.nload, "load"), _vec(csp, 3 * d.ns, "csp"),
+               _vec(ee_ref_p, 3 * d.nee, "ee_ref_p"), _vec(ee_ref_R, 9 * d.nee, "ee_ref_R")]
         sin = _StepInput(*[_ptr(a) for a in ins], float(lam), int(tpc_on), float(task_gain))
         outs = {k: np.zeros(n) for k, n in (("qd", d.nq), ("u", d.ns), ("zmp", 3), ("F_S", 6),
                                              ("V_C", 6), ("ee_p", 3 * d.nee), ("ee_R", 9 * d.nee))}
@@ -159,18 +160,22 @@ class Planner:
                           osqp_status=sout.osqp_status, prim_res=sout.prim_res, dual_res=sout.dual_res,
                           max_viol=sout.max_viol, **outs)
 
-    def run(self, q0, base0, g_C, lam, load, ee_ref_p, ee_ref_R, tpc_on=True, task_gain=1.0,
+    def run(self, q0, base0, g_C, csp, lam, load, ee_ref_p, ee_ref_R, tpc_on=True, task_gain=1.0,
             qd0=None, joint_suffixes=None, ee_suffixes=None):
-        """Run n = len(lam) steps; returns (status, log[rows, cols], column names)."""
+        """Run n = len(lam) steps; returns (status, log[rows, cols], column names).
+
+        Per-step arrays are row-major: load (n, nload), ee_ref_p (n+1, 3*nee), ee_ref_R (n+1, 9*nee)
+        with each rotation column-major; flat arrays of the same size are accepted too."""
         d = self.dims
         lam = np.ascontiguousarray(np.asarray(lam, dtype=np.float64).reshape(-1))
         n = lam.size
         arrs = {"q0": _vec(q0, d.nq, "q0"), "qd0": None if qd0 is None else _vec(qd0, d.nq, "qd0"),
+                "csp": _vec(csp, 3 * d.ns, "csp"),
                 "lambda": lam, "load": _vec(load, n * d.nload, "load"),
                 "ee_ref_p": _vec(ee_ref_p, (n + 1) * 3 * d.nee, "ee_ref_p"),
                 "ee_ref_R": _vec(ee_ref_R, (n + 1) * 9 * d.nee, "ee_ref_R")}
         sc = _Scenario(n, _ptr(arrs["q0"]), _ptr(arrs["qd0"]), (C.c_double * 3)(*_vec(base0, 3, "base0")),
-                       (C.c_double * 3)(*_vec(g_C, 3, "g_C")), _ptr(lam), _ptr(arrs["load"]),
+                       (C.c_double * 3)(*_vec(g_C, 3, "g_C")), _ptr(arrs["csp"]), _ptr(lam), _ptr(arrs["load"]),
                        _ptr(arrs["ee_ref_p"]), _ptr(arrs["ee_ref_R"]), int(tpc_on), float(task_gain))
         log = np.zeros((max(n, 1), d.log_cols))
         rows = C.c_size_t(0)
@@ -178,3 +183,12 @@ class Planner:
         js = joint_suffixes if joint_suffixes is not None else [str(i + 1) for i in range(d.nq)]
         es = ee_suffixes if ee_suffixes is not None else [str(i + 1) for i in range(d.nee)]
         return st, log[: rows.value].copy(), column_names(d, js, es)
+
+    def run_scenario(self, sc):
+        """Run a tipqp.scenario.Scenario (ee_ref_p (n+1, nee, 3), ee_ref_R (n+1, nee, 3, 3))."""
+        n = sc.n_steps
+        ref_R = np.asarray(sc.ee_ref_R, dtype=np.float64).transpose(0, 1, 3, 2).reshape(n + 1, -1)
+        return self.run(sc.q0, sc.base0, sc.g_C, np.asarray(sc.csp).reshape(-1), sc.lam, sc.load,
+                        np.asarray(sc.ee_ref_p).reshape(n + 1, -1), ref_R, tpc_on=bool(sc.tpc_on),
+                        task_gain=sc.task_gain, joint_suffixes=sc.cfg.suffixes,
+                        ee_suffixes=[e.suffix for e in sc.cfg.end_effectors])

@@ -37,12 +37,17 @@ void TIPQP_API(priv_osqp_reset)(void) {
 
 double TIPQP_API(priv_osqp_infty)(void) { return OSQP_INFTY; }
 
-/* All values of P and A (unscale, replace, rescale, refactor), then q, l, u; OSQP's error code. */
+/* All values of P and A (unscale, replace, rescale, refactor), then q, l, u; OSQP's error code.
+ * OSQP's Ruiz scaling also looks at the stored q (cost scaling), which at that point is the
+ * previous step's q passed through the old scaling: the solver state would then depend on the
+ * history in its last bits. Zeroing q first makes every update a function of this step's data. */
 int TIPQP_API(priv_osqp_update)(const double *Px, const double *Ax, const double *q, const double *l,
                                 const double *u) {
-  OSQPInt e = osqp_update_data_mat(&S, Px, OSQP_NULL, TIPQP_P_NNZ, Ax, OSQP_NULL, TIPQP_A_NNZ);
-  if (e) return (int)e;
-  return (int)osqp_update_data_vec(&S, q, l, u);
+  static const OSQPFloat zeros[TIPQP_QP_N] = {0.0};
+  OSQPInt e = osqp_update_data_vec(&S, zeros, OSQP_NULL, OSQP_NULL);
+  if (!e) e = osqp_update_data_mat(&S, Px, OSQP_NULL, TIPQP_P_NNZ, Ax, OSQP_NULL, TIPQP_A_NNZ);
+  if (!e) e = osqp_update_data_vec(&S, q, l, u);
+  return (int)e;
 }
 
 void TIPQP_API(priv_osqp_solve)(double *x, tipqp_qp_result *r) {

@@ -56,7 +56,7 @@ tipqp_status TIPQP_API(run)(tipqp_planner *p, const tipqp_scenario *sc, double *
   size_t k;
   int i;
   if (rows_written) *rows_written = 0;
-  if (!p || !sc || !log || !rows_written || !sc->q0 || !sc->lambda || !sc->ee_ref_p || !sc->ee_ref_R ||
+  if (!p || !sc || !log || !rows_written || !sc->q0 || !sc->csp || !sc->lambda || !sc->ee_ref_p || !sc->ee_ref_R ||
       (!sc->load && TIPQP_NLOAD > 0))
     return TIPQP_ERR_NULL_ARG;
   if (log_rows < sc->n_steps) return TIPQP_ERR_MEM_TOO_SMALL;
@@ -67,7 +67,7 @@ tipqp_status TIPQP_API(run)(tipqp_planner *p, const tipqp_scenario *sc, double *
   for (k = 0; k < sc->n_steps; k++) {
     tipqp_step_input in = {
         .q = q, .qd_prev = qd_prev, .base_pose = base, .g_C = sc->g_C,
-        .load = TIPQP_NLOAD > 0 ? sc->load + k * TIPQP_NLOAD : NULL,
+        .load = TIPQP_NLOAD > 0 ? sc->load + k * TIPQP_NLOAD : NULL, .csp = sc->csp,
         .ee_ref_p = sc->ee_ref_p + (k + 1) * 3 * TIPQP_NEE,
         .ee_ref_R = sc->ee_ref_R + (k + 1) * 9 * TIPQP_NEE,
         .lambda = sc->lambda[k], .tpc_on = sc->tpc_on, .task_gain = sc->task_gain,

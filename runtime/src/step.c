@@ -19,7 +19,7 @@ static int outputs_present(const tipqp_step_output *o) {
 
 static int inputs_present(const tipqp_step_input *in) {
   return in->q && in->qd_prev && in->base_pose && in->g_C && (in->load || TIPQP_NLOAD == 0) &&
-         in->ee_ref_p && in->ee_ref_R;
+         in->csp && in->ee_ref_p && in->ee_ref_R;
 }
 
 static void clear_outputs(tipqp_step_output *o) {
@@ -36,7 +36,7 @@ static void clear_outputs(tipqp_step_output *o) {
 
 static tipqp_status check_inputs(const tipqp_step_input *in) {
   if (!FIN(in->q, TIPQP_NQ) || !FIN(in->qd_prev, TIPQP_NQ) || !FIN(in->base_pose, 3) ||
-      !FIN(in->g_C, 3) || (TIPQP_NLOAD > 0 && !FIN(in->load, TIPQP_NLOAD)) ||
+      !FIN(in->g_C, 3) || (TIPQP_NLOAD > 0 && !FIN(in->load, TIPQP_NLOAD)) || !FIN(in->csp, 3 * TIPQP_NS) ||
       !FIN(in->ee_ref_p, 3 * TIPQP_NEE) || !FIN(in->ee_ref_R, 9 * TIPQP_NEE) ||
       !isfinite(in->lambda) || !isfinite(in->task_gain))
     return TIPQP_ERR_NONFINITE_INPUT;
@@ -74,7 +74,7 @@ static void ee_and_task(tipqp_planner *p, const tipqp_step_input *in, tipqp_step
 /* QP data from the generated function, checked and clipped to OSQP's infinity. */
 static tipqp_status qp_data(tipqp_planner *p, const tipqp_step_input *in) {
   double tpc = in->tpc_on ? 1.0 : 0.0, inf = TIPQP_API(priv_osqp_infty)();
-  const double *args[] = {in->q, in->qd_prev, in->g_C, in->load, p->task_vel, &in->lambda, &tpc};
+  const double *args[] = {in->q, in->qd_prev, in->g_C, in->load, p->task_vel, &in->lambda, &tpc, in->csp};
   double *res[] = {p->Px, p->qlin, p->Ax, p->l, p->u};
   int i;
   if (eval(&p->qp, args, res) != 0) return TIPQP_ERR_EVAL;
@@ -122,7 +122,7 @@ static tipqp_status plan(tipqp_planner *p, const tipqp_step_input *in, tipqp_ste
 }
 
 static int monitor(tipqp_planner *p, const tipqp_step_input *in, tipqp_step_output *out) {
-  const double *args[] = {in->q, in->qd_prev, out->qd, in->g_C, in->load};
+  const double *args[] = {in->q, in->qd_prev, out->qd, in->g_C, in->load, in->csp};
   double *res[] = {out->u, out->F_S, out->zmp, out->V_C};
   return eval(&p->monitor, args, res) == 0 && FIN(out->u, TIPQP_NS) && FIN(out->F_S, 6) &&
          FIN(out->zmp, 3) && FIN(out->V_C, 6);

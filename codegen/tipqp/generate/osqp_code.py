@@ -31,12 +31,15 @@ import numpy as np
 import osqp
 import scipy.sparse as sp
 
-# Planner defaults. Chosen by measurement on the toy model (see docs in the module report):
-# eps 1e-9/1e-9 gives a row violation of the returned x below 1e-9 without polishing (which
-# embedded OSQP does not have); the duality-gap check stays on (OSQP 1.x default).
+# Planner defaults, chosen by measurement on the toy model (tests/toy_generated.py, 1500 steps,
+# 200 with a binding tip-over row). Embedded OSQP has no polishing, so the ADMM tolerances alone
+# bound how far A x may leave [l, u]; max violation of the tip-over rows measured:
+#   eps_abs/eps_rel 1e-3/1e-3: 1.5e-5 | 1e-8/1e-8: 2.7e-8 | 1e-9/1e-9: 3.7e-9 | 1e-9/1e-10: 2.2e-10
+#   1e-10/1e-10: 1.7e-10 (median 50 iterations, 13.7 us/step; 1e-3 needs 25 and 8.8 us).
+# eps_rel multiplies |Ax| and |z|, which the task rows make large, so it is as small as eps_abs.
 DEFAULT_SETTINGS: dict = {
-    "eps_abs": 1e-9,
-    "eps_rel": 1e-9,
+    "eps_abs": 1e-10,
+    "eps_rel": 1e-10,
     "eps_prim_inf": 1e-6,
     "eps_dual_inf": 1e-6,
     "max_iter": 4000,
@@ -48,6 +51,8 @@ DEFAULT_SETTINGS: dict = {
     "alpha": 1.6,
     # Iteration-based adaptive rho works in embedded mode 2 (time-based needs profiling, which
     # embedded code lacks); an explicit interval keeps desktop OSQP and the C code identical.
+    # Measured: on a stiff toy scenario median 75 vs 100 iterations (13.7 vs 16.9 us) without it;
+    # on the final toy scenarios no difference (median 50 both).
     "adaptive_rho": 1,
     "adaptive_rho_interval": 25,
     "check_termination": 25,

@@ -177,8 +177,8 @@ def load_planner_config(path: Path) -> PlannerConfig:
     if top.has("solver"):
         st = top.table("solver")
         solver = {
-            "eps_abs": st.number("eps_abs", 1e-9, lo=0.0, lo_open=True),
-            "eps_rel": st.number("eps_rel", 1e-9, lo=0.0),
+            "eps_abs": st.number("eps_abs", 1e-10, lo=0.0, lo_open=True),
+            "eps_rel": st.number("eps_rel", 1e-10, lo=0.0),
             "max_iter": st.integer("max_iter", 4000, lo=1),
         }
         st.finish()

@@ -93,7 +93,7 @@ class ReferencePlanner:
                 self.solver.update(Px=P.data, Ax=A.data)
         else:
             self.solver.update(q=qlin, l=l, u=u, Px=P.data, Ax=A.data)
-        return self.solver.solve()
+        return self.solver.solve(raise_error=False)
 
     def run(self, sc: Scenario):
         cfg = self.cfg

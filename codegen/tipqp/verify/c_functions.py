@@ -56,6 +56,8 @@ class CFunction:
     def _pattern(fn, i) -> list[int]:
         p = fn(i)
         nrow, ncol = p[0], p[1]
+        if p[2] == 1:  # CasADi's short form {nrow, ncol, 1} for a dense pattern
+            return [nrow, ncol] + [k * nrow for k in range(ncol + 1)] + list(range(nrow)) * ncol
         colind = [p[2 + k] for k in range(ncol + 1)]
         nnz = colind[-1]
         return [nrow, ncol] + colind + [p[3 + ncol + k] for k in range(nnz)]

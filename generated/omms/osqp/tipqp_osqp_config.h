@@ -10,10 +10,10 @@
 /* alpha = 1.6 */
 /* check_dualgap = 1 */
 /* check_termination = 25 */
-/* eps_abs = 1e-09 */
+/* eps_abs = 1e-10 */
 /* eps_dual_inf = 1e-06 */
 /* eps_prim_inf = 1e-06 */
-/* eps_rel = 1e-09 */
+/* eps_rel = 1e-10 */
 /* max_iter = 4000 */
 /* polishing = False */
 /* rho = 0.1 */

@@ -52,6 +52,7 @@ typedef struct tipqp_step_input {
   const double *base_pose; /* [3] x, y, yaw of frame C in the world (odometry) */
   const double *g_C;       /* [3] gravity expressed in C */
   const double *load;      /* [TIPQP_NLOAD] load parameters (may be NULL when TIPQP_NLOAD == 0) */
+  const double *csp;       /* [3*TIPQP_NS] support polygon vertices in C, counter-clockwise from the normal */
   const double *ee_ref_p;  /* [3*TIPQP_NEE] world EE positions wanted at t_{k+1} */
   const double *ee_ref_R;  /* [9*TIPQP_NEE] world EE rotations wanted at t_{k+1}, column-major */
   double lambda;           /* cost weight passed to the generated qp function */
@@ -82,6 +83,7 @@ typedef struct tipqp_scenario {
   const double *qd0;       /* [TIPQP_NQ] rates before t_0; NULL = at rest */
   double base0[3];         /* x, y, yaw of C at t_0 */
   double g_C[3];           /* gravity in C (constant over the scenario) */
+  const double *csp;       /* [3*TIPQP_NS] support polygon vertices in C (constant over the scenario) */
   const double *lambda;    /* [n] */
   const double *load;      /* [n*TIPQP_NLOAD] (may be NULL when TIPQP_NLOAD == 0) */
   const double *ee_ref_p;  /* [(n+1)*3*TIPQP_NEE] reference at t_0..t_n */
@@ -104,6 +106,12 @@ tipqp_status TIPQP_API(init)(void *mem, size_t size, tipqp_planner **out);
 
 /* One control step: fk, task twist, qp, OSQP update + warm-started solve, monitor; allocates nothing; every status but MEM_TOO_SMALL/PATTERN_MISMATCH; outputs always finite. */
 tipqp_status TIPQP_API(step)(tipqp_planner *p, const tipqp_step_input *in, tipqp_step_output *out);
+
+/* Row k of run()'s log (t_k = k dt), in this order:
+ *   t, zmp_x, zmp_y, zmp_z, u_norm (2-norm), u_1..u_ns, ee_pos_err per EE (|p_ref(t_k) - p_W(t_k)|),
+ *   ee_rot_err per EE (angle of R_ref(t_k) R_W(t_k)^T), qp_status (tipqp_status), qp_iter,
+ *   step_us (CLOCK_MONOTONIC around step()), qd (nq, command over [t_k, t_{k+1}]), q (nq, at t_k),
+ *   base x, y, yaw (at t_k), prim_res, dual_res.   log_cols = 13 + ns + 2 nee + 2 nq. */
 
 /* Doubles per row of run()'s log; allocates nothing. */
 size_t TIPQP_API(log_cols)(void);
