@@ -63,7 +63,8 @@ def cmd_run(args) -> int:
 def cmd_verify(args) -> int:
     from .verify.report import run_verify
 
-    return run_verify(_config_path(args.config), samples=args.samples, json_path=args.json)
+    scenario = Path(args.scenario) if args.scenario else None
+    return run_verify(_config_path(args.config), samples=args.samples, json_path=args.json, scenario=scenario)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -97,6 +98,7 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--config", help=f"planner config TOML (default {DEFAULT_CONFIG})")
     v.add_argument("--samples", type=int, default=200, help="random states per check (default 200)")
     v.add_argument("--json", help="also write the results as JSON to this file")
+    v.add_argument("--scenario", help="also compare the compiled planner with the Python reference on this scenario's first 100 steps")
     v.set_defaults(func=cmd_verify)
     return p
 
