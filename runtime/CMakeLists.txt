@@ -64,3 +64,17 @@ string(APPEND MAP "  local: *;\n};\n")
 file(WRITE "${CMAKE_BINARY_DIR}/exports.map" "${MAP}")
 target_link_options(${LIB} PRIVATE "-Wl,--version-script=${CMAKE_BINARY_DIR}/exports.map" -Wl,--no-undefined ${SAN})
 set_target_properties(${LIB} PROPERTIES LINK_DEPENDS "${CMAKE_BINARY_DIR}/exports.map")
+
+# Harnesses (issue 6): a scenario driver for sanitizer/valgrind/soak runs without Python, and a
+# seeded fuzz driver of step(). They link the library above and use its public API.
+foreach(tool tools/scenario_driver fuzz/fuzz_step)
+  get_filename_component(name ${tool} NAME)
+  add_executable(tipqp_${name} ${tool}.c)
+  target_include_directories(tipqp_${name} PRIVATE include src "${GEN}")
+  target_compile_options(tipqp_${name} PRIVATE -O2 ${STRICT} ${SAN})
+  target_link_options(tipqp_${name} PRIVATE ${SAN})
+  target_link_libraries(tipqp_${name} PRIVATE ${LIB} m)
+  set_target_properties(tipqp_${name} PROPERTIES BUILD_RPATH "${CMAKE_BINARY_DIR}")
+endforeach()
+# the driver's --se2 check runs the private integrator of run(), which the library does not export
+target_sources(tipqp_scenario_driver PRIVATE src/geometry.c)

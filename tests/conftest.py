@@ -42,3 +42,39 @@ def omms_runtime_lib(omms_cfg, tmp_path_factory):
 
     require_fresh(omms_cfg)
     return build_runtime(generated_dir(omms_cfg), tmp_path_factory.mktemp("runtime"), omms_cfg.robot)
+
+
+@pytest.fixture(scope="session")
+def mecanum6_cfg():
+    """The second shipped robot (issue 7): one 6-joint arm on a four-wheel mecanum base."""
+    from tipqp.model.planner_config import load_planner_config
+    from tipqp.paths import repo_root
+
+    return load_planner_config(repo_root() / "scenarios" / "mecanum6" / "planner.toml")
+
+
+@pytest.fixture(scope="session")
+def mecanum6_sym(mecanum6_cfg, tmp_path_factory):
+    from tipqp.symbolic.model import load_symbolic_model
+
+    return load_symbolic_model(mecanum6_cfg, tmp_path_factory.mktemp("export_mecanum6"))
+
+
+@pytest.fixture(scope="session")
+def mecanum6_runtime_lib(mecanum6_cfg, tmp_path_factory):
+    """The compiled runtime of the second robot, built once per session from its committed code."""
+    from tipqp.build import build_runtime
+    from tipqp.runtime_build import generated_dir, require_fresh
+
+    require_fresh(mecanum6_cfg)
+    return build_runtime(generated_dir(mecanum6_cfg), tmp_path_factory.mktemp("runtime_mecanum6"), mecanum6_cfg.robot)
+
+
+@pytest.fixture(scope="session")
+def omms_sanitize_lib(omms_cfg, tmp_path_factory):
+    """The runtime built with AddressSanitizer + UBSan (with its C harnesses), once per session."""
+    from tipqp.build import build_runtime
+    from tipqp.runtime_build import generated_dir, require_fresh
+
+    require_fresh(omms_cfg)
+    return build_runtime(generated_dir(omms_cfg), tmp_path_factory.mktemp("runtime_sanitize"), omms_cfg.robot, sanitize=True)

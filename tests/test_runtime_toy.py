@@ -275,7 +275,7 @@ def test_run_log_layout_integration_and_errors(planner):
     c = {n: i for i, n in enumerate(names)}
     assert names[:8] == ["t", "zmp_x", "zmp_y", "zmp_z", "u_norm", "u_1", "u_2", "u_3"]
     assert names[8:12] == ["ee_pos_err_t", "ee_pos_err_c", "ee_rot_err_t", "ee_rot_err_c"]
-    assert names[-5:] == ["base_x", "base_y", "base_yaw", "prim_res", "dual_res"]
+    assert names[-6:] == ["base_x", "base_y", "base_yaw", "prim_res", "dual_res", "margin"]
     np.testing.assert_allclose(log[:, c["t"]], np.arange(150) * toy.DT, atol=1e-15)
     qcols = [c[f"q_{j}"] for j in toy.JOINTS]
     qdcols = [c[f"qd_{j}"] for j in toy.JOINTS]

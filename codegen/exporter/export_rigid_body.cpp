@@ -1,4 +1,4 @@
-// tipqp_exporter URDF OUTDIR [--frames NAME1,NAME2,...]
+// tipqp_exporter URDF OUTDIR [--frames NAME1,NAME2,...] [--lock JOINT=VALUE,...]
 //
 // Runs Pinocchio's algorithms on casadi::SX and saves the resulting expression
 // graphs as serialized casadi Functions, plus model_info.json describing the
@@ -15,6 +15,7 @@
 #include <pinocchio/algorithm/jacobian.hpp>
 #include <pinocchio/algorithm/joint-configuration.hpp>
 #include <pinocchio/algorithm/kinematics.hpp>
+#include <pinocchio/algorithm/model.hpp>
 #include <pinocchio/algorithm/rnea.hpp>
 #include <pinocchio/multibody/data.hpp>
 #include <pinocchio/multibody/model.hpp>
@@ -48,12 +49,15 @@ struct Args
   std::string urdf;
   fs::path outdir;
   std::vector<std::string> frames;
+  // Joints held at a fixed value (fingers, casters, a torso lift): removed with
+  // Pinocchio's buildReducedModel, their bodies merged into the parent.
+  std::vector<std::pair<std::string, double>> locks;
 };
 
 [[noreturn]] void usage_error(const std::string & msg)
 {
   throw std::invalid_argument(
-    msg + "\nusage: tipqp_exporter URDF OUTDIR [--frames NAME1,NAME2,...]");
+    msg + "\nusage: tipqp_exporter URDF OUTDIR [--frames NAME1,NAME2,...] [--lock JOINT=VALUE,...]");
 }
 
 std::vector<std::string> split_commas(const std::string & s)
@@ -65,6 +69,20 @@ std::vector<std::string> split_commas(const std::string & s)
     if (!item.empty())
       out.push_back(item);
   return out;
+}
+
+// "name=value" -> (name, value); the value is an angle (rad) or a length (m).
+std::pair<std::string, double> parse_lock(const std::string & item)
+{
+  const auto eq = item.find('=');
+  if (eq == std::string::npos || eq == 0 || eq + 1 == item.size())
+    usage_error("--lock entry '" + item + "' is not JOINT=VALUE");
+  const std::string text = item.substr(eq + 1);
+  double value = 0.0;
+  const auto res = std::from_chars(text.data(), text.data() + text.size(), value);
+  if (res.ec != std::errc() || res.ptr != text.data() + text.size() || !std::isfinite(value))
+    usage_error("--lock value '" + text + "' is not a finite number");
+  return {item.substr(0, eq), value};
 }
 
 Args parse_args(int argc, char ** argv)
@@ -82,6 +100,13 @@ Args parse_args(int argc, char ** argv)
     }
     else if (a.rfind("--frames=", 0) == 0)
       args.frames = split_commas(a.substr(9));
+    else if (a == "--lock")
+    {
+      if (i + 1 >= argc)
+        usage_error("--lock needs a comma-separated list of JOINT=VALUE");
+      for (const auto & item : split_commas(argv[++i]))
+        args.locks.push_back(parse_lock(item));
+    }
     else if (a.rfind("--", 0) == 0)
       usage_error("unknown option " + a);
     else
@@ -254,8 +279,38 @@ void run(const Args & args)
   if (!std::ifstream(args.urdf))
     throw std::invalid_argument("cannot read URDF file '" + args.urdf + "'");
 
+  pinocchio::Model full;
+  pinocchio::urdf::buildModel(args.urdf, pinocchio::JointModelFreeFlyer(), full);
+
   pinocchio::Model model;
-  pinocchio::urdf::buildModel(args.urdf, pinocchio::JointModelFreeFlyer(), model);
+  if (args.locks.empty())
+    model = full;
+  else
+  {
+    // The reference configuration holds each locked joint at its stated value;
+    // every other entry is irrelevant to buildReducedModel (neutral).
+    Eigen::VectorXd q_ref = pinocchio::neutral(full);
+    std::vector<pinocchio::JointIndex> locked;
+    for (const auto & [name, value] : args.locks)
+    {
+      if (!full.existJointName(name))
+        throw std::invalid_argument("locked joint '" + name + "' is not a joint of the URDF");
+      const pinocchio::JointIndex j = full.getJointId(name);
+      const auto & jm = full.joints[j];
+      if (jm.nv() != 1)
+        throw std::invalid_argument("locked joint '" + name + "' is not a 1-DoF joint");
+      if (jm.nq() == 2)
+      {
+        // continuous joint: Pinocchio stores (cos, sin)
+        q_ref[jm.idx_q()] = std::cos(value);
+        q_ref[jm.idx_q() + 1] = std::sin(value);
+      }
+      else
+        q_ref[jm.idx_q()] = value;
+      locked.push_back(j);
+    }
+    pinocchio::buildReducedModel(full, locked, q_ref, model);
+  }
 
   // q holds one scalar per joint, so anything but 1-DoF joints after the root
   // would silently break the indexing.

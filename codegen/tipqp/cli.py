@@ -1,4 +1,4 @@
-"""The `tipqp` command: generate, build, run, verify."""
+"""The `tipqp` command: generate, build, run, report, sweep, verify."""
 
 from __future__ import annotations
 
@@ -17,22 +17,38 @@ def _config_path(arg: str | None) -> Path:
     return Path(arg) if arg else repo_root() / DEFAULT_CONFIG
 
 
+def all_robot_configs() -> list[Path]:
+    """Every shipped robot: scenarios/<name>/planner.toml."""
+    return sorted((repo_root() / "scenarios").glob("*/planner.toml"))
+
+
 def cmd_generate(args) -> int:
     from .generate.pipeline import check, generate
 
+    # --check without --config covers every shipped robot (CI); --all does the same for generate.
+    if args.config:
+        configs = [Path(args.config)]
+    elif args.all or args.check:
+        configs = all_robot_configs()
+    else:
+        configs = [_config_path(None)]
     if args.check:
-        diffs = check(_config_path(args.config))
-        if diffs:
-            print("generated code differs from a fresh generation in:", file=sys.stderr)
-            for d in diffs:
-                print(f"  {d}", file=sys.stderr)
-            print("run `tipqp generate --force` and commit generated/", file=sys.stderr)
-            return 1
-        print("generated code is identical to a fresh generation")
-        return 0
-    res = generate(_config_path(args.config), Path(args.out) if args.out else None, force=args.force)
-    what = "generated" if res.regenerated else "up to date (input hash unchanged), nothing written"
-    print(f"{res.robot}: {what}: {res.outdir} [{res.input_hash[:16]}]")
+        status = 0
+        for config in configs:
+            diffs = check(config)
+            if diffs:
+                print(f"{config}: generated code differs from a fresh generation in:", file=sys.stderr)
+                for d in diffs:
+                    print(f"  {d}", file=sys.stderr)
+                print(f"run `tipqp generate --force --config {config}` and commit generated/", file=sys.stderr)
+                status = 1
+            else:
+                print(f"{config}: generated code is identical to a fresh generation")
+        return status
+    for config in configs:
+        res = generate(config, Path(args.out) if args.out else None, force=args.force)
+        what = "generated" if res.regenerated else "up to date (input hash unchanged), nothing written"
+        print(f"{res.robot}: {what}: {res.outdir} [{res.input_hash[:16]}]")
     return 0
 
 
@@ -54,17 +70,71 @@ def cmd_build(args) -> int:
 def cmd_run(args) -> int:
     from .scenario.run import run_scenario
 
-    summary = run_scenario(Path(args.scenario), Path(args.out), force=args.force, steps=args.steps, planner=args.planner)
+    summary = run_scenario(Path(args.scenario), Path(args.out), force=args.force, steps=args.steps, planner=args.planner,
+                           no_timing=args.no_timing, progress=args.progress)
     for k, v in summary.items():
         print(f"{k}: {v}")
     return 0 if summary["status"] == "ok" else 3
+
+
+def cmd_report(args) -> int:
+    from .scenario.report import report
+
+    claims = report(Path(args.md) if args.md else None, steps=args.steps, progress=args.progress,
+                    work=Path(args.logs) if args.logs else None)
+    for c in claims:
+        print(f"{'holds' if c.holds else 'DOES NOT HOLD'}: {c.experiment}: {c.claim}: {c.measured}")
+    print(f"{sum(c.holds for c in claims)} of {len(claims)} claims hold; wrote {args.md or 'docs/experiments.md'}")
+    return 0
+
+
+def _lambdas(text: str) -> list[float]:
+    try:
+        vals = [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        vals = []
+    if not vals or any(not (v >= 0.0) or v == float("inf") for v in vals):
+        raise TipqpError(None, "--lambdas", "a comma-separated list of finite numbers >= 0", text)
+    return vals
+
+
+def cmd_sweep(args) -> int:
+    from .scenario.sweep import DEFAULT_LAMBDAS, sweep
+
+    lambdas = _lambdas(args.lambdas) if args.lambdas else list(DEFAULT_LAMBDAS)
+    if args.processes is not None and args.processes < 1:
+        raise TipqpError(None, "--processes", "an integer >= 1", args.processes)
+    pts = sweep(Path(args.scenario), Path(args.out), lambdas, processes=args.processes, steps=args.steps,
+                progress=args.progress)
+    for p in pts:
+        print(f"lambda {p.lam:g}: {p.steps_solved}/{p.steps} steps, rate norm {p.rate_norm:.4f}, "
+              f"mean |u| {p.u_mean:.4f}, min margin {p.margin_min_mm:.2f} mm")
+    print(f"wrote {args.out}/sweep.png, sweep.md, sweep.csv")
+    return 0
 
 
 def cmd_verify(args) -> int:
     from .verify.report import run_verify
 
     scenario = Path(args.scenario) if args.scenario else None
-    return run_verify(_config_path(args.config), samples=args.samples, json_path=args.json, scenario=scenario)
+    config = None if args.model and not args.config else _config_path(args.config)
+    return run_verify(config, samples=args.samples, json_path=args.json, scenario=scenario,
+                      model=Path(args.model) if args.model else None, c_samples=args.c_samples, steps=args.steps,
+                      work=Path(args.work) if args.work else None)
+
+
+def cmd_bench(args) -> int:
+    from .bench.driver import run
+
+    res = run(quick=args.quick, json_path=Path(args.json) if args.json else None,
+              docs=Path(args.docs) if args.docs else None)
+    for part in res["skipped"]:
+        print(f"skipped: {part}" + (" (--quick)" if res["quick"] else ""))
+    for key, g in res["goals"].items():
+        met = {True: "met", False: "NOT met", None: "not measured"}[g["met"]]
+        val = "n/a" if g["measured"] is None else f"{g['measured']:.3g}"
+        print(f"{key}: {val} {g['unit']} (goal {g['goal']}): {met}")
+    return 0
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -75,7 +145,8 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("--config", help=f"planner config TOML (default {DEFAULT_CONFIG})")
     g.add_argument("--out", help="folder that receives <robot>/ (default generated/)")
     g.add_argument("--force", action="store_true", help="regenerate even when the input hash is unchanged")
-    g.add_argument("--check", action="store_true", help="regenerate into a temporary folder and fail on any difference with generated/")
+    g.add_argument("--check", action="store_true", help="regenerate into a temporary folder and fail on any difference with generated/ (every robot under scenarios/ unless --config)")
+    g.add_argument("--all", action="store_true", help="every robot under scenarios/*/planner.toml")
     g.set_defaults(func=cmd_generate)
 
     x = sub.add_parser("build-exporter", help="compile the C++ Pinocchio-on-casadi::SX exporter once per install (minutes)")
@@ -92,14 +163,42 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--force", action="store_true", help="overwrite an existing output folder")
     r.add_argument("--steps", type=int, help="run only the first N control steps")
     r.add_argument("--planner", choices=["compiled", "reference"], default="compiled", help="compiled C runtime (default) or the Python reference planner")
+    r.add_argument("--no-timing", action="store_true", help="write 0 in the step_us column, so that two runs give byte-identical logs")
+    r.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None, help="progress bar on stderr (default: only when stderr is a terminal)")
     r.set_defaults(func=cmd_run)
+
+    rp = sub.add_parser("report", help="run the paper's four experiments (+ our centre-seeking one); writes docs/experiments.md, its figures and the table of claims")
+    rp.add_argument("--md", help="markdown file to write (default docs/experiments.md; figures go to its folder's experiments/)")
+    rp.add_argument("--steps", type=int, help="run only the first N control steps of each scenario")
+    rp.add_argument("--logs", help="also write each run's log.csv and claims.json into this folder")
+    rp.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None, help="progress bars on stderr (default: only when stderr is a terminal)")
+    rp.set_defaults(func=cmd_report)
+
+    sw = sub.add_parser("sweep", help="lambda trade-off curve (weighted joint-rate norm vs |u| and ZMP margin), in parallel over the cores")
+    sw.add_argument("scenario", help="scenario TOML whose lambda profile is rescaled to each value, e.g. scenarios/fig7.toml")
+    sw.add_argument("--out", required=True, help="folder for sweep.png, sweep.md, sweep.csv")
+    sw.add_argument("--lambdas", help="comma-separated peak lambda values (default 0,0.02,...,1)")
+    sw.add_argument("--processes", type=int, help="worker processes (default: the number of cores)")
+    sw.add_argument("--steps", type=int, help="run only the first N control steps")
+    sw.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None, help="progress bar on stderr (default: only when stderr is a terminal)")
+    sw.set_defaults(func=cmd_sweep)
 
     v = sub.add_parser("verify", help="cross-check generated C vs CasADi vs Pinocchio vs the paper's formulas")
     v.add_argument("--config", help=f"planner config TOML (default {DEFAULT_CONFIG})")
     v.add_argument("--samples", type=int, default=200, help="random states per check (default 200)")
     v.add_argument("--json", help="also write the results as JSON to this file")
-    v.add_argument("--scenario", help="also compare the compiled planner with the Python reference on this scenario's first 100 steps")
+    v.add_argument("--model", help="a generated/<robot> folder to verify (its manifest names the config it came from)")
+    v.add_argument("--c-samples", type=int, default=1000, help="random inputs per generated C function, besides the corners (default 1000)")
+    v.add_argument("--scenario", help="also run this scenario: compiled vs reference planner, every QP solution, left invariance")
+    v.add_argument("--steps", type=int, help="with --scenario: only the first N steps (default: the whole scenario)")
+    v.add_argument("--work", help="folder for the compiled libraries and exports (default .build/verify-<robot>)")
     v.set_defaults(func=cmd_verify)
+
+    bn = sub.add_parser("bench", help="time the compiled step, its parts, the references and regeneration (docs/benchmarks.md)")
+    bn.add_argument("--quick", action="store_true", help="30 steps, one round; skips Pinocchio C++, growth and callgrind (CI)")
+    bn.add_argument("--json", help="write every measurement as JSON to this file")
+    bn.add_argument("--docs", help="write the Markdown report to this file (docs/benchmarks.md)")
+    bn.set_defaults(func=cmd_bench)
     return p
 
 

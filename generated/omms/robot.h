@@ -3,7 +3,7 @@
 #define TIPQP_OMMS_ROBOT_H
 
 #define TIPQP_ROBOT_NAME "omms"
-#define TIPQP_MANIFEST_HASH "cfa4fd05ea84b1e7ae55b45f4f44395d49ec2b4903f3a3bd722d571848f5cc10"
+#define TIPQP_MANIFEST_HASH "7129dd3796e32cc0843ef4e7fdf75ec636d9dc1a98ba8f832be7d27028ee5b46"
 #define TIPQP_API(name) tipqp_omms_##name
 #define TIPQP_NQ 17
 #define TIPQP_NWHEEL 3

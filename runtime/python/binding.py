@@ -26,25 +26,27 @@ class Dims(C.Structure):
 class _StepInput(C.Structure):
     _fields_ = [("q", _dp), ("qd_prev", _dp), ("base_pose", _dp), ("g_C", _dp), ("load", _dp),
                 ("csp", _dp), ("ee_ref_p", _dp), ("ee_ref_R", _dp), ("lambda_", C.c_double), ("tpc_on", C.c_int),
-                ("task_gain", C.c_double)]
+                ("task_gain", C.c_double), ("margin_threshold", C.c_double), ("brake", _dp)]
 
 
 class _StepOutput(C.Structure):
     _fields_ = [("qd", _dp), ("u", _dp), ("zmp", _dp), ("F_S", _dp), ("V_C", _dp), ("ee_p", _dp),
                 ("ee_R", _dp), ("qp_iter", C.c_int), ("osqp_status", C.c_int), ("prim_res", C.c_double),
-                ("dual_res", C.c_double), ("max_viol", C.c_double)]
+                ("dual_res", C.c_double), ("max_viol", C.c_double), ("margin", C.c_double)]
 
 
 class _Scenario(C.Structure):
     _fields_ = [("n_steps", C.c_size_t), ("q0", _dp), ("qd0", _dp), ("base0", C.c_double * 3),
                 ("g_C", C.c_double * 3), ("csp", _dp), ("lambda_", _dp), ("load", _dp), ("ee_ref_p", _dp),
-                ("ee_ref_R", _dp), ("tpc_on", C.c_int), ("task_gain", C.c_double)]
+                ("ee_ref_R", _dp), ("tpc_on", C.c_int), ("task_gain", C.c_double),
+                ("margin_threshold", C.c_double), ("brake", _dp), ("continue_on_fault", C.c_int),
+                ("no_timing", C.c_int)]
 
 
 # Status codes of planner.h (stable numbers).
 STATUS_NAMES = ("OK", "NULL_ARG", "MEM_TOO_SMALL", "PATTERN_MISMATCH", "NONFINITE_INPUT", "EVAL",
                 "QP_PRIMAL_INFEASIBLE", "QP_DUAL_INFEASIBLE", "QP_MAX_ITER", "QP_NONFINITE",
-                "QP_OTHER", "INPUT_RANGE")
+                "QP_OTHER", "INPUT_RANGE", "MARGIN_LOW")
 STATUS = {name: i for i, name in enumerate(STATUS_NAMES)}
 
 
@@ -54,6 +56,14 @@ class PlannerError(RuntimeError):
     def __init__(self, status: int, text: str):
         self.status = status
         super().__init__(f"tipqp init failed: {text} (status {status})")
+
+
+class StaleLibraryError(RuntimeError):
+    """The library's compiled-in manifest hash is not the one expected (built from other generated code)."""
+
+    def __init__(self, expected: str, found: str):
+        self.expected, self.found = expected, found
+        super().__init__(f"library built from generated code {found[:16]}, expected {expected[:16]}")
 
 
 @dataclass
@@ -72,6 +82,7 @@ class StepResult:
     prim_res: float
     dual_res: float
     max_viol: float
+    margin: float
 
 
 def _vec(x, n, name) -> np.ndarray:
@@ -94,7 +105,7 @@ def column_names(dims: Dims, joint_suffixes, ee_suffixes) -> list[str]:
     names += [f"ee_pos_err_{e}" for e in ee_suffixes] + [f"ee_rot_err_{e}" for e in ee_suffixes]
     names += ["qp_status", "qp_iter", "step_us"]
     names += [f"qd_{j}" for j in joint_suffixes] + [f"q_{j}" for j in joint_suffixes]
-    names += ["base_x", "base_y", "base_yaw", "prim_res", "dual_res"]
+    names += ["base_x", "base_y", "base_yaw", "prim_res", "dual_res", "margin"]
     assert len(names) == dims.log_cols, "binding and runtime disagree on the log layout"
     return names
 
@@ -144,24 +155,34 @@ class Planner:
             self._p = C.c_void_p()
             raise PlannerError(st, self.status_str(st))
 
+    def check_hash(self, expected: str) -> None:
+        """Raise StaleLibraryError unless the library was built from generated code with this input hash."""
+        found = self.dims.manifest_hash.decode()
+        if found != expected:
+            raise StaleLibraryError(expected, found)
+
     def step(self, q, qd_prev, base_pose, g_C, load, csp, ee_ref_p, ee_ref_R, lam=1.0, tpc_on=True,
-             task_gain=1.0) -> StepResult:
-        """One step; csp is (ns, 3) or flat, ee_ref_R column-major per end-effector (9 each)."""
+             task_gain=1.0, margin_threshold=0.0, brake=None) -> StepResult:
+        """One step; csp is (ns, 3) or flat, ee_ref_R column-major per end-effector (9 each);
+        brake (nq) is the fallback's largest rate change per step (None: stop at once)."""
         d = self.dims
         ins = [_vec(q, d.nq, "q"), _vec(qd_prev, d.nq, "qd_prev"), _vec(base_pose, 3, "base_pose"),
                _vec(g_C, 3, "g_C"), _vec(load, d.nload, "load"), _vec(csp, 3 * d.ns, "csp"),
                _vec(ee_ref_p, 3 * d.nee, "ee_ref_p"), _vec(ee_ref_R, 9 * d.nee, "ee_ref_R")]
-        sin = _StepInput(*[_ptr(a) for a in ins], float(lam), int(tpc_on), float(task_gain))
+        brake = None if brake is None else _vec(brake, d.nq, "brake")
+        sin = _StepInput(*[_ptr(a) for a in ins], float(lam), int(tpc_on), float(task_gain),
+                         float(margin_threshold), _ptr(brake))
         outs = {k: np.zeros(n) for k, n in (("qd", d.nq), ("u", d.ns), ("zmp", 3), ("F_S", 6),
                                              ("V_C", 6), ("ee_p", 3 * d.nee), ("ee_R", 9 * d.nee))}
         sout = _StepOutput(*[_ptr(outs[k]) for k in ("qd", "u", "zmp", "F_S", "V_C", "ee_p", "ee_R")])
         st = self._step(self._p, C.byref(sin), C.byref(sout))
         return StepResult(status=st, status_str=self.status_str(st), qp_iter=sout.qp_iter,
                           osqp_status=sout.osqp_status, prim_res=sout.prim_res, dual_res=sout.dual_res,
-                          max_viol=sout.max_viol, **outs)
+                          max_viol=sout.max_viol, margin=sout.margin, **outs)
 
     def run(self, q0, base0, g_C, csp, lam, load, ee_ref_p, ee_ref_R, tpc_on=True, task_gain=1.0,
-            qd0=None, joint_suffixes=None, ee_suffixes=None):
+            qd0=None, joint_suffixes=None, ee_suffixes=None, margin_threshold=0.0, brake=None,
+            continue_on_fault=False, no_timing=False):
         """Run n = len(lam) steps; returns (status, log[rows, cols], column names).
 
         Per-step arrays are row-major: load (n, nload), ee_ref_p (n+1, 3*nee), ee_ref_R (n+1, 9*nee)
@@ -173,10 +194,13 @@ class Planner:
                 "csp": _vec(csp, 3 * d.ns, "csp"),
                 "lambda": lam, "load": _vec(load, n * d.nload, "load"),
                 "ee_ref_p": _vec(ee_ref_p, (n + 1) * 3 * d.nee, "ee_ref_p"),
-                "ee_ref_R": _vec(ee_ref_R, (n + 1) * 9 * d.nee, "ee_ref_R")}
+                "ee_ref_R": _vec(ee_ref_R, (n + 1) * 9 * d.nee, "ee_ref_R"),
+                "brake": None if brake is None else _vec(brake, d.nq, "brake")}
         sc = _Scenario(n, _ptr(arrs["q0"]), _ptr(arrs["qd0"]), (C.c_double * 3)(*_vec(base0, 3, "base0")),
                        (C.c_double * 3)(*_vec(g_C, 3, "g_C")), _ptr(arrs["csp"]), _ptr(lam), _ptr(arrs["load"]),
-                       _ptr(arrs["ee_ref_p"]), _ptr(arrs["ee_ref_R"]), int(tpc_on), float(task_gain))
+                       _ptr(arrs["ee_ref_p"]), _ptr(arrs["ee_ref_R"]), int(tpc_on), float(task_gain),
+                       float(margin_threshold), _ptr(arrs["brake"]), int(bool(continue_on_fault)),
+                       int(bool(no_timing)))
         log = np.zeros((max(n, 1), d.log_cols))
         rows = C.c_size_t(0)
         st = self._run(self._p, C.byref(sc), log.ctypes.data_as(_dp), n, C.byref(rows))
@@ -184,11 +208,16 @@ class Planner:
         es = ee_suffixes if ee_suffixes is not None else [str(i + 1) for i in range(d.nee)]
         return st, log[: rows.value].copy(), column_names(d, js, es)
 
-    def run_scenario(self, sc):
-        """Run a tipqp.scenario.Scenario (ee_ref_p (n+1, nee, 3), ee_ref_R (n+1, nee, 3, 3))."""
+    def run_scenario(self, sc, no_timing: bool = False):
+        """Run a tipqp.scenario.Scenario (ee_ref_p (n+1, nee, 3), ee_ref_R (n+1, nee, 3, 3)).
+
+        The fallback brakes within the acceleration rows of eq. 33: gamma * qdd_max * dt per step."""
         n = sc.n_steps
+        brake = sc.cfg.gamma * np.asarray(sc.cfg.qdd_max, dtype=np.float64) * sc.cfg.dt
         ref_R = np.asarray(sc.ee_ref_R, dtype=np.float64).transpose(0, 1, 3, 2).reshape(n + 1, -1)
         return self.run(sc.q0, sc.base0, sc.g_C, np.asarray(sc.csp).reshape(-1), sc.lam, sc.load,
                         np.asarray(sc.ee_ref_p).reshape(n + 1, -1), ref_R, tpc_on=bool(sc.tpc_on),
                         task_gain=sc.task_gain, joint_suffixes=sc.cfg.suffixes,
-                        ee_suffixes=[e.suffix for e in sc.cfg.end_effectors])
+                        ee_suffixes=[e.suffix for e in sc.cfg.end_effectors],
+                        margin_threshold=getattr(sc, "margin_threshold", 0.0), brake=brake,
+                        continue_on_fault=getattr(sc, "continue_on_fault", False), no_timing=no_timing)

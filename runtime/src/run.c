@@ -46,6 +46,7 @@ static void write_row(double *row, const row_ctx *c, const tipqp_step_output *o)
   for (i = 0; i < 3; i++) row[j++] = c->base[i];
   row[j++] = o->prim_res;
   row[j++] = o->dual_res;
+  row[j++] = o->margin;
 }
 
 tipqp_status TIPQP_API(run)(tipqp_planner *p, const tipqp_scenario *sc, double *log, size_t log_rows,
@@ -55,6 +56,7 @@ tipqp_status TIPQP_API(run)(tipqp_planner *p, const tipqp_scenario *sc, double *
   const size_t cols = TIPQP_API(log_cols)();
   size_t k;
   int i;
+  tipqp_status result = TIPQP_OK;
   if (rows_written) *rows_written = 0;
   if (!p || !sc || !log || !rows_written || !sc->q0 || !sc->csp || !sc->lambda || !sc->ee_ref_p || !sc->ee_ref_R ||
       (!sc->load && TIPQP_NLOAD > 0))
@@ -71,18 +73,24 @@ tipqp_status TIPQP_API(run)(tipqp_planner *p, const tipqp_scenario *sc, double *
         .ee_ref_p = sc->ee_ref_p + (k + 1) * 3 * TIPQP_NEE,
         .ee_ref_R = sc->ee_ref_R + (k + 1) * 9 * TIPQP_NEE,
         .lambda = sc->lambda[k], .tpc_on = sc->tpc_on, .task_gain = sc->task_gain,
+        .margin_threshold = sc->margin_threshold, .brake = sc->brake,
     };
     double t0 = now_us();
     tipqp_status st = TIPQP_API(step)(p, &in, &out);
     row_ctx c = {.k = k, .q = q, .base = base, .ref_p = sc->ee_ref_p + k * 3 * TIPQP_NEE,
-                 .ref_R = sc->ee_ref_R + k * 9 * TIPQP_NEE, .status = st, .step_us = now_us() - t0};
+                 .ref_R = sc->ee_ref_R + k * 9 * TIPQP_NEE, .status = st, .step_us = sc->no_timing ? 0.0 : now_us() - t0};
     write_row(log + k * cols, &c, &out);
     *rows_written = k + 1;
-    if (st != TIPQP_OK) return st;
+    if (st == TIPQP_WARN_MARGIN_LOW) {
+      if (result == TIPQP_OK) result = st;
+    } else if (st != TIPQP_OK) {
+      if (!sc->continue_on_fault) return st;
+      if (result == TIPQP_OK || result == TIPQP_WARN_MARGIN_LOW) result = st; /* the first fault wins */
+    }
     for (i = 0; i < TIPQP_NQ; i++) q[i] += TIPQP_DT * qd[i];
     TIPQP_API(priv_se2_step)(base, V_C[0], V_C[1], V_C[5], TIPQP_DT, next);
     memcpy(base, next, sizeof(base));
     memcpy(qd_prev, qd, sizeof(qd_prev));
   }
-  return TIPQP_OK;
+  return result;
 }

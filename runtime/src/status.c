@@ -17,6 +17,7 @@ const char *TIPQP_API(status_str)(tipqp_status s) {
       [TIPQP_ERR_QP_NONFINITE] = "QP solution not finite",
       [TIPQP_ERR_QP_OTHER] = "QP solver failure",
       [TIPQP_ERR_INPUT_RANGE] = "input out of range",
+      [TIPQP_WARN_MARGIN_LOW] = "tip-over margin below threshold (command valid; re-plan)",
   };
   if ((int)s < 0 || (int)s >= TIPQP_STATUS_COUNT) return "unknown status";
   return text[s];
@@ -24,8 +25,8 @@ const char *TIPQP_API(status_str)(tipqp_status s) {
 
 size_t TIPQP_API(log_cols)(void) {
   /* t, zmp(3), u_norm, u(ns), pos err(nee), rot err(nee), status, iter, step_us, qd(nq), q(nq),
-     base(3), prim_res, dual_res */
-  return (size_t)(1 + 3 + 1 + TIPQP_NS + 2 * TIPQP_NEE + 3 + 2 * TIPQP_NQ + 3 + 2);
+     base(3), prim_res, dual_res, margin */
+  return (size_t)(1 + 3 + 1 + TIPQP_NS + 2 * TIPQP_NEE + 3 + 2 * TIPQP_NQ + 3 + 2 + 1);
 }
 
 tipqp_status TIPQP_API(dims)(tipqp_dims *out) {

@@ -31,17 +31,22 @@ static void clear_outputs(tipqp_step_output *o) {
   memset(o->ee_p, 0, 3 * TIPQP_NEE * sizeof(double));
   memset(o->ee_R, 0, 9 * TIPQP_NEE * sizeof(double));
   o->qp_iter = 0, o->osqp_status = 0;
-  o->prim_res = o->dual_res = o->max_viol = 0.0;
+  o->prim_res = o->dual_res = o->max_viol = o->margin = 0.0;
 }
 
 static tipqp_status check_inputs(const tipqp_step_input *in) {
+  int i;
   if (!FIN(in->q, TIPQP_NQ) || !FIN(in->qd_prev, TIPQP_NQ) || !FIN(in->base_pose, 3) ||
       !FIN(in->g_C, 3) || (TIPQP_NLOAD > 0 && !FIN(in->load, TIPQP_NLOAD)) || !FIN(in->csp, 3 * TIPQP_NS) ||
       !FIN(in->ee_ref_p, 3 * TIPQP_NEE) || !FIN(in->ee_ref_R, 9 * TIPQP_NEE) ||
-      !isfinite(in->lambda) || !isfinite(in->task_gain))
+      !isfinite(in->lambda) || !isfinite(in->task_gain) || !isfinite(in->margin_threshold) ||
+      (in->brake && !FIN(in->brake, TIPQP_NQ)))
     return TIPQP_ERR_NONFINITE_INPUT;
-  if (!(in->task_gain > 0.0 && in->task_gain <= 1.0) || (in->tpc_on != 0 && in->tpc_on != 1))
+  if (!(in->task_gain > 0.0 && in->task_gain <= 1.0) || (in->tpc_on != 0 && in->tpc_on != 1) ||
+      in->margin_threshold < 0.0)
     return TIPQP_ERR_INPUT_RANGE;
+  for (i = 0; in->brake && i < TIPQP_NQ; i++)
+    if (in->brake[i] < 0.0) return TIPQP_ERR_INPUT_RANGE;
   return TIPQP_OK;
 }
 
@@ -128,6 +133,15 @@ static int monitor(tipqp_planner *p, const tipqp_step_input *in, tipqp_step_outp
          FIN(out->zmp, 3) && FIN(out->V_C, 6);
 }
 
+/* Distance of the worst tip-over indicator to its bound: -max_j u_j (the smallest |u_j| while all u_j <= 0). */
+static double margin_of(const double *u) {
+  double m = -u[0];
+  int j;
+  for (j = 1; j < TIPQP_NS; j++)
+    if (-u[j] < m) m = -u[j];
+  return m;
+}
+
 tipqp_status TIPQP_API(step)(tipqp_planner *p, const tipqp_step_input *in, tipqp_step_output *out) {
   tipqp_status st;
   if (!p || p->magic != TIPQP_MAGIC || !in || !out || !outputs_present(out)) return TIPQP_ERR_NULL_ARG;
@@ -148,7 +162,10 @@ tipqp_status TIPQP_API(step)(tipqp_planner *p, const tipqp_step_input *in, tipqp
       TIPQP_API(priv_osqp_reset)(); /* do not warm-start the next step from a failed solve */
   }
   /* the monitor reports what the output command does, also for the fallback command */
-  if (!monitor(p, in, out)) {
+  if (monitor(p, in, out)) {
+    out->margin = margin_of(out->u);
+    if (st == TIPQP_OK && in->tpc_on && in->margin_threshold > 0.0 && out->margin < in->margin_threshold) st = TIPQP_WARN_MARGIN_LOW;
+  } else {
     memset(out->u, 0, TIPQP_NS * sizeof(double));
     memset(out->F_S, 0, 6 * sizeof(double));
     memset(out->zmp, 0, 3 * sizeof(double));

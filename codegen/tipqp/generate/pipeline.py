@@ -50,7 +50,7 @@ def to_csc(dm: ca.DM) -> sp.csc_matrix:
 def generate_into(cfg: PlannerConfig, record: dict, outdir: Path) -> None:
     # The exporter's serialized functions are an intermediate: they live beside the new code
     # only until the swap, so a test generating into tmp_path writes nothing elsewhere.
-    rb = export_rigid_body(cfg.urdf, cfg.frames, outdir.parent / (outdir.name + ".export"))
+    rb = export_rigid_body(cfg.urdf, cfg.frames, outdir.parent / (outdir.name + ".export"), locked=cfg.locked)
     info = rb.pop("model_info")
     functions = build_functions(rb, info, cfg)
     files = []

@@ -9,17 +9,18 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import TipqpError
-from .base_kinematics import omni_wheel_P
-from .fields import Table, load_toml
+from . import base_kinematics as bk
+from .fields import Table, check_number, load_toml
 from .polygon import check_csp
 from .urdf_limits import read_urdf_joints
+from .validate_base import check_wheel_joints
 
 
 @dataclass(frozen=True)
 class EndEffector:
     frame: str
     suffix: str
-    dim: int  # 6 = pose task, 3 = position task
+    dim: int  # 6 = pose task, 3 = position task, 0 = no task (frame only reported by fk)
 
 
 @dataclass(frozen=True)
@@ -36,7 +37,7 @@ class PlannerConfig:
     root_link: str
     joints: list[str]
     suffixes: list[str]
-    wheel_joints: list[str]
+    wheel_joints: list[str]  # the base rates: wheel joints, or (planar base) virtual (vx, vy, wz) rates
     P: np.ndarray            # 6 x nwheel, V_C = P qdot_w
     q_lo: np.ndarray          # range limits after the l/h scaling of eq. 31 (rad; -inf: none)
     q_hi: np.ndarray
@@ -52,6 +53,8 @@ class PlannerConfig:
     loads: list[LoadPoint]
     solver: dict = field(default_factory=dict)
     base: dict = field(default_factory=dict)
+    locked: dict = field(default_factory=dict)   # URDF joint -> value held (reduced model)
+    virtual_joints: list = field(default_factory=list)  # planner rates with no URDF joint (planar base)
 
     @property
     def nq(self) -> int:
@@ -91,6 +94,15 @@ def load_planner_config(path: Path) -> PlannerConfig:
     if root_link not in urdf_links:
         raise TipqpError(path, "robot.root_link", f"a link of {urdf.name}", root_link)
 
+    base = top.table("base")
+    btype = base.string("type", choices=list(BASE_TYPES))
+    virtual = base.strings("rate_names", ["base_vx", "base_vy", "base_wz"]) if btype == "planar" else []
+    if len(virtual) != (3 if btype == "planar" else 0):
+        raise TipqpError(path, "base.rate_names", "3 names (vx, vy, wz)", virtual)
+    clash = [v for v in virtual if v in urdf_joints]
+    if clash:
+        raise TipqpError(path, "base.rate_names", "names that are not URDF joints", clash[0])
+
     jt = top.table("joints")
     names = jt.strings("names")
     suffixes = jt.strings("suffixes")
@@ -99,16 +111,21 @@ def load_planner_config(path: Path) -> PlannerConfig:
         raise TipqpError(path, "joints.suffixes", f"{nq} suffixes (one per joint)", f"{len(suffixes)}")
     if len(set(names)) != nq:
         raise TipqpError(path, "joints.names", "distinct joint names", names)
+    locked = _locked_joints(jt, urdf_joints, urdf, path)
     for i, n in enumerate(names):
+        if n in virtual:
+            continue
+        if n in locked:
+            raise TipqpError(path, f"joints.names[{i}]", "a joint that is not also in joints.locked", n)
         j = urdf_joints.get(n)
         if j is None:
             raise TipqpError(path, f"joints.names[{i}]", f"a joint of {urdf.name}", n)
         if j.type not in ("revolute", "continuous", "prismatic"):
             raise TipqpError(path, f"joints.names[{i}]", "a 1-DoF joint (revolute, continuous, prismatic)", f"{n} of type {j.type}")
     actuated = [n for n, j in urdf_joints.items() if j.type not in ("fixed",)]
-    missing = sorted(set(actuated) - set(names))
+    missing = sorted(set(actuated) - set(names) - set(locked))
     if missing:
-        raise TipqpError(path, "joints.names", f"every movable joint of {urdf.name} (locking joints is not supported yet)", f"{missing[0]} missing")
+        raise TipqpError(path, "joints.names", f"every movable joint of {urdf.name} listed or in joints.locked", f"{missing[0]} missing")
     qdd = np.array(jt.vector("acceleration_limits", nq, lo=0.0, lo_open=True))
     l = jt.number("range_scale_low", lo=0.0, hi=1.0, lo_open=True)
     h = jt.number("range_scale_high", lo=0.0, hi=1.0, lo_open=True)
@@ -117,6 +134,8 @@ def load_planner_config(path: Path) -> PlannerConfig:
     jt.finish()
     q_lo, q_hi, qd_max = [], [], []
     for i, n in enumerate(names):
+        if n in virtual:
+            continue  # filled in from base.velocity_limits below
         j = urdf_joints[n]
         if not j.lower <= j.upper:
             raise TipqpError(urdf, f"joint {n} <limit>", "lower <= upper", f"lower {j.lower} > upper {j.upper}")
@@ -125,21 +144,12 @@ def load_planner_config(path: Path) -> PlannerConfig:
         lo, hi = scaled_range(j.lower, j.upper, l, h)
         q_lo.append(lo), q_hi.append(hi), qd_max.append(j.velocity)
 
-    base = top.table("base")
-    btype = base.string("type", choices=["omni"])
-    wheels = base.strings("wheel_joints")
-    for i, w in enumerate(wheels):
-        if w not in names:
-            raise TipqpError(path, f"base.wheel_joints[{i}]", "a joint listed in joints.names", w)
-    if names[: len(wheels)] != wheels:
-        raise TipqpError(path, "joints.names", "the wheel joints first, in base.wheel_joints order", names[: len(wheels)])
-    angles = base.vector("wheel_angles_deg", len(wheels))
-    radius = base.number("wheel_radius", lo=0.0, lo_open=True)
-    contact = base.number("contact_radius", lo=0.0, lo_open=True)
-    base.finish()
-    P = omni_wheel_P(np.radians(angles), radius, contact)
-    if np.linalg.matrix_rank(P) < 3:
-        raise TipqpError(path, "base.wheel_angles_deg", "wheel axes that span planar motion (vx, vy, wz)", angles)
+    wheels, P, base_info = _parse_base(base, btype, virtual, names, path)
+    check_wheel_joints(path, urdf, urdf_joints, wheels)
+    if virtual:
+        # The planar base's rates are the trunk twist itself: no range, the stated speed limits.
+        vmax = base_info["velocity_limits"]
+        q_lo[:0], q_hi[:0], qd_max[:0] = [-math.inf] * 3, [math.inf] * 3, list(vmax)
 
     cost = top.table("cost")
     W = np.array(cost.vector("W", nq, lo=0.0, lo_open=True))
@@ -150,7 +160,11 @@ def load_planner_config(path: Path) -> PlannerConfig:
     if np.linalg.norm(normal) < 1e-9:
         raise TipqpError(path, "support.normal", "a non-zero vector", normal.tolist())
     normal = normal / np.linalg.norm(normal)
-    csp = check_csp(sup.raw("csp"), normal, path, "support.csp")
+    csp_raw = sup.raw("csp")
+    if csp_raw == "wheels":
+        csp = _csp_from_contacts(sup, base_info, normal, path)
+    else:
+        csp = check_csp(csp_raw, normal, path, "support.csp")
     sup.finish()
 
     ctl = top.table("control")
@@ -162,8 +176,8 @@ def load_planner_config(path: Path) -> PlannerConfig:
         frame = t.string("frame")
         if frame not in urdf_links:
             raise TipqpError(path, f"{t.prefix}.frame", f"a link of {urdf.name}", frame)
-        task = t.string("task", choices=["pose", "position"])
-        ees.append(EndEffector(frame, t.string("suffix"), 6 if task == "pose" else 3))
+        task = t.string("task", choices=list(TASK_DIMS))
+        ees.append(EndEffector(frame, t.string("suffix"), TASK_DIMS[task]))
         t.finish()
     loads = []
     for t in top.tables("load") if top.has("load") else []:
@@ -188,5 +202,87 @@ def load_planner_config(path: Path) -> PlannerConfig:
         wheel_joints=wheels, P=P, q_lo=np.array(q_lo), q_hi=np.array(q_hi), qd_max=np.array(qd_max),
         qdd_max=qdd, beta=beta, gamma=gamma, W=W, dt=dt, normal=normal, csp=csp,
         end_effectors=ees, loads=loads, solver=solver,
-        base={"type": btype, "wheel_angles_deg": angles, "wheel_radius": radius, "contact_radius": contact},
+        base=base_info, locked=locked, virtual_joints=list(virtual),
     )
+
+
+BASE_TYPES = ("omni", "mecanum", "differential", "planar", "fixed")
+TASK_DIMS = {"pose": 6, "position": 3, "none": 0}
+
+
+def _locked_joints(jt: Table, urdf_joints: dict, urdf: Path, path: Path) -> dict[str, float]:
+    """joints.locked = { name = value }: movable URDF joints held at a value (reduced model)."""
+    raw = jt.raw("locked", {})
+    if not isinstance(raw, dict):
+        raise TipqpError(path, "joints.locked", "a table { joint_name = value }", raw)
+    out = {}
+    for name in sorted(raw):
+        j = urdf_joints.get(name)
+        if j is None or j.type not in ("revolute", "continuous", "prismatic"):
+            raise TipqpError(path, f"joints.locked.{name}", f"a 1-DoF joint of {urdf.name}", name)
+        out[name] = check_number(raw[name], path, f"joints.locked.{name}")
+    return out
+
+
+def _parse_base(base: Table, btype: str, virtual: list, names: list, path: Path):
+    """(base rate names, P, geometry) of the [base] table; P is derived, never typed in."""
+    if btype == "planar":
+        vmax = base.vector("velocity_limits", 3, lo=0.0, lo_open=True)
+        base.finish()
+        if names[:3] != virtual:
+            raise TipqpError(path, "joints.names", "the base rates first, in base.rate_names order", names[:3])
+        return list(virtual), bk.planar_twist_P(), {"type": btype, "velocity_limits": vmax}
+    if btype == "fixed":
+        base.finish()
+        return [], bk.fixed_P(), {"type": btype}
+    wheels = base.strings("wheel_joints")
+    for i, w in enumerate(wheels):
+        if w not in names:
+            raise TipqpError(path, f"base.wheel_joints[{i}]", "a joint listed in joints.names", w)
+    if names[: len(wheels)] != wheels:
+        raise TipqpError(path, "joints.names", "the wheel joints first, in base.wheel_joints order", names[: len(wheels)])
+    radius = base.number("wheel_radius", lo=0.0, lo_open=True)
+    info = {"type": btype, "wheel_radius": radius}
+    if btype == "omni":
+        info["wheel_angles_deg"] = base.vector("wheel_angles_deg", len(wheels))
+        info["contact_radius"] = base.number("contact_radius", lo=0.0, lo_open=True)
+        P = bk.omni_wheel_P(np.radians(info["wheel_angles_deg"]), radius, info["contact_radius"])
+        bad_field = "base.wheel_angles_deg"
+    elif btype == "mecanum":
+        pos = base.raw("wheel_positions")
+        if not isinstance(pos, list) or len(pos) != len(wheels) or not all(isinstance(p, list) and len(p) == 2 for p in pos):
+            raise TipqpError(path, "base.wheel_positions", f"{len(wheels)} wheel centres [x, y] in C", pos)
+        info["wheel_positions"] = [[check_number(c, path, f"base.wheel_positions[{i}]") for c in p] for i, p in enumerate(pos)]
+        info["roller_angles_deg"] = base.vector("roller_angles_deg", len(wheels), lo=-89.0, hi=89.0)
+        if any(abs(a) < 1.0 for a in info["roller_angles_deg"]):
+            raise TipqpError(path, "base.roller_angles_deg", "roller angles away from 0 (rollers parallel to the spin axis)", info["roller_angles_deg"])
+        P = bk.mecanum_P(info["wheel_positions"], radius, np.radians(info["roller_angles_deg"]))
+        bad_field = "base.roller_angles_deg"
+    else:  # differential
+        if len(wheels) != 2:
+            raise TipqpError(path, "base.wheel_joints", "2 wheel joints [left, right]", wheels)
+        info["track_width"] = base.number("track_width", lo=0.0, lo_open=True)
+        info["axle_x"] = base.number("axle_x", 0.0)
+        P = bk.differential_P(info["track_width"], radius, info["axle_x"])
+        bad_field = None
+    base.finish()
+    need = 2 if btype == "differential" else 3
+    if np.linalg.matrix_rank(P, tol=1e-9) < need:
+        raise TipqpError(path, bad_field or "base", "wheels that span planar motion (vx, vy, wz)", "a rank-deficient layout")
+    return wheels, P, info
+
+
+def _csp_from_contacts(sup: Table, base_info: dict, normal: np.ndarray, path: Path) -> np.ndarray:
+    """support.csp = "wheels": the convex hull of the wheel contacts (plus support.extra_contacts,
+    e.g. casters) shrunk inwards by support.csp_margin (m), counter-clockwise about the normal."""
+    pts = bk.wheel_contact_points(base_info)
+    if pts is None:
+        raise TipqpError(path, "support.csp", "explicit vertices (the base has no wheels)", "wheels")
+    extra = sup.raw("extra_contacts", [])
+    if extra:
+        if not isinstance(extra, list) or not all(isinstance(p, list) and len(p) == 3 for p in extra):
+            raise TipqpError(path, "support.extra_contacts", "a list of points [x, y, z] in C", extra)
+        pts = np.vstack([pts, [[check_number(c, path, f"support.extra_contacts[{i}]") for c in p] for i, p in enumerate(extra)]])
+    margin = sup.number("csp_margin", 0.0, lo=0.0)
+    csp = bk.shrink_polygon(pts, normal, margin, path, "support.csp_margin")
+    return check_csp(csp.tolist(), normal, path, "support.csp")

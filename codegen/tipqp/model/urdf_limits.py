@@ -28,15 +28,38 @@ def read_urdf_joints(path: Path) -> tuple[dict[str, UrdfJoint], set[str]]:
     if root.tag != "robot":
         raise TipqpError(path, "<robot>", "a <robot> root element", f"<{root.tag}>")
     links = {link.get("name") for link in root.findall("link")}
+    if None in links:
+        raise TipqpError(path, "<link>", "a name attribute on every link", "a link without one")
     joints = {}
-    for j in root.findall("joint"):
+    for i, j in enumerate(root.findall("joint")):
         name, jtype = j.get("name"), j.get("type")
+        if not name:
+            raise TipqpError(path, f"<joint> #{i + 1}", "a name attribute", "none")
+        if jtype not in _JOINT_TYPES:
+            raise TipqpError(path, f"joint {name} type", "one of " + ", ".join(_JOINT_TYPES), jtype)
+        if name in joints:
+            raise TipqpError(path, f"joint {name}", "distinct joint names", "a second joint of that name")
         lim = j.find("limit")
         lo, hi, vel = -math.inf, math.inf, math.inf
         if lim is not None:
-            vel = float(lim.get("velocity", "inf"))
+            vel = _limit(path, name, lim, "velocity", "inf")
             if jtype != "continuous":
-                lo = float(lim.get("lower", "0"))
-                hi = float(lim.get("upper", "0"))
+                lo = _limit(path, name, lim, "lower", "0")
+                hi = _limit(path, name, lim, "upper", "0")
         joints[name] = UrdfJoint(name, jtype, lo, hi, vel)
     return joints, links
+
+
+_JOINT_TYPES = ("revolute", "continuous", "prismatic", "fixed", "floating", "planar")
+
+
+def _limit(path: Path, joint: str, lim, attr: str, default: str) -> float:
+    """One <limit> attribute as a number (NaN is refused; an infinite bound means none)."""
+    text = lim.get(attr, default)
+    try:
+        value = float(text)
+    except ValueError:
+        raise TipqpError(path, f"joint {joint} <limit {attr}>", "a number", text) from None
+    if math.isnan(value):
+        raise TipqpError(path, f"joint {joint} <limit {attr}>", "a number, not NaN", text)
+    return value

@@ -1,4 +1,8 @@
-"""The paper's figure panels (a)-(e) from a log, plus a top view of the ZMP inside the CSP."""
+"""The paper's figure panels (a)-(f) from a log, plus a top view of the ZMP inside the CSP.
+
+Panel (f), the stick-figure snapshots, needs the robot's forward kinematics (a Skeleton from
+snapshots.py); without one the figure has panels (a)-(e) and the top view only.
+"""
 
 from __future__ import annotations
 
@@ -21,10 +25,20 @@ def _rates(ax, t, log, cols, prefix, title, unit="rad/s"):
     ax.legend(fontsize=7, ncol=2, loc="best")
 
 
-def draw_figure(log: np.ndarray, cols: list[str], csp: np.ndarray, out: Path, title: str = "") -> None:
+def draw_figure(log: np.ndarray, cols: list[str], csp: np.ndarray, out: Path, title: str = "",
+                skeleton=None, suffixes=None) -> None:
     t = log[:, cols.index("t")]
-    fig, axes = plt.subplots(2, 3, figsize=(15, 8.5), constrained_layout=True)
-    (a, b, c), (d, e, f) = axes
+    fig = plt.figure(figsize=(20, 9.5) if skeleton is not None else (15, 8.5), constrained_layout=True)
+    if skeleton is not None:
+        gs = fig.add_gridspec(2, 4)
+        a, b, c, d = (fig.add_subplot(gs[0, i]) for i in range(4))
+        e, f = fig.add_subplot(gs[1, 0]), fig.add_subplot(gs[1, 1])
+        from .snapshots import draw_snapshots
+
+        draw_snapshots(fig.add_subplot(gs[1, 2:], projection="3d"), skeleton, log, cols, csp, suffixes)
+    else:
+        gs = fig.add_gridspec(2, 3)
+        a, b, c, d, e, f = (fig.add_subplot(gs[i // 3, i % 3]) for i in range(6))
     _rates(a, t, log, cols, "qd_w", "(a) wheel rotation rates")
     _rates(b, t, log, cols, "qd_l", "(b) left arm joint rates")
     _rates(c, t, log, cols, "qd_r", "(c) right arm joint rates")

@@ -12,8 +12,10 @@ from ..errors import TipqpError
 from ..runtime_build import require_fresh
 from ..symbolic.model import load_symbolic_model
 from .figure import draw_figure, write_csv
+from .progress import ProgressBar, run_scenario_with_progress
 from .reference_planner import ReferencePlanner
 from .scenario import Scenario, load_scenario
+from .snapshots import Skeleton
 
 
 def load_scenario_config(path: Path):
@@ -25,10 +27,24 @@ def load_scenario_config(path: Path):
     return load_planner_config((path.parent / sc.string("model")).resolve())
 
 
-def run_compiled(sc: Scenario, lib: Path):
-    from ..runtime.binding import Planner
+def run_compiled(sc: Scenario, lib: Path, input_hash: str | None = None, no_timing: bool = False,
+                 progress: bool | None = None):
+    """input_hash: the manifest's; a library compiled from other generated code is refused."""
+    from ..runtime.binding import Planner, StaleLibraryError
 
-    return Planner(lib).run_scenario(sc)
+    planner = Planner(lib)
+    if input_hash is not None:
+        try:
+            planner.check_hash(input_hash)
+        except StaleLibraryError as exc:
+            raise TipqpError(
+                lib, "TIPQP_MANIFEST_HASH", f"{exc.expected[:16]} (input_hash of generated/{sc.cfg.robot}/manifest.json)",
+                f"{exc.found[:16]} (a library built from older generated code)",
+                hint=f"run `tipqp build --config {sc.cfg.file}`",
+            ) from None
+    # progress: None = a bar on stderr only when it is a TTY (progress.py); the log is unchanged.
+    bar = ProgressBar(sc.n_steps, sc.name, enabled=progress)
+    return run_scenario_with_progress(planner, sc, bar, no_timing=no_timing)
 
 
 def run_reference(sc: Scenario, sym, man: dict):
@@ -40,8 +56,10 @@ def summarize(sc: Scenario, status, log: np.ndarray, cols: list[str]) -> dict:
     c = {n: i for i, n in enumerate(cols)}
     us = log[:, [c[f"u_{i + 1}"] for i in range(sc.cfg.ns)]]
     pos = log[:, [c[f"ee_pos_err_{e.suffix}"] for e in sc.cfg.end_effectors]]
+    margin_low = int(np.sum(log[:, c["qp_status"]] == 12)) if "margin" in c else 0
     return {
-        "status": "ok" if status == 0 else f"failed (status {int(status)})",
+        "status": "ok" if status in (0, 12) else f"failed (status {int(status)})",
+        "margin_low_steps": margin_low,
         "steps": int(len(log)),
         "max_u": float(us.max()),
         "max_ee_pos_err_m": float(pos.max()),
@@ -50,7 +68,8 @@ def summarize(sc: Scenario, status, log: np.ndarray, cols: list[str]) -> dict:
     }
 
 
-def run_scenario(path: Path, out: Path, force: bool = False, steps: int | None = None, planner: str = "compiled") -> dict:
+def run_scenario(path: Path, out: Path, force: bool = False, steps: int | None = None, planner: str = "compiled",
+                 no_timing: bool = False, progress: bool | None = None) -> dict:
     out = Path(out)
     if out.exists() and not force:
         raise TipqpError(out, None, "an output folder that does not exist yet", "an existing folder", hint="pass --force to overwrite it")
@@ -61,14 +80,16 @@ def run_scenario(path: Path, out: Path, force: bool = False, steps: int | None =
     if planner == "compiled":
         from ..runtime_build import build_for_config
 
-        status, log, cols = run_compiled(sc, build_for_config(sc.cfg.file))
+        status, log, cols = run_compiled(sc, build_for_config(sc.cfg.file), man["input_hash"], no_timing, progress)
     else:
         status, log, cols = run_reference(sc, sym, man)
+        if no_timing:
+            log[:, cols.index("step_us")] = 0.0
     if out.exists():
         shutil.rmtree(out)
     out.mkdir(parents=True)
     write_csv(log, cols, out / "log.csv")
-    draw_figure(log, cols, sc.csp, out / "figure.png", sc.title or sc.name)
+    draw_figure(log, cols, sc.csp, out / "figure.png", sc.title or sc.name, skeleton=Skeleton(sym), suffixes=sc.cfg.suffixes)
     summary = summarize(sc, status, log, cols)
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     return summary

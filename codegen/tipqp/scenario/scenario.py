@@ -31,6 +31,8 @@ class Scenario:
     ee_ref_p: np.ndarray        # (n_steps + 1) x nee x 3 (world)
     ee_ref_R: np.ndarray        # (n_steps + 1) x nee x 3 x 3
     title: str = ""
+    margin_threshold: float = 0.0   # N m s; > 0: a step whose tip-over margin is below it reports MARGIN_LOW
+    continue_on_fault: bool = False  # keep running (fallback command) after a failed step
 
     @property
     def t(self) -> np.ndarray:
@@ -46,6 +48,8 @@ def load_scenario(path: Path, fk=None, n_steps: int | None = None) -> Scenario:
     title = sc.string("title", "")
     duration = sc.number("duration", lo=0.0, lo_open=True)
     tpc = sc.boolean("tpc")
+    margin_threshold = sc.number("margin_threshold", 0.0, lo=0.0)
+    continue_on_fault = sc.boolean("continue_on_fault", False)
     sc.finish()
     dt = cfg.dt
     total = int(round(duration / dt))
@@ -110,7 +114,8 @@ def load_scenario(path: Path, fk=None, n_steps: int | None = None) -> Scenario:
         goal[:, 0] = target
         ref_p = p0[None] + quintic(tk / period)[:, None, None] * (goal - p0)[None]
     ref_R = np.repeat(R0[None], n + 1, axis=0)
-    return Scenario(path, path.stem, cfg, n, q0, base0, g_C, tpc, gain, csp, lam, load, ref_p, ref_R, title)
+    return Scenario(path, path.stem, cfg, n, q0, base0, g_C, tpc, gain, csp, lam, load, ref_p, ref_R, title,
+                    margin_threshold=margin_threshold, continue_on_fault=continue_on_fault)
 
 
 def _rz(yaw: float) -> np.ndarray:

@@ -93,18 +93,23 @@ def exporter_binary(build_dir: Path | None = None) -> Path:
     return binary
 
 
-def export_rigid_body(urdf: Path, frames: list[str], outdir: Path, *, build_dir: Path | None = None) -> dict:
+def export_rigid_body(urdf: Path, frames: list[str], outdir: Path, *, build_dir: Path | None = None,
+                      locked: dict[str, float] | None = None) -> dict:
     """Run the exporter; return {name: casadi.Function for FUNCTIONS} plus "model_info" (dict).
 
-    Written to outdir: <name>.casadi for each function and model_info.json.
+    locked: URDF joints held at a value (Pinocchio's reduced model; their bodies merge into
+    the parent). Written to outdir: <name>.casadi for each function and model_info.json.
     """
     bad = [f for f in frames if not f or "," in f]
     if bad:
         raise ExporterError(urdf, "frames", "non-empty link names without commas", bad)
     binary = exporter_binary(build_dir)
     outdir = Path(outdir)
-    proc = subprocess.run([str(binary), str(urdf), str(outdir), "--frames", ",".join(frames)],
-                          capture_output=True, text=True)
+    cmd = [str(binary), str(urdf), str(outdir), "--frames", ",".join(frames)]
+    if locked:
+        # repr() round-trips the double exactly; sorted for a deterministic command line.
+        cmd += ["--lock", ",".join(f"{name}={float(v)!r}" for name, v in sorted(locked.items()))]
+    proc = subprocess.run(cmd, capture_output=True, text=True)
     if proc.returncode != 0:
         raise ExporterError(urdf, found=f"exporter failed (exit {proc.returncode}): {proc.stderr.strip()}")
     result: dict = {name: ca.Function.load(str(outdir / f"{name}.casadi")) for name in FUNCTIONS}

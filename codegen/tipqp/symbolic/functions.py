@@ -30,7 +30,8 @@ def build_functions(rigid_body_functions: dict, info: dict, cfg: PlannerConfig) 
     p0 = s.csp[0:3]
     zmp = Q.zmp_on_plane(F_S, p0, ca.DM(cfg.normal))
     nw = len(cfg.wheel_joints)
-    V_C = ca.mtimes(ca.DM(cfg.P), s.qd[:nw])
+    # dense even for a fixed base (P is 6 x 0): the runtime reads V_C[6]
+    V_C = ca.densify(ca.mtimes(ca.DM(cfg.P), s.qd[:nw]))
     monitor = ca.Function(
         pre + "monitor",
         [s.q, s.qd_prev, s.qd, s.g_C, s.load, s.csp],

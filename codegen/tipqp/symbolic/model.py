@@ -29,7 +29,7 @@ class SymbolicModel:
 
 def load_symbolic_model(cfg: PlannerConfig, export_dir=None) -> SymbolicModel:
     """export_dir receives the exporter's serialized functions (default .build/export/<robot>)."""
-    rb = export_rigid_body(cfg.urdf, cfg.frames, export_dir or build_dir() / "export" / cfg.robot)
+    rb = export_rigid_body(cfg.urdf, cfg.frames, export_dir or build_dir() / "export" / cfg.robot, locked=cfg.locked)
     info = rb.pop("model_info")
     return SymbolicModel(cfg, rb, info, build_functions(rb, info, cfg))
 

@@ -46,11 +46,13 @@ class RigidBody:
         self.cfg = cfg
         by_name = {j["name"]: j for j in info["joints"]}
         self.nv = int(info["nv"])
-        # Position in Pinocchio's joint-angle vector (nv - 6 entries) of each planner joint.
-        self.pin_index = [int(by_name[n]["idx_v"]) - 6 for n in cfg.joints]
+        # Position in Pinocchio's joint-angle vector (nv - 6 entries) of each planner joint; a
+        # planar base's (vx, vy, wz) rates have none (None): they move the trunk only, through P.
+        self.pin_index = [None if n in cfg.virtual_joints else int(by_name[n]["idx_v"]) - 6 for n in cfg.joints]
         sel = np.zeros((self.nv - 6, cfg.nq))
         for j, k in enumerate(self.pin_index):
-            sel[k, j] = 1.0
+            if k is not None:
+                sel[k, j] = 1.0
         nw = len(cfg.wheel_joints)
         # v_full = S qd: the trunk's body twist V_C = P qd_w on top of the joint rates.
         S = np.zeros((self.nv, cfg.nq))
@@ -133,8 +135,8 @@ def support_wrench(rb: RigidBody, s: Symbols, M6S, n6):
 
 def task_jacobian(rb: RigidBody, q):
     """Eq. 29's J over [qd_w, qd_l, qd_r]: each end-effector's [v; w] (or v) in C."""
-    rows = [rb.frame_jacobian(q, ee.frame)[: ee.dim, :] for ee in rb.cfg.end_effectors]
-    return ca.vertcat(*rows)
+    rows = [rb.frame_jacobian(q, ee.frame)[: ee.dim, :] for ee in rb.cfg.end_effectors if ee.dim > 0]
+    return ca.vertcat(*rows) if rows else ca.SX(0, rb.cfg.nq)
 
 
 def joint_rate_bounds(cfg: PlannerConfig, q, qd_prev):

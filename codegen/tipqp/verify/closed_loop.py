@@ -1,36 +1,103 @@
-"""The compiled planner against the Python reference planner over a whole scenario."""
+"""The compiled planner against the Python reference planner over a whole scenario, every QP
+solution checked without the solver, and the paper's left invariance on the compiled planner."""
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
-from ..scenario.run import load_scenario_config, run_compiled, run_reference
-from ..runtime_build import require_fresh
+from ..scenario.run import run_compiled, run_reference
 from ..scenario.scenario import load_scenario
-from ..symbolic.model import load_symbolic_model
 from .checks import CheckResult
+from .qp_solutions import check_qp_solutions
+
+OK_STATUS = (0,)
 
 
-def compiled_vs_reference(scenario: Path, lib: Path, sym=None, steps: int = 100, tol: float = 1e-6) -> list[CheckResult]:
-    cfg = load_scenario_config(scenario)
-    man = require_fresh(cfg)
-    sym = sym or load_symbolic_model(cfg)
+def _cols(cols, prefix):
+    return [i for i, c in enumerate(cols) if c.startswith(prefix)]
+
+
+def compiled_vs_reference(scenario: Path, lib: Path, sym, man: dict | None = None, steps: int | None = None,
+                          tol: float = 1e-6, check_solutions: bool = True) -> list[CheckResult]:
+    """steps None: the whole scenario. man: the manifest of the generated code lib was built from
+    (default: generated/<robot>/manifest.json, refused when stale)."""
     sc = load_scenario(scenario, fk=sym.fk, n_steps=steps)
+    if man is None:
+        from ..runtime_build import require_fresh
+
+        man = require_fresh(sc.cfg)
     st_c, log_c, cols = run_compiled(sc, lib)
     st_r, log_r, cols_r = run_reference(sc, sym, man)
     n = min(len(log_c), len(log_r))
-    if st_c != 0 or st_r != 0 or cols != cols_r or n < steps:
-        return [CheckResult(f"closed loop {sc.name}: compiled vs reference", n, np.inf, tol, f"status compiled {st_c}, reference {st_r}")]
-    idx = {c: i for i, c in enumerate(cols)}
+    missing = sorted(set(cols_r) - set(cols))
+    if missing:
+        return [CheckResult(f"closed loop {sc.name}: compiled vs reference", n, np.inf, tol, f"log columns missing {missing}")]
+    # Compare the steps both planners solved; a step either one failed is counted separately.
+    ok_c = log_c[:, cols.index("qp_status")] == 0
+    ok_r = log_r[:, cols_r.index("qp_status")] == 0
+    n_ok = next((k for k in range(n) if not (ok_c[k] and ok_r[k])), n)
+    unsolved = sc.n_steps - n_ok
 
     def dev(prefix):
-        sel = [i for c, i in idx.items() if c.startswith(prefix)]
-        return float(np.max(np.abs(log_c[:n, sel] - log_r[:n, sel])))
+        # Columns matched by name: the runtime's log may carry extra columns.
+        names = [cols_r[i] for i in _cols(cols_r, prefix)]
+        a = log_c[:n_ok, [cols.index(m) for m in names]]
+        b = log_r[:n_ok, [cols_r.index(m) for m in names]]
+        return float(np.max(np.abs(a - b), initial=0.0))
 
-    return [
-        CheckResult(f"closed loop {sc.name}: max |qd| deviation (rad/s)", n, dev("qd_"), tol),
-        CheckResult(f"closed loop {sc.name}: max |u| deviation", n, dev("u_"), tol),
-        CheckResult(f"closed loop {sc.name}: max |ZMP| deviation (m)", n, dev("zmp_"), tol),
+    out = [
+        CheckResult(f"closed loop {sc.name}: steps not solved by both planners", sc.n_steps, float(unsolved), 0.0,
+                    f"run status compiled {st_c} after {len(log_c)} steps, reference {st_r} after {len(log_r)} steps"),
+        CheckResult(f"closed loop {sc.name}: compiled vs reference, max |qd| deviation (rad/s)", n_ok, dev("qd_"), tol),
+        CheckResult(f"closed loop {sc.name}: compiled vs reference, max |u| deviation (N m s)", n_ok, dev("u_"), tol),
+        CheckResult(f"closed loop {sc.name}: compiled vs reference, max |ZMP| deviation (m)", n_ok, dev("zmp_"), tol),
     ]
+    if check_solutions:
+        n_sol = next((k for k in range(len(log_c)) if not ok_c[k]), len(log_c))
+        out += check_qp_solutions(sc, sym, man["qp"]["osqp"]["settings"], log_c[:n_sol], cols)
+    return out
+
+
+def _rz(a):
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def moved_world(sc, yaw: float, offset) -> object:
+    """The same scenario seen from a world frame rotated by yaw about the vertical and shifted:
+    the start pose and the task reference are transformed, nothing else."""
+    Rz = _rz(yaw)
+    t = np.array([offset[0], offset[1], 0.0])
+    b = sc.base0
+    xy = Rz @ np.array([b[0], b[1], 0.0]) + t
+    base0 = np.array([xy[0], xy[1], b[2] + yaw])
+    ref_p = np.einsum("ij,nej->nei", Rz, sc.ee_ref_p) + t
+    ref_R = np.einsum("ij,nejk->neik", Rz, sc.ee_ref_R)
+    return replace(sc, base0=base0, ee_ref_p=ref_p, ee_ref_R=ref_R)
+
+
+def left_invariance(scenario: Path, lib: Path, sym, steps: int | None = 100, yaw: float = 2.1,
+                    offset=(3.0, -1.5), tol: float = 1e-6) -> CheckResult:
+    """Run the compiled planner in the original and in the moved world: joint rates, u and ZMP
+    (all in C) must agree; the base pose must be the moved one."""
+    sc = load_scenario(scenario, fk=sym.fk, n_steps=steps)
+    st_a, log_a, cols = run_compiled(sc, lib)
+    sc_b = moved_world(sc, yaw, offset)
+    st_b, log_b, _ = run_compiled(sc_b, lib)
+    n = min(len(log_a), len(log_b))
+    if st_a != st_b or len(log_a) != len(log_b):
+        return CheckResult(f"left invariance {sc.name}", n, np.inf, tol, f"run status {st_a} vs {st_b} in the moved world")
+    sel = _cols(cols, "qd_") + _cols(cols, "q_") + _cols(cols, "u_") + _cols(cols, "zmp_")
+    worst = float(np.max(np.abs(log_a[:n, sel] - log_b[:n, sel])))
+    c = {k: i for i, k in enumerate(cols)}
+    pa = log_a[:n, [c["base_x"], c["base_y"]]]
+    pb = log_b[:n, [c["base_x"], c["base_y"]]]
+    moved = pa @ _rz(yaw)[:2, :2].T + np.asarray(offset)
+    worst = max(worst, float(np.max(np.abs(moved - pb))))
+    yaw_err = np.angle(np.exp(1j * (log_b[:n, c["base_yaw"]] - log_a[:n, c["base_yaw"]] - yaw)))
+    worst = max(worst, float(np.max(np.abs(yaw_err))))
+    return CheckResult(f"left invariance {sc.name}: world rotated {np.degrees(yaw):.0f} deg + shifted, compiled planner",
+                       n, worst, tol, "q, qd, u, ZMP in C and the moved base pose")

@@ -35,10 +35,14 @@ class NumericModel:
         ]
 
     def support_wrench(self, q, qd_prev, qd, g_C, load):
-        """F^S from Pinocchio's floating-base RNEA (first six rows) minus the load wrenches."""
+        """F^S from Pinocchio's floating-base RNEA (first six rows) minus the load wrenches,
+        at (q, qd_prev) with the finite-difference acceleration (qd - qd_prev)/dt."""
+        return self.support_wrench_continuous(q, qd_prev, (qd - qd_prev) / self.cfg.dt, g_C, load)
+
+    def support_wrench_continuous(self, q, qd, qdd, g_C, load):
+        """F^S(q, qd, qdd) with a given acceleration: the continuous-time support wrench."""
         self.model.gravity.linear = np.asarray(g_C, float)
-        qdd = (qd - qd_prev) / self.cfg.dt
-        tau = pin.rnea(self.model, self.data, self.q_pin(q), self.S @ qd_prev, self.S @ qdd)
+        tau = pin.rnea(self.model, self.data, self.q_pin(q), self.S @ qd, self.S @ qdd)
         F = np.array(tau[:6])
         for p, f in self.load_points(q, g_C, load):
             F -= np.concatenate([f, np.cross(p, f)])

@@ -6,43 +6,105 @@ import json
 import sys
 from pathlib import Path
 
+from ..errors import TipqpError
 from ..generate.manifest import input_record, read_manifest
 from ..model.planner_config import load_planner_config
-from ..paths import build_dir
+from ..paths import build_dir, repo_root
 from ..runtime_build import generated_dir
+from ..symbolic.exporter import export_rigid_body
 from ..symbolic.model import load_symbolic_model
 from . import checks
 from .c_functions import compile_generated
 
+C_SAMPLES = 1000  # random states per generated function (check 1), on top of the corners
 
-def freshness(cfg) -> checks.CheckResult:
-    man = read_manifest(generated_dir(cfg) / "manifest.json") or {}
+
+def config_of_model(model_dir: Path) -> Path:
+    """The planner config a generated/<robot>/ folder was made from (named in its manifest)."""
+    model_dir = Path(model_dir)
+    man = read_manifest(model_dir / "manifest.json")
+    if man is None:
+        raise TipqpError(model_dir / "manifest.json", None, "the manifest of a generated robot folder", "no readable manifest.json",
+                         hint="pass a folder written by `tipqp generate`, e.g. generated/omms")
+    rel = (man.get("planner_config") or {}).get("path")
+    if not rel:
+        raise TipqpError(model_dir / "manifest.json", "planner_config.path", "the config the code was generated from", "none")
+    path = Path(rel) if Path(rel).is_absolute() else repo_root() / rel
+    if not path.is_file():
+        raise TipqpError(model_dir / "manifest.json", "planner_config.path", "an existing planner config", str(path))
+    return path
+
+
+def freshness(cfg, gdir: Path) -> checks.CheckResult:
+    man = read_manifest(gdir / "manifest.json") or {}
     want = input_record(cfg)["input_hash"]
     ok = man.get("input_hash") == want
-    detail = "manifest hash matches the model files" if ok else f"STALE: run `tipqp generate --config {cfg.file}`"
-    return checks.CheckResult("freshness: manifest hash vs model files", 1, 0.0 if ok else 1.0, 0.0, detail)
+    regen = f"tipqp generate --config {cfg.file}" + ("" if gdir.parent == repo_root() / "generated" else f" --out {gdir.parent}")
+    detail = "manifest hash matches the model files" if ok else (
+        f"STALE: manifest {str(man.get('input_hash', 'missing'))[:16]} != model files {want[:16]}; run `{regen}`")
+    return checks.CheckResult(f"freshness: manifest hash of {gdir} vs model files", 1, 0.0 if ok else 1.0, 0.0, detail)
 
 
-def all_checks(cfg, samples: int, closed_loop_scenario: Path | None = None) -> list[checks.CheckResult]:
-    results = [freshness(cfg)]
+def file_integrity(gdir: Path, man: dict) -> checks.CheckResult:
+    """Every generated file still has the sha256 the manifest recorded (an edited file is named)."""
+    from ..generate.manifest import sha256_file
+
+    files = man.get("files", {})
+    bad = [rel for rel, digest in sorted(files.items()) if not (gdir / rel).is_file() or sha256_file(gdir / rel) != digest]
+    detail = f"{len(files)} files as generated" if not bad else (
+        f"MODIFIED since generation: {', '.join(bad[:3])}{' ...' if len(bad) > 3 else ''}; regenerate with `tipqp generate --force`")
+    return checks.CheckResult("freshness: generated files vs their manifest sha256 (files modified)", len(files),
+                              float(len(bad)), 0.0, detail)
+
+
+def all_checks(cfg, samples: int, scenarios=(), gdir: Path | None = None, work: Path | None = None,
+               c_samples: int = C_SAMPLES, runtime_lib: Path | None = None, steps: int | None = None) -> list[checks.CheckResult]:
+    """work: where compiled libraries and exports go (default .build/verify-<robot>)."""
+    from .adam_voice import adam_checks
+    from .discretisation import convergence_check, finite_difference_check
+
+    gdir = Path(gdir) if gdir else generated_dir(cfg)
+    work = Path(work) if work else build_dir() / f"verify-{cfg.robot}"
+    results = [freshness(cfg, gdir)]
     if not results[0].holds:
         return results
-    sym = load_symbolic_model(cfg)
-    lib = compile_generated(generated_dir(cfg), build_dir() / f"verify-{cfg.robot}", cfg.robot)
-    results += checks.generated_vs_casadi(sym, lib, samples)
-    results += checks.kinematics_checks(sym, samples)
+    man = read_manifest(gdir / "manifest.json")
+    results.append(file_integrity(gdir, man))
+    sym = load_symbolic_model(cfg, work / "export")
+    lib = compile_generated(gdir, work, cfg.robot)
+    results += checks.generated_vs_casadi(sym, lib, c_samples)
+    num_frames = _all_frames(cfg, sym)
+    rb_all = export_rigid_body(cfg.urdf, num_frames, work / "export-all-frames")
+    rb_all_info = rb_all.pop("model_info")
+    results += checks.kinematics_checks(sym, samples, rb_all=(rb_all, rb_all_info))
     results += checks.support_wrench_checks(sym, samples)
+    results += adam_checks(sym, samples)
+    results.append(finite_difference_check(sym, samples))
+    results.append(convergence_check(sym))
     results.append(checks.static_zmp_check(sym, samples))
     results.append(checks.static_tpc_sign_check(sym, samples))
-    if closed_loop_scenario is not None:
-        from ..runtime_build import build_for_config
-        from .closed_loop import compiled_vs_reference
+    results.append(checks.tilted_zmp_on_plane_check(sym, samples))
+    if scenarios:
+        from ..build import build_runtime
+        from .closed_loop import compiled_vs_reference, left_invariance
 
-        results += compiled_vs_reference(closed_loop_scenario, build_for_config(cfg.file), sym, steps=100)
+        if runtime_lib is None:
+            runtime_lib = build_runtime(gdir, work / f"runtime-{man['input_hash'][:12]}", cfg.robot)
+        for sc in scenarios:
+            results += compiled_vs_reference(Path(sc), runtime_lib, sym, man, steps=steps)
+            results.append(left_invariance(Path(sc), runtime_lib, sym, steps=min(steps or 100, 100)))
     return results
 
 
-def print_table(results, out=sys.stdout) -> None:
+def _all_frames(cfg, sym) -> list[str]:
+    from .checks import all_frame_names
+    from .numeric_model import NumericModel
+
+    return all_frame_names(NumericModel(cfg, sym.info))
+
+
+def print_table(results, out=None) -> None:
+    out = out or sys.stdout
     w = max(len(r.name) for r in results)
     print(f"{'check':<{w}}  {'samples':>7}  {'max error':>10}  {'tolerance':>9}  holds", file=out)
     for r in results:
@@ -50,9 +112,35 @@ def print_table(results, out=sys.stdout) -> None:
               + (f"  ({r.detail})" if r.detail else ""), file=out)
 
 
-def run_verify(config: Path, samples: int = 200, json_path: str | None = None, scenario: Path | None = None) -> int:
+def _scenario_model_matches(cfg, scenario: Path) -> None:
+    from ..scenario.run import load_scenario_config
+
+    sc_cfg = load_scenario_config(scenario)
+    if sc_cfg.file != cfg.file:
+        raise TipqpError(scenario, "scenario.model", f"the verified robot's config {cfg.file}", str(sc_cfg.file))
+
+
+def run_verify(config: Path | None = None, samples: int = 200, json_path: str | None = None, scenario=None,
+               model: Path | None = None, c_samples: int = C_SAMPLES, work: Path | None = None,
+               steps: int | None = None) -> int:
+    """scenario: one path or a list. model: a generated/<robot> folder (its manifest names the config)."""
+    if model is not None:
+        model = Path(model).resolve()
+        cfg_path = config_of_model(model)
+        if config is not None and Path(config).resolve() != cfg_path.resolve():
+            raise TipqpError(model / "manifest.json", "planner_config.path", f"the --config given ({config})", str(cfg_path))
+        config = cfg_path
     cfg = load_planner_config(config)
-    results = all_checks(cfg, samples, scenario)
+    scenarios = [] if scenario is None else [scenario] if isinstance(scenario, (str, Path)) else list(scenario)
+    for s in scenarios:
+        _scenario_model_matches(cfg, Path(s))
+    if samples < 1:
+        raise TipqpError(None, "--samples", "a positive number of states", samples)
+    if c_samples < 0:
+        raise TipqpError(None, "--c-samples", "a number of random inputs >= 0 (the corners are always run)", c_samples)
+    if steps is not None and steps < 1:
+        raise TipqpError(None, "--steps", "a positive number of steps", steps)
+    results = all_checks(cfg, samples, scenarios, gdir=model, work=work, c_samples=c_samples, steps=steps)
     print_table(results)
     if json_path:
         Path(json_path).write_text(json.dumps([r.as_dict() for r in results], indent=2) + "\n")

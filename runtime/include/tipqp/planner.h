@@ -29,8 +29,12 @@ typedef enum tipqp_status {
   TIPQP_ERR_QP_MAX_ITER = 8,          /* OSQP reached max_iter (also "solved inaccurate") */
   TIPQP_ERR_QP_NONFINITE = 9,         /* OSQP returned NaN/Inf in the solution */
   TIPQP_ERR_QP_OTHER = 10,            /* any other OSQP failure (update error, non-convex, ...) */
-  TIPQP_ERR_INPUT_RANGE = 11,         /* finite input out of its range (task_gain not in (0,1], tpc_on not 0/1) */
-  TIPQP_STATUS_COUNT = 12
+  TIPQP_ERR_INPUT_RANGE = 11,         /* finite input out of its range (task_gain not in (0,1], tpc_on not 0/1,
+                                         margin_threshold < 0, a brake entry < 0) */
+  TIPQP_WARN_MARGIN_LOW = 12,         /* QP solved and its command is output, but with tpc_on the tip-over margin
+                                         (out->margin = -max_j u_j) is below in->margin_threshold: the re-planning
+                                         trigger for a supervisor. Not a fault: run() goes on. */
+  TIPQP_STATUS_COUNT = 13
 } tipqp_status;
 
 typedef struct tipqp_planner tipqp_planner; /* opaque; lives inside the caller's memory block */
@@ -58,6 +62,9 @@ typedef struct tipqp_step_input {
   double lambda;           /* cost weight passed to the generated qp function */
   int tpc_on;              /* 1: tip-over constraint rows active, 0: off */
   double task_gain;        /* in (0, 1]; 1 = deadbeat: reach the reference in one step */
+  double margin_threshold; /* >= 0 (N m s); with tpc_on, margin < threshold -> TIPQP_WARN_MARGIN_LOW; 0 = off */
+  const double *brake;     /* [TIPQP_NQ] >= 0, largest rate change per step (rad/s) the fallback may apply,
+                              normally gamma * qdd_max * dt; NULL: the fallback stops every joint at once */
 } tipqp_step_input;
 
 /* Results of one step; every array must be caller-provided (sizes in brackets). */
@@ -74,6 +81,7 @@ typedef struct tipqp_step_output {
   double prim_res;  /* OSQP primal residual (unscaled) */
   double dual_res;  /* OSQP dual residual (unscaled) */
   double max_viol;  /* max over rows of violation of l <= A qd <= u, on the CasADi data */
+  double margin;    /* -max_j u_j for the output command (> 0: ZMP strictly inside the CSP); 0 when unknown */
 } tipqp_step_output;
 
 /* A whole scenario for run(); per-step arrays are row-major, one row per step or time. */
@@ -90,6 +98,10 @@ typedef struct tipqp_scenario {
   const double *ee_ref_R;  /* [(n+1)*9*TIPQP_NEE] reference at t_0..t_n, column-major */
   int tpc_on;              /* for every step */
   double task_gain;        /* for every step */
+  double margin_threshold; /* for every step (see tipqp_step_input) */
+  const double *brake;     /* [TIPQP_NQ] for every step, or NULL (see tipqp_step_input) */
+  int continue_on_fault;   /* 0: stop after the first failing step; 1: apply the fallback command and go on */
+  int no_timing;           /* 1: write 0 in the step_us column (byte-identical logs across runs) */
 } tipqp_scenario;
 
 /* Text of a status code; allocates nothing; never NULL ("unknown status" for bad codes). */
@@ -104,19 +116,22 @@ size_t TIPQP_API(memory_size)(void);
 /* Carves the planner out of mem[size] (caller-owned, any alignment), checks CasADi/OSQP patterns, resets OSQP; allocates nothing; NULL_ARG, MEM_TOO_SMALL, PATTERN_MISMATCH. */
 tipqp_status TIPQP_API(init)(void *mem, size_t size, tipqp_planner **out);
 
-/* One control step: fk, task twist, qp, OSQP update + warm-started solve, monitor; allocates nothing; every status but MEM_TOO_SMALL/PATTERN_MISMATCH; outputs always finite. */
+/* One control step: fk, task twist, qp, OSQP update + warm-started solve, monitor; allocates nothing; every status but MEM_TOO_SMALL/PATTERN_MISMATCH; outputs always finite.
+ * On any fault (status 4..11) out->qd is the fallback command (fallback.c): the applied rates qd_prev
+ * (or, if those are not finite, the last command of a solved QP, else rest) moved towards zero by at
+ * most brake[j] per joint, so the robot decays to rest within its acceleration limits. */
 tipqp_status TIPQP_API(step)(tipqp_planner *p, const tipqp_step_input *in, tipqp_step_output *out);
 
 /* Row k of run()'s log (t_k = k dt), in this order:
  *   t, zmp_x, zmp_y, zmp_z, u_norm (2-norm), u_1..u_ns, ee_pos_err per EE (|p_ref(t_k) - p_W(t_k)|),
  *   ee_rot_err per EE (angle of R_ref(t_k) R_W(t_k)^T), qp_status (tipqp_status), qp_iter,
  *   step_us (CLOCK_MONOTONIC around step()), qd (nq, command over [t_k, t_{k+1}]), q (nq, at t_k),
- *   base x, y, yaw (at t_k), prim_res, dual_res.   log_cols = 13 + ns + 2 nee + 2 nq. */
+ *   base x, y, yaw (at t_k), prim_res, dual_res, margin (-max_j u_j).   log_cols = 14 + ns + 2 nee + 2 nq. */
 
 /* Doubles per row of run()'s log; allocates nothing. */
 size_t TIPQP_API(log_cols)(void);
 
-/* Runs a scenario: step k with reference k+1, integrates q and the SE(2) base pose, writes log row k (log[log_rows*log_cols], caller-owned); stops after the first failing step (its row is written); allocates nothing; step's codes, NULL_ARG, MEM_TOO_SMALL (log_rows < n_steps). */
+/* Runs a scenario: step k with reference k+1, integrates q and the SE(2) base pose, writes log row k (log[log_rows*log_cols], caller-owned); stops after the first failing step (its row is written) unless continue_on_fault, then integrates the fallback command and returns the first fault's status; TIPQP_WARN_MARGIN_LOW never stops it and is returned (when no fault occurred) if any step raised it; allocates nothing; step's codes, NULL_ARG, MEM_TOO_SMALL (log_rows < n_steps). */
 tipqp_status TIPQP_API(run)(tipqp_planner *p, const tipqp_scenario *sc, double *log, size_t log_rows,
                             size_t *rows_written);
 

@@ -1,0 +1,265 @@
+"""The paper's section 5 conclusions, each turned into a numeric test on the run logs.
+
+A Claim records what the paper says, the criterion used here, the measured figure and whether
+it holds. Nothing is tuned to make a claim hold: a claim that fails is reported with the reason
+found in the log (e.g. which joint bounds contradict each other at a failing step).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+TOL_U = 1e-6        # N m s: "u <= 0" allows the QP solver's tolerance
+STILL = 1e-3        # rad/s: a joint rate below this counts as "not moving"
+EE_TOL = 1e-3       # m: "end-effectors stay still"
+FLAT = 0.05         # relative spread of |u| that counts as "nearly constant"
+
+
+@dataclass
+class Run:
+    """One scenario's result: the scenario, the C status and the log with its column names."""
+    name: str
+    sc: object
+    status: int
+    log: np.ndarray
+    cols: list
+
+    def __post_init__(self):
+        self.c = {n: i for i, n in enumerate(self.cols)}
+
+    def col(self, name):
+        return self.log[:, self.c[name]]
+
+    def cols_of(self, names):
+        return self.log[:, [self.c[n] for n in names]]
+
+    @property
+    def t(self):
+        return self.col("t")
+
+    @property
+    def u(self):
+        return self.cols_of([f"u_{j + 1}" for j in range(self.sc.cfg.ns)])
+
+    def qd(self, group: str):
+        """Rates of a joint group: 'wheel' (the wheel joints) or 'arm' (all others)."""
+        cfg = self.sc.cfg
+        wheels = set(cfg.wheel_joints)
+        pick = [s for j, s in zip(cfg.joints, cfg.suffixes) if (j in wheels) == (group == "wheel")]
+        return self.cols_of([f"qd_{s}" for s in pick])
+
+    @property
+    def zmp_xy(self):
+        return self.cols_of(["zmp_x", "zmp_y"])
+
+    @property
+    def completed(self) -> bool:
+        return self.status in (0, 12) and len(self.log) == self.sc.n_steps
+
+    @property
+    def ok_rows(self) -> int:
+        """Rows whose QP was solved (a failing step's row holds the fallback command)."""
+        st = self.col("qp_status")
+        bad = np.flatnonzero((st != 0) & (st != 12))
+        return int(bad[0]) if bad.size else len(self.log)
+
+
+@dataclass
+class Claim:
+    experiment: str
+    claim: str
+    criterion: str
+    measured: str
+    holds: bool
+    note: str = ""
+
+
+def margin(xy: np.ndarray, csp: np.ndarray) -> np.ndarray:
+    """Signed distance (m) of each point to the CSP boundary, > 0 inside (CSP counter-clockwise)."""
+    v = np.asarray(csp)[:, :2]
+    e = np.roll(v, -1, axis=0) - v
+    n_in = np.stack([-e[:, 1], e[:, 0]], axis=1) / np.linalg.norm(e, axis=1)[:, None]
+    dist = np.einsum("kij,ij->ki", np.asarray(xy)[:, None, :] - v[None], n_in)
+    return dist.min(axis=1)
+
+
+def centre(csp: np.ndarray) -> np.ndarray:
+    """The CSP's centre: the centroid of its vertices (for a triangle, the centroid of its area)."""
+    return np.asarray(csp)[:, :2].mean(axis=0)
+
+
+def bound_conflicts(run: Run, row: int) -> list[str]:
+    """Joints whose eq. 31-33 rate bounds at `row` have lower > upper (the QP is then infeasible)."""
+    cfg = run.sc.cfg
+    q = run.cols_of([f"q_{s}" for s in cfg.suffixes])[row]
+    qd_prev = run.cols_of([f"qd_{s}" for s in cfg.suffixes])[row - 1] if row > 0 else np.zeros(cfg.nq)
+    out = []
+    for j, s in enumerate(cfg.suffixes):
+        acc = cfg.dt * cfg.gamma * cfg.qdd_max[j]
+        lo = max(-cfg.beta * cfg.qd_max[j], qd_prev[j] - acc, (cfg.q_lo[j] - q[j]) / cfg.dt)
+        hi = min(cfg.beta * cfg.qd_max[j], qd_prev[j] + acc, (cfg.q_hi[j] - q[j]) / cfg.dt)
+        if lo > hi + 1e-12:
+            out.append(f"{s} at {np.degrees(q[j]):.2f} deg (scaled range [{np.degrees(cfg.q_lo[j]):.2f}, "
+                       f"{np.degrees(cfg.q_hi[j]):.2f}]) moving at {qd_prev[j]:+.3f} rad/s: the range bound "
+                       f"allows {(cfg.q_hi[j] - q[j]) / cfg.dt if qd_prev[j] > 0 else (cfg.q_lo[j] - q[j]) / cfg.dt:+.3f} "
+                       f"rad/s, the acceleration bound needs {'>=' if qd_prev[j] > 0 else '<='} "
+                       f"{qd_prev[j] - acc if qd_prev[j] > 0 else qd_prev[j] + acc:+.3f} rad/s")
+    return out
+
+
+def _failure_note(run: Run) -> str:
+    if run.completed:
+        return ""
+    k = run.ok_rows
+    why = bound_conflicts(run, k) if k < len(run.log) else []
+    text = f"the run stops at t = {run.t[k]:.3f} s (step {k} of {run.sc.n_steps}, status {int(run.col('qp_status')[k])})"
+    if why:
+        text += "; the joint-rate bounds of eqs. 31-33 contradict each other: " + "; ".join(why)
+        text += (". Eq. 31's range bound (q_high - q)/dt does not account for the distance needed to brake "
+                 "within the acceleration limit, so a joint can arrive at its range limit too fast to stop")
+    return text
+
+
+def exp1(r1: Run) -> list[Claim]:
+    """Experiment 1: the arms stop once the arms alone cannot meet the task; then |u| nearly constant."""
+    arm, wheel, un, t = r1.qd("arm"), r1.qd("wheel"), r1.col("u_norm"), r1.t
+    moving = np.abs(arm).max(axis=1) >= STILL
+    k_stop = int(np.flatnonzero(moving)[-1] + 1) if moving.any() else 0
+    T = r1.sc.n_steps * r1.sc.cfg.dt
+    wheel_after = float(np.abs(wheel[k_stop:]).max()) if k_stop < len(t) else 0.0
+    stops = moving.any() and k_stop < len(t) and wheel_after > 0.1
+    tail = un[k_stop:] if k_stop < len(t) else un[-1:]
+    spread = float((tail.max() - tail.min()) / tail.mean())
+    # The arm joint that moved most: how far the arms reached before they stopped.
+    cfg = r1.sc.cfg
+    arm_sfx = [s for j, s in zip(cfg.joints, cfg.suffixes) if j not in set(cfg.wheel_joints)]
+    q = r1.cols_of([f"q_{s}" for s in arm_sfx])
+    jm = int(np.argmax(np.abs(q[-1] - q[0])))
+    reach = (f"; the arm joint that moved most, {arm_sfx[jm]}, went from {np.degrees(q[0, jm]):.1f} to "
+             f"{np.degrees(q[min(k_stop, len(t) - 1), jm]):.1f} deg")
+    return [
+        Claim("1 (fig. 6)", "the arms stop moving once the task cannot be met by the arms alone; the base carries on",
+              f"every arm rate < {STILL} rad/s from some t_stop < T on, while a wheel still turns > 0.1 rad/s",
+              f"t_stop = {t[min(k_stop, len(t) - 1)]:.3f} s of T = {T:g} s; largest wheel rate after t_stop "
+              f"{wheel_after:.3f} rad/s; largest arm rate before {np.abs(arm).max():.3f} rad/s{reach}", bool(stops),
+              _failure_note(r1)),
+        Claim("1 (fig. 6)", "after that, the norm of u stays nearly constant",
+              f"(max - min) / mean of |u| over [t_stop, T] < {FLAT:g}",
+              f"|u| in [{tail.min():.3f}, {tail.max():.3f}] N m s, relative spread {spread:.4f}", spread < FLAT),
+    ]
+
+
+def exp2_vs_1(r2: Run, r1: Run) -> list[Claim]:
+    n = min(r1.ok_rows, r2.ok_rows)
+    u1, u2 = r1.col("u_norm")[:n], r2.col("u_norm")[:n]
+    c = centre(r2.sc.csp)
+    d1 = np.linalg.norm(r1.zmp_xy[:n] - c, axis=1)
+    d2 = np.linalg.norm(r2.zmp_xy[:n] - c, axis=1)
+    m1, m2 = margin(r1.zmp_xy[:n], r1.sc.csp), margin(r2.zmp_xy[:n], r2.sc.csp)
+    umax = float(r2.u[: r2.ok_rows].max())
+    return [
+        Claim("2 vs 1 (fig. 7 vs 6)", "the norm of u is smaller",
+              "mean and maximum of |u| over the motion smaller in experiment 2",
+              f"mean {u2.mean():.3f} vs {u1.mean():.3f} N m s, max {u2.max():.3f} vs {u1.max():.3f} N m s",
+              bool(u2.mean() < u1.mean() and u2.max() < u1.max())),
+        Claim("2 vs 1 (fig. 7 vs 6)", "the ZMP stays closer to the CSP's centre",
+              f"mean and maximum distance of the ZMP to the CSP centroid ({c[0]:.4f}, {c[1]:.4f}) smaller, "
+              "smallest distance to the boundary larger",
+              f"mean {d2.mean() * 1e3:.1f} vs {d1.mean() * 1e3:.1f} mm, max {d2.max() * 1e3:.1f} vs {d1.max() * 1e3:.1f} mm; "
+              f"boundary distance >= {m2.min() * 1e3:.1f} vs {m1.min() * 1e3:.1f} mm",
+              bool(d2.mean() < d1.mean() and d2.max() < d1.max() and m2.min() > m1.min())),
+        Claim("2 (fig. 7)", "u <= 0 at every step (the TPC hold)",
+              f"max_j u_j <= {TOL_U:g} N m s at every step, all {r2.sc.n_steps} steps solved",
+              f"max u_j = {umax:.4f} N m s over {r2.ok_rows} solved steps of {r2.sc.n_steps}",
+              bool(umax <= TOL_U and r2.completed), _failure_note(r2)),
+    ]
+
+
+def exp3(r3: Run, x7: float, total_mass: float, g: float = 9.81) -> list[Claim]:
+    """x7: x in C of the seventh links' mass centres (their projection on the support plane)."""
+    n = r3.ok_rows
+    qd = r3.cols_of([f"qd_{s}" for s in r3.sc.cfg.suffixes])[:n]
+    zx, un, t = r3.col("zmp_x")[:n], r3.col("u_norm")[:n], r3.t[:n]
+    dz = np.diff(zx)
+    # Static balance of the weight m g at the initial mass-centre projection zx[0] and the two
+    # extra loads F(t) at x7: the ZMP is their force-weighted mean (the robot does not move).
+    F = r3.sc.load[:n].sum(axis=1)
+    pred = (total_mass * g * zx[0] + F * x7) / (total_mass * g + F)
+    gap0, gap1 = x7 - zx[0], x7 - zx[-1]
+    corr = float(np.corrcoef(zx, un)[0, 1])
+    return [
+        Claim("3 (fig. 8)", "all the joints stay still", "max |qd_j| over the run < 1e-9 rad/s",
+              f"max |qd_j| = {np.abs(qd).max():.2e} rad/s", bool(np.abs(qd).max() < 1e-9), _failure_note(r3)),
+        Claim("3 (fig. 8)", "the ZMP moves monotonically towards the front wheel",
+              "ZMP x non-decreasing at every step (to 1e-12 m) and rising",
+              f"ZMP x from {zx[0]:.4f} to {zx[-1]:.4f} m, smallest step change {dz.min():+.2e} m",
+              bool(dz.min() >= -1e-12 and zx[-1] > zx[0])),
+        Claim("3 (fig. 8)", f"at t = 10 s the ZMP approaches the seventh links' mass-centre projection x = {x7:.4f} m",
+              "ZMP x at the last step within 5 mm of that projection",
+              f"ZMP x = {zx[-1]:.4f} m at t = {t[-1]:.3f} s, {gap1 * 1e3:.1f} mm short (gap at t = 0: {gap0 * 1e3:.1f} mm); "
+              f"static balance (m g at x = {zx[0]:.4f}, m = {total_mass:.3f} kg, plus {F[-1]:.0f} N at x7) "
+              f"predicts {pred[-1]:.4f} m (max deviation over the run {np.abs(pred - zx).max():.1e} m)",
+              bool(abs(gap1) < 5e-3),
+              "the ZMP is the force-weighted mean of the robot's weight and the loads; with 2 x 200 t N against "
+              f"{total_mass * g:.0f} N of weight it only tends to x7 as t grows (x7 is the asymptote), so at t = 10 s "
+              "it is still short; it does move towards x7 all the time (row above)" if abs(gap1) >= 5e-3 else ""),
+        Claim("3 (fig. 8)", "the norm of u grows as the ZMP nears the boundary",
+              "|u| increasing at every step and correlated with ZMP x (Pearson r > 0.9)",
+              f"|u| from {un[0]:.3f} to {un[-1]:.3f} N m s, smallest step change {np.diff(un).min():+.2e}, r = {corr:.4f}",
+              bool(np.diff(un).min() > 0 and corr > 0.9),
+              "the growth is mostly the growing normal force (the loads add 2 x 200 t N): u_j is the support "
+              "wrench's moment about edge j times dt, so the rear edge's |u_2| grows with the load even though the "
+              "ZMP moves away from that edge"),
+    ]
+
+
+def exp4_vs_3(r4: Run, r3: Run) -> list[Claim]:
+    n = min(r4.ok_rows, r3.ok_rows)
+    u3, u4 = r3.col("u_norm")[:n], r4.col("u_norm")[:n]
+    m3, m4 = margin(r3.zmp_xy[:n], r3.sc.csp), margin(r4.zmp_xy[:n], r4.sc.csp)
+    err = r4.cols_of([f"ee_pos_err_{e.suffix}" for e in r4.sc.cfg.end_effectors])[: r4.ok_rows]
+    umax = float(r4.u[: r4.ok_rows].max())
+    span = f"over the {n} steps both runs solved (t <= {r4.t[n - 1]:.3f} s)"
+    return [
+        Claim("4 vs 3 (fig. 9 vs 8)", "the norm of u is suppressed",
+              f"|u| of experiment 4 <= that of experiment 3 at every step {span}, and smaller at the end",
+              f"at t = {r4.t[n - 1]:.3f} s: {u4[-1]:.3f} vs {u3[-1]:.3f} N m s; max over the span {u4.max():.3f} vs {u3.max():.3f}",
+              bool(np.all(u4 <= u3 + 1e-9) and u4[-1] < u3[-1])),
+        Claim("4 vs 3 (fig. 9 vs 8)", "the ZMP ends farther from the CSP boundary",
+              f"distance of the ZMP to the CSP boundary at the last common step larger in experiment 4 ({span})",
+              f"{m4[-1] * 1e3:.1f} vs {m3[-1] * 1e3:.1f} mm (ZMP x {r4.col('zmp_x')[n - 1]:.4f} vs {r3.col('zmp_x')[n - 1]:.4f} m)",
+              bool(m4[-1] > m3[-1])),
+        Claim("4 (fig. 9)", "the end-effectors stay still", f"position error < {EE_TOL * 1e3:g} mm at every solved step",
+              f"max position error {err.max() * 1e3:.4f} mm over {r4.ok_rows} steps", bool(err.max() < EE_TOL)),
+        Claim("4 (fig. 9)", "u <= 0 at every step", f"max_j u_j <= {TOL_U:g} N m s at every solved step",
+              f"max u_j = {umax:.4f} N m s over {r4.ok_rows} solved steps", bool(umax <= TOL_U)),
+        Claim("4 (fig. 9)", "the planner keeps the robot safe for the whole 10 s (the paper's fig. 9 spans 0-10 s)",
+              f"all {r4.sc.n_steps} QPs solved", f"{r4.ok_rows} of {r4.sc.n_steps} solved",
+              bool(r4.completed), _failure_note(r4)),
+    ]
+
+
+def centre_seeking(rc: Run, zmp_rest, settle_s: float = 0.5) -> list[Claim]:
+    """Section 4: minimising u^T u drives the ZMP towards the CSP's centre (own scenario).
+
+    zmp_rest: the ZMP at rest in the initial configuration (mass-centre projection), the start
+    of the motion; the logged ZMP of step 0 already contains the first command's inertial shift."""
+    n = rc.ok_rows
+    c = centre(rc.sc.csp)
+    d = np.linalg.norm(rc.zmp_xy[:n] - c, axis=1)
+    d_rest = float(np.linalg.norm(np.asarray(zmp_rest)[:2] - c))
+    m = margin(rc.zmp_xy[:n], rc.sc.csp)
+    m_rest = float(margin(np.asarray(zmp_rest)[None, :2], rc.sc.csp)[0])
+    k0 = min(int(round(settle_s / rc.sc.cfg.dt)), n - 1)
+    dd = np.diff(d[k0:])
+    return [
+        Claim("section 4 (own scenario)", "minimising u^T u drives the ZMP towards the CSP's centre",
+              f"ZMP distance to the centroid ({c[0]:.4f}, {c[1]:.4f}) at the end >= 5 mm smaller than at rest before "
+              f"the motion, and non-increasing (to 1e-6 m per step) after the first {settle_s:g} s",
+              f"{d_rest * 1e3:.1f} mm at rest -> {d[0] * 1e3:.1f} mm after step 0 -> {d[-1] * 1e3:.1f} mm at "
+              f"t = {rc.t[n - 1]:.3f} s; largest step increase after {settle_s:g} s {dd.max() * 1e3:+.4f} mm; "
+              f"boundary distance {m_rest * 1e3:.1f} mm at rest -> {m[-1] * 1e3:.1f} mm",
+              bool(d_rest - d[-1] >= 5e-3 and dd.max() <= 1e-6), _failure_note(rc)),
+    ]

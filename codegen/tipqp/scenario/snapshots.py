@@ -1,0 +1,103 @@
+"""Stick-figure poses of the robot from forward kinematics, for panel (f) of the paper's figures.
+
+The exporter's `bodies(q)` gives every joint origin in C (Pinocchio's oMi); `fk(q)` gives the
+end-effector points. A pose is drawn as polylines in the world frame (C at t = 0, as the task
+is): trunk axis, shoulder bar, each arm's chain of joint origins out to its end-effector,
+spokes to the wheel centres, and the CSP on the support plane.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def to_pinocchio_q(sym):
+    """q (planner order, e.g. wheels first) -> the joint-angle vector Pinocchio's functions take
+    (URDF tree order); joints Pinocchio does not have (a planar base's virtual rates) are dropped."""
+    by_name = {j["name"]: int(j["idx_v"]) - 6 for j in sym.info["joints"]}
+    n = int(sym.info["nv"]) - 6
+    pairs = [(j, by_name[name]) for j, name in enumerate(sym.cfg.joints) if name in by_name]
+
+    def f(q):
+        out = np.zeros(n)
+        for j, k in pairs:
+            out[k] = q[j]
+        return out
+
+    return f
+
+
+class Skeleton:
+    def __init__(self, sym):
+        self.bodies = sym.rigid_body["bodies"]
+        self.pin_q = to_pinocchio_q(sym)
+        self.fk = sym.fk
+        names = list(sym.info["bodies"])
+        self.root = names.index(sym.cfg.root_link) if sym.cfg.root_link in names else 0
+        self.wheels = [i for i, n in enumerate(names) if n.startswith("wheel")]
+        arms = sorted({n.rsplit("_link_", 1)[0] for n in names if "_link_" in n})
+        # One chain per arm, in joint order; the EE frames are matched to arms by name prefix.
+        self.arms = [[i for i, n in enumerate(names) if n.startswith(a + "_link_")] for a in arms]
+        ee_frames = [e.frame for e in sym.cfg.end_effectors]
+        self.arm_ee = [next((k for k, f in enumerate(ee_frames) if f.startswith(a)), None) for a in arms]
+
+    def lines(self, q, base, csp) -> list[tuple[str, np.ndarray]]:
+        """(kind, points (k, 3)) polylines of the pose `q` with C at `base` = (x, y, yaw)."""
+        P = np.array(self.bodies(self.pin_q(q))).T  # (nbodies, 3) joint origins in C
+        ee_p, _ = self.fk(q)
+        c = P[self.root]
+        tops = [P[a[0]] for a in self.arms if a]
+        top_z = max([t[2] for t in tops], default=c[2])
+        axis_top = np.array([c[0], c[1], top_z])
+        out = [("trunk", np.array([c, axis_top]))]
+        for arm, e in zip(self.arms, self.arm_ee):
+            if not arm:
+                continue
+            pts = [axis_top, P[arm[0]]] + [P[i] for i in arm[1:]]
+            if e is not None:
+                pts.append(ee_p[e])
+            out.append(("arm", _dedupe(np.array(pts))))
+        for w in self.wheels:
+            out.append(("wheel", np.array([c, P[w]])))
+        out.append(("csp", np.vstack([csp, csp[:1]])))
+        return [(k, _to_world(p, base)) for k, p in out]
+
+
+def _dedupe(pts: np.ndarray) -> np.ndarray:
+    """Drop consecutive coincident joint origins (intersecting axes share one point)."""
+    keep = [0] + [i for i in range(1, len(pts)) if np.linalg.norm(pts[i] - pts[i - 1]) > 1e-9]
+    return pts[keep]
+
+
+def _to_world(p: np.ndarray, base) -> np.ndarray:
+    cy, sy = np.cos(base[2]), np.sin(base[2])
+    R = np.array([[cy, -sy, 0.0], [sy, cy, 0.0], [0.0, 0.0, 1.0]])
+    return p @ R.T + np.array([base[0], base[1], 0.0])
+
+
+def draw_snapshots(ax, skeleton: Skeleton, log: np.ndarray, cols: list[str], csp: np.ndarray, suffixes, n_shots: int = 5):
+    """Panel (f): n_shots poses evenly spaced over the log, coloured from early (light) to late (dark)."""
+    import matplotlib
+
+    c = {n: i for i, n in enumerate(cols)}
+    qi = [c[f"q_{s}"] for s in suffixes]
+    ks = np.unique(np.linspace(0, len(log) - 1, n_shots).round().astype(int))
+    cmap = matplotlib.colormaps["viridis"]
+    every = []
+    for j, k in enumerate(ks):
+        col = cmap(0.15 + 0.7 * j / max(len(ks) - 1, 1))
+        base = log[k, [c["base_x"], c["base_y"], c["base_yaw"]]]
+        for kind, p in skeleton.lines(log[k, qi], base, csp):
+            style = {"trunk": dict(lw=3), "arm": dict(lw=1.8, marker="o", ms=2.5), "wheel": dict(lw=1, ls=":"),
+                     "csp": dict(lw=1, ls="--")}[kind]
+            ax.plot(p[:, 0], p[:, 1], p[:, 2], color=col, **style)
+            every.append(p)
+        ax.plot([], [], color=col, lw=2, label=f"t = {log[k, c['t']]:.2f} s")
+    pts = np.vstack(every)
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    ax.set_box_aspect(np.maximum(hi - lo, 0.05))
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_zlabel("z (m)")
+    ax.legend(fontsize=7, loc="upper left")
+    ax.set_title("(f) snapshots of the motion (forward kinematics, world frame)", loc="left", fontsize=10)

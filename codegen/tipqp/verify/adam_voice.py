@@ -1,0 +1,89 @@
+"""A third voice: adam-robotics (an independent rigid-body implementation that builds CasADi
+expressions straight from the URDF) against tipqp's symbolic F^S, mass rows and kinematics.
+
+adam's floating base uses the body-fixed velocity of the root link, as Pinocchio's free flyer
+does, so with the base at the identity its first six rows are the support wrench in C.
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from .checks import CheckResult, rel_err
+from .samples import random_states
+
+
+def adam_available() -> str | None:
+    """None when adam (with its CasADi backend) imports, else the reason it does not."""
+    try:
+        from adam.casadi import KinDynComputations  # noqa: F401
+        from adam.core.constants import Representations  # noqa: F401
+    except Exception as exc:  # an optional test dependency: report why, never crash verify
+        return f"adam-robotics not importable ({type(exc).__name__}: {exc}); pip install 'adam-robotics[casadi]==0.5.0'"
+    return None
+
+
+def _adam_functions(cfg):
+    from adam.casadi import KinDynComputations
+    from adam.core.constants import Representations
+
+    g = ca.SX.sym("g", 3)
+    kd = KinDynComputations(str(cfg.urdf), list(cfg.joints))
+    kd.set_frame_velocity_representation(Representations.BODY_FIXED_REPRESENTATION)
+    kd.g = ca.vertcat(g, ca.SX.zeros(3))  # gravity as an input: adam's algorithms take it symbolically
+    H = ca.SX.eye(4)
+    s, sd = ca.SX.sym("s", cfg.nq), ca.SX.sym("sd", cfg.nq)
+    vb = ca.SX.sym("vb", 6)
+    M = kd.mass_matrix(H, s)
+    h = kd.bias_force(H, s, vb, sd)
+    poses = [kd.forward_kinematics(f, H, s) for f in cfg.frames]
+    return (ca.Function("adam_M", [s], [M]), ca.Function("adam_h", [s, vb, sd, g], [h]),
+            ca.Function("adam_fk", [s], [ca.horzcat(*poses)]))
+
+
+def adam_checks(sym, n=200, seed=9, tol=1e-9) -> list[CheckResult]:
+    reason = adam_available()
+    if reason:
+        return [CheckResult("adam-robotics third voice", 0, np.inf, tol, reason)]
+    cfg = sym.cfg
+    Mf, hf, fkf = _adam_functions(cfg)
+    mon = sym.functions["monitor"]
+    fk = sym.rigid_body["frames"]
+    nw = len(cfg.wheel_joints)
+    pin_sel = _pin_selection(sym)
+    e_F = e_fk = 0.0
+    for q, qd_prev, qd, g, load, _, _, csp in random_states(cfg, n, seed):
+        vb = cfg.P @ qd_prev[:nw]
+        qdd = (qd - qd_prev) / cfg.dt
+        a_full = np.concatenate([cfg.P @ qdd[:nw], qdd])
+        M = np.array(Mf(q))
+        h = np.array(hf(q, vb, qd_prev, g)).ravel()
+        F_adam = M[:6] @ a_full + h[:6] - _load_wrench(cfg, np.array(fkf(q)), g, load)
+        F_sym = np.array(mon(q, qd_prev, qd, g, load, csp)[1]).ravel()
+        e_F = max(e_F, rel_err(F_sym, F_adam))
+        p, R = (np.array(x) for x in fk(pin_sel @ q))
+        Ha = np.array(fkf(q))
+        for i in range(len(cfg.frames)):
+            e_fk = max(e_fk, rel_err(p[:, i], Ha[:3, 4 * i + 3]), rel_err(R[:, 3 * i: 3 * i + 3], Ha[:3, 4 * i: 4 * i + 3]))
+    return [
+        CheckResult("support wrench: CasADi vs adam-robotics (body-fixed floating base)", n, e_F, tol),
+        CheckResult("planner frame placements: CasADi vs adam-robotics", n, e_fk, tol),
+    ]
+
+
+def _pin_selection(sym):
+    from ..symbolic.quantities import RigidBody
+
+    return np.array(RigidBody(sym.rigid_body, sym.info, sym.cfg).sel)
+
+
+def _load_wrench(cfg, poses, g, load):
+    F = np.zeros(6)
+    ghat = g / np.linalg.norm(g)
+    nee = len(cfg.end_effectors)
+    for k in range(len(cfg.loads)):
+        p = poses[:3, 4 * (nee + k) + 3]
+        f = load[k] * ghat
+        F += np.concatenate([f, np.cross(p, f)])
+    return F

@@ -1,0 +1,45 @@
+# tipqp_bench: the runtime's sources + a robot's generated code, linked statically into one
+# executable (so the bench can call the generated functions and OSQP directly, and so its
+# malloc interposition sees every allocation). Compiled with the runtime's flags (-O2).
+#   cmake -S runtime/bench -B BUILD -DTIPQP_GENERATED_DIR=/abs/generated/omms -DCMAKE_BUILD_TYPE=Release
+cmake_minimum_required(VERSION 3.16)
+project(tipqp_bench LANGUAGES C)
+
+set(TIPQP_GENERATED_DIR "" CACHE PATH "generated/<robot> folder written by tipqp generate")
+# the growth study compiles the (large) CasADi file once with the runtime's flags to time it,
+# and links that object here instead of compiling it a second time
+set(TIPQP_BENCH_CASADI_OBJECT "" CACHE FILEPATH "prebuilt object of tipqp_<robot>_casadi.c (optional)")
+set(GEN "${TIPQP_GENERATED_DIR}")
+set(OSQP_DIR "${GEN}/osqp")
+if(NOT EXISTS "${GEN}/robot.h")
+  message(FATAL_ERROR "TIPQP_GENERATED_DIR='${GEN}' lacks robot.h: run `tipqp generate` first")
+endif()
+set(RT "${CMAKE_CURRENT_SOURCE_DIR}/..")
+
+set(CMAKE_C_STANDARD 99)
+set(CMAKE_C_STANDARD_REQUIRED ON)
+set(CMAKE_C_EXTENSIONS OFF)
+
+file(GLOB CASADI_SOURCES CONFIGURE_DEPENDS "${GEN}/*.c")
+if(TIPQP_BENCH_CASADI_OBJECT)
+  list(FILTER CASADI_SOURCES EXCLUDE REGEX "_casadi\\.c$")
+endif()
+file(GLOB OSQP_SOURCES CONFIGURE_DEPENDS "${OSQP_DIR}/src/*.c" "${OSQP_DIR}/*workspace.c")
+file(GLOB RUNTIME_SOURCES CONFIGURE_DEPENDS "${RT}/src/*.c")
+set(STRICT -Wall -Wextra -Werror)
+set(OSQP_INCLUDES "${OSQP_DIR}" "${OSQP_DIR}/inc/public" "${OSQP_DIR}/inc/private")
+
+add_library(bench_osqp OBJECT ${OSQP_SOURCES})
+target_include_directories(bench_osqp PRIVATE ${OSQP_INCLUDES})
+target_compile_options(bench_osqp PRIVATE -O2)
+
+add_library(bench_casadi OBJECT ${CASADI_SOURCES})
+target_include_directories(bench_casadi PRIVATE "${GEN}")
+target_compile_options(bench_casadi PRIVATE -O2 ${STRICT})
+
+add_executable(tipqp_bench bench.c alloc_count.c ${RUNTIME_SOURCES}
+               $<TARGET_OBJECTS:bench_osqp> $<TARGET_OBJECTS:bench_casadi> ${TIPQP_BENCH_CASADI_OBJECT})
+target_include_directories(tipqp_bench PRIVATE "${RT}/include" "${RT}/src" "${GEN}")
+target_include_directories(tipqp_bench SYSTEM PRIVATE ${OSQP_INCLUDES})
+target_compile_options(tipqp_bench PRIVATE -O2 -g ${STRICT})
+target_link_libraries(tipqp_bench PRIVATE m)

@@ -1,0 +1,86 @@
+"""`tipqp bench --quick`: proves the bench runs and its numbers are sane (never a timing test)."""
+
+import json
+import math
+
+import pytest
+
+
+@pytest.fixture(scope="module")
+def quick_bench(tmp_path_factory):
+    from tipqp.bench.driver import run
+
+    d = tmp_path_factory.mktemp("bench")
+    res = run(quick=True, json_path=d / "bench.json", docs=d / "benchmarks.md", work=d / "work", builds=d / "builds")
+    return res, d
+
+
+def _stat_ok(s, n):
+    assert s["n"] == n
+    assert 0.0 < s["median_us"] <= s["p99_us"] <= s["max_us"]
+    assert all(math.isfinite(v) for v in s.values())
+
+
+def test_compiled_step_records_and_allocations(quick_bench):
+    res, _ = quick_bench
+    c = res["compiled"]
+    # the counter saw the deliberate malloc, so its zero inside the steps is a measurement
+    assert c["alloc_self_test"] == 1
+    assert c["all"]["heap_allocations_in_steps"] == 0
+    assert set(c["scenarios"]) == {"fig7", "fig9"}
+    for s in c["scenarios"].values():
+        n = 2 * 30  # two passes of the first 30 steps (--quick)
+        assert s["steps"] == n and s["failed_steps"] == 0
+        for part in ("step", "fk", "qp_function", "monitor", "generated_functions", "osqp_update", "osqp_solve"):
+            _stat_ok(s[part], n)
+        assert s["qp_iter_median"] >= 1 and s["max_row_violation"] < 1e-6
+        assert sum(s["iter_histogram"].values()) == n
+    for name, r in res["reference_python"].items():
+        _stat_ok(r, 30)
+
+
+def test_dumped_qps_agree_across_solvers(quick_bench):
+    res, _ = quick_bench
+    for q in res["qp_solvers"].values():
+        assert q["qps"] == 30
+        for solver in ("osqp", "osqp_polish", "daqp"):
+            v = q[solver]
+            assert v["failures"] == 0
+            assert v["max_violation"]["tpc"] < 1e-6 and v["max_violation"]["bounds"] < 1e-6
+            assert v["max_abs_dx_vs_active_set"] < 1e-6
+        # the runtime's embedded OSQP solution is the active-set solution of the same dumped QP
+        assert q["embedded_osqp_c"]["dx"] < 1e-6
+
+
+def test_regeneration_measures_the_committed_code(quick_bench, omms_sym):
+    from tipqp.paths import repo_root
+
+    g = quick_bench[0]["regeneration"]
+    for fn, v in g["functions"].items():
+        assert v["n_instructions"] == omms_sym.functions[fn].n_instructions()
+    committed = repo_root() / "generated" / "omms" / "tipqp_omms_casadi.c"
+    assert g["files"]["tipqp_omms_casadi.c"]["bytes"] == committed.stat().st_size  # deterministic
+    for key in ("export_s", "compose_s", "write_c_s"):
+        assert 0.0 < g[key] < g["total_s"]
+    assert g["compile"]["casadi_c_s"] > 0.0 and g["peak_rss_mib"]["exporter_process"] > 0.0
+
+
+def test_outputs_and_skips_are_reported(quick_bench):
+    res, d = quick_bench
+    data = json.loads((d / "bench.json").read_text())
+    assert set(data["goals"]) == set(res["goals"])
+    assert set(data["skipped"]) == {"pinocchio_cpp", "growth", "callgrind"}
+    assert data["goals"]["generated_vs_pinocchio"]["met"] is None
+    assert data["goals"]["heap_allocations_in_step"]["met"] is True
+    md = (d / "benchmarks.md").read_text()
+    assert "## Goals" in md and "Skipped in this run." in md
+
+
+def test_bench_cli_rejects_a_missing_output_folder(tmp_path):
+    import subprocess
+    import sys
+
+    proc = subprocess.run([sys.executable, "-m", "tipqp", "bench", "--quick", "--json", str(tmp_path / "no" / "x.json")],
+                          capture_output=True, text=True)
+    assert proc.returncode == 2
+    assert "--json" in proc.stderr and "Traceback" not in proc.stderr
