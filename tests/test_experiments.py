@@ -93,13 +93,14 @@ def test_experiment_4_suppresses_u_but_stops_at_a_joint_limit(runs, claims):
     n = r4.ok_rows
     assert r4.u[:n].max() <= 1e-6
     assert np.all(r4.col("u_norm")[:n] <= r3.col("u_norm")[:n] + 1e-9)
-    # Finding: the run stops (QP infeasible) when the shoulders reach their scaled range limit
-    # faster than the acceleration limit can brake; reported, not tuned away.
+    # Finding: the stability term drives both shoulders to their scaled range limit; braking
+    # them there within the acceleration limits leaves no joint rates that hold the
+    # end-effectors still (an LP solver confirms it); reported, not tuned away.
     whole = _claim(claims, "4 (fig. 9)", "the planner keeps the robot safe")
     assert not whole.holds and not r4.completed
     assert 300 < n < 400 and int(r4.col("qp_status")[n]) == 6
-    conflicts = cl.bound_conflicts(r4, n)
-    assert {s.split()[0] for s in conflicts} == {"l1", "r1"}
+    assert "task cannot be met within the joint-rate bounds" in r4.failure_reason, r4.failure_reason
+    assert "l1" in r4.failure_reason and "r1" in r4.failure_reason
 
 
 def test_minimising_u_seeks_the_csp_centre(runs, claims, omms_sym):

@@ -96,11 +96,11 @@ def compare(meta: dict, qps: dict, osqp_settings: dict, ntask: int, ns: int, ks,
             except Exception:  # noqa: BLE001 - e.g. OSQP rejects data with l > u at setup: a failure, not a crash
                 r["fail"] += 1
                 continue
-            r["t"].append(t)
-            r["iter"].append(it)
             if not ok or x is None or not np.all(np.isfinite(x)):
-                r["fail"] += 1
+                r["fail"] += 1  # e.g. the infeasible QP of a step the runtime rejected too
                 continue
+            r["t"].append(t)  # times and iterations of successful solves only
+            r["iter"].append(it)
             xs[n] = x
             for key, v in accuracy(x, A, l, u, ntask, ns).items():
                 r[key] = max(r[key], v)

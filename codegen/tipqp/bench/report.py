@@ -94,6 +94,8 @@ def markdown(r: dict) -> str:
          "tipqp bench --json out/bench.json --docs docs/benchmarks.md   # everything below (this file)",
          "tipqp bench --quick --json out/bench-quick.json               # 30 steps, no Pinocchio/growth/callgrind",
          "```", "",
+         f"Measured generated code: `generated/omms`, input hash `{str(r.get('manifest_hash'))[:16]}` "
+         "(manifest.json); numbers of other generated code differ.", "",
          "The compiled step is timed by `runtime/bench/` (a static build of `runtime/src` + `generated/omms` + "
          "OSQP with `malloc`, `calloc`, `realloc`, `memalign`, `aligned_alloc`, `posix_memalign` interposed), on "
          "experiments 2 (`scenarios/fig7.toml`) and 4 (`scenarios/fig9.toml`), each restarted from its initial "
@@ -142,7 +144,8 @@ def markdown(r: dict) -> str:
         L += ["Skipped in this run.", ""]
     L += ["## QP solvers on the QPs dumped from the runtime", "",
           "Each QP solved cold (fresh solver object, no warm start), timed by the solver's own clock (setup + "
-          "solve (+ polish)), Python conversion excluded. OSQP at tipqp's settings (`eps_abs = eps_rel = "
+          "solve (+ polish)), Python conversion excluded; times, iterations and violations over the solved QPs "
+          "(a failure is a QP the solver did not solve: in fig9 the one the runtime rejects as primal infeasible). OSQP at tipqp's settings (`eps_abs = eps_rel = "
           f"{r['osqp_settings'].get('eps_abs')}`, no polishing as in the embedded code) and with polishing. "
           "Violations are maxima over all QPs: task equality rows, TPC rows (A_T qd <= B_T), joint bound rows. "
           "`dx` = max |x - x_DAQP|. The embedded C OSQP (warm-started, the runtime's) is listed for accuracy; "
@@ -230,8 +233,8 @@ def _growth_reading(key: str, g: dict) -> list[str]:
             f"The solve runs the same iteration count for every size, so it grows with nnz of the factor "
             f"(nq^{e['osqp_solve_median_us']:.2f}). The exporter's SX graphs of CRBA rows and Jacobians have one column "
             f"per joint, each depending on the chain of transforms above it, which likely makes them grow about quadratically (nq^{e['export_s']:.2f}); gcc -O2 time grows with the "
-            f"size of the single CasADi function bodies (nq^{e['compile_casadi_s']:.2f}). At 56 joints per arm the "
-            f"compiled step is still {mt['step_median_us'][-1]:.0f} us."]
+            f"size of the single CasADi function bodies (nq^{e['compile_casadi_s']:.2f}). The compiled step takes "
+            f"{mt['step_median_us'][0]:.0f} us at nq = {x[0]} and {mt['step_median_us'][-1]:.0f} us at nq = {x[-1]}."]
     d = lambda m: (mt[m][-1] - mt[m][0]) / (x[-1] - x[0])  # noqa: E731
     return [f"Reading: every quantity is affine in the edge count with a large constant (the arms and the base), "
             f"so the fitted exponents are below 1: each extra CSP edge adds about {d('step_median_us'):.2f} us to the "

@@ -25,6 +25,7 @@ class Run:
     status: int
     log: np.ndarray
     cols: list
+    failure_reason: str = ""   # diagnose.infeasibility_reason of the failing step, if any
 
     def __post_init__(self):
         self.c = {n: i for i, n in enumerate(self.cols)}
@@ -90,35 +91,13 @@ def centre(csp: np.ndarray) -> np.ndarray:
     return np.asarray(csp)[:, :2].mean(axis=0)
 
 
-def bound_conflicts(run: Run, row: int) -> list[str]:
-    """Joints whose eq. 31-33 rate bounds at `row` have lower > upper (the QP is then infeasible)."""
-    cfg = run.sc.cfg
-    q = run.cols_of([f"q_{s}" for s in cfg.suffixes])[row]
-    qd_prev = run.cols_of([f"qd_{s}" for s in cfg.suffixes])[row - 1] if row > 0 else np.zeros(cfg.nq)
-    out = []
-    for j, s in enumerate(cfg.suffixes):
-        acc = cfg.dt * cfg.gamma * cfg.qdd_max[j]
-        lo = max(-cfg.beta * cfg.qd_max[j], qd_prev[j] - acc, (cfg.q_lo[j] - q[j]) / cfg.dt)
-        hi = min(cfg.beta * cfg.qd_max[j], qd_prev[j] + acc, (cfg.q_hi[j] - q[j]) / cfg.dt)
-        if lo > hi + 1e-12:
-            out.append(f"{s} at {np.degrees(q[j]):.2f} deg (scaled range [{np.degrees(cfg.q_lo[j]):.2f}, "
-                       f"{np.degrees(cfg.q_hi[j]):.2f}]) moving at {qd_prev[j]:+.3f} rad/s: the range bound "
-                       f"allows {(cfg.q_hi[j] - q[j]) / cfg.dt if qd_prev[j] > 0 else (cfg.q_lo[j] - q[j]) / cfg.dt:+.3f} "
-                       f"rad/s, the acceleration bound needs {'>=' if qd_prev[j] > 0 else '<='} "
-                       f"{qd_prev[j] - acc if qd_prev[j] > 0 else qd_prev[j] + acc:+.3f} rad/s")
-    return out
-
-
 def _failure_note(run: Run) -> str:
     if run.completed:
         return ""
     k = run.ok_rows
-    why = bound_conflicts(run, k) if k < len(run.log) else []
     text = f"the run stops at t = {run.t[k]:.3f} s (step {k} of {run.sc.n_steps}, status {int(run.col('qp_status')[k])})"
-    if why:
-        text += "; the joint-rate bounds of eqs. 31-33 contradict each other: " + "; ".join(why)
-        text += (". Eq. 31's range bound (q_high - q)/dt does not account for the distance needed to brake "
-                 "within the acceleration limit, so a joint can arrive at its range limit too fast to stop")
+    if run.failure_reason:
+        text += ": " + run.failure_reason
     return text
 
 

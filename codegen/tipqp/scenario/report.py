@@ -15,6 +15,7 @@ import numpy as np
 
 from ..paths import repo_root
 from . import claims as cl
+from .diagnose import infeasibility_reason
 from .figure import draw_figure, write_csv
 from .progress import ProgressBar, run_scenario_with_progress
 from .scenario import load_scenario
@@ -41,7 +42,10 @@ def run_all(scenario_dir: Path, sym, lib: Path, steps: int | None = None, progre
         planner.init()
         bar = ProgressBar(sc.n_steps, f"{key:>14}", enabled=progress)
         st, log, cols = run_scenario_with_progress(planner, sc, bar)
-        runs[key] = cl.Run(key, sc, int(st), log, cols)
+        run = cl.Run(key, sc, int(st), log, cols)
+        if not run.completed and run.ok_rows < len(run.log):
+            run.failure_reason = infeasibility_reason(sym, run, run.ok_rows)
+        runs[key] = run
     return runs
 
 

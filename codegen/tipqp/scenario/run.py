@@ -15,6 +15,8 @@ from .figure import draw_figure, write_csv
 from .progress import ProgressBar, run_scenario_with_progress
 from .reference_planner import ReferencePlanner
 from .scenario import Scenario, load_scenario
+
+MARGIN_LOW = 12  # tipqp_status TIPQP_WARN_MARGIN_LOW (planner.h): a valid command, the re-planning trigger
 from .snapshots import Skeleton
 
 
@@ -56,9 +58,9 @@ def summarize(sc: Scenario, status, log: np.ndarray, cols: list[str]) -> dict:
     c = {n: i for i, n in enumerate(cols)}
     us = log[:, [c[f"u_{i + 1}"] for i in range(sc.cfg.ns)]]
     pos = log[:, [c[f"ee_pos_err_{e.suffix}"] for e in sc.cfg.end_effectors]]
-    margin_low = int(np.sum(log[:, c["qp_status"]] == 12)) if "margin" in c else 0
+    margin_low = int(np.sum(log[:, c["qp_status"]] == MARGIN_LOW)) if "margin" in c else 0
     return {
-        "status": "ok" if status in (0, 12) else f"failed (status {int(status)})",
+        "status": "ok" if status in (0, MARGIN_LOW) else f"failed (status {int(status)})",
         "margin_low_steps": margin_low,
         "steps": int(len(log)),
         "max_u": float(us.max()),

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .claims import Run, bound_conflicts, margin
+from .claims import Run, margin
 
 DEFAULT_LAMBDAS = (0.0, 0.02, 0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.36, 0.5, 0.75, 1.0)
 
@@ -42,6 +42,14 @@ def scaled(sc, lam_value: float):
     return replace(sc, lam=np.asarray(lam, dtype=float))
 
 
+def joints_at_limit(r: Run, row: int, tol: float = 1e-3) -> list[str]:
+    """Joints within tol rad of their scaled range limit at `row` (where a stopped run stands)."""
+    cfg = r.sc.cfg
+    q = r.cols_of([f"q_{s}" for s in cfg.suffixes])[row]
+    near = (np.abs(q - cfg.q_lo) < tol) | (np.abs(cfg.q_hi - q) < tol)
+    return [s for s, hit in zip(cfg.suffixes, near) if hit]
+
+
 def measure(sc, status, log, cols, lam_value: float) -> SweepPoint:
     r = Run(sc.name, sc, int(status), log, cols)
     n = r.ok_rows
@@ -51,7 +59,7 @@ def measure(sc, status, log, cols, lam_value: float) -> SweepPoint:
     un = r.col("u_norm")[:n] if n else np.zeros(1)
     m = margin(r.zmp_xy[:n], sc.csp) if n else np.zeros(1)
     stop = int(r.col("qp_status")[n]) if n < len(log) else 0
-    joints = " ".join(c.split()[0] for c in bound_conflicts(r, n)) if n < len(log) else ""
+    joints = " ".join(joints_at_limit(r, n)) if n < len(log) else ""
     return SweepPoint(lam_value, n, sc.n_steps, float(rate.mean()), float(un.mean()), float(un.max()), float(m.min() * 1e3), stop, joints)
 
 

@@ -139,19 +139,49 @@ def task_jacobian(rb: RigidBody, q):
     return ca.vertcat(*rows) if rows else ca.SX(0, rb.cfg.nq)
 
 
+def braking_rate(distance, decel, dt):
+    """Largest rate from which a joint still stops within `distance` braking at `decel`.
+
+    With the rate falling by decel*dt per step, the distance travelled until rest is
+    D(v) = v^2/(2 decel) + v dt/2, and D(v - decel dt) = D(v) - v dt: a rate that satisfies
+    this bound can always brake at the next step and satisfy it again.
+    """
+    half = 0.5 * decel * dt
+    return -half + ca.sqrt(half * half + 2.0 * decel * ca.fmax(distance, 0.0))
+
+
 def joint_rate_bounds(cfg: PlannerConfig, q, qd_prev):
-    """Eqs. 31-35: the tightest of range, velocity and acceleration limits, as rate bounds."""
+    """Eqs. 31-35: the tightest of range, velocity and acceleration limits, as rate bounds.
+
+    Eq. 31 alone, (q_hi - q)/dt, lets a joint run into its range limit faster than the
+    acceleration limit can stop it; the step at the limit then has no admissible rate (seen
+    in experiment 4). The braking term keeps every joint able to stop inside its range.
+    Where range and acceleration bounds still cross (a sliver of states next to the limit,
+    where eq. 31's one-step term is tighter than the braking term), the acceleration bound
+    yields to the range bound: staying in range wins over the margin gamma.
+    """
     dt = cfg.dt
     lo_terms, hi_terms = [], []
     for j in range(cfg.nq):
-        lo = [-cfg.beta * cfg.qd_max[j], qd_prev[j] - dt * cfg.gamma * cfg.qdd_max[j]]
-        hi = [cfg.beta * cfg.qd_max[j], qd_prev[j] + dt * cfg.gamma * cfg.qdd_max[j]]
+        decel = cfg.gamma * cfg.qdd_max[j]
+        # Velocity and acceleration limits (32), (33) ...
+        a_lo = ca.fmax(-cfg.beta * cfg.qd_max[j], qd_prev[j] - dt * decel)
+        a_hi = ca.fmin(cfg.beta * cfg.qd_max[j], qd_prev[j] + dt * decel)
+        # ... and the range limit (31) with its braking distance.
+        r_lo, r_hi = [], []
         if np.isfinite(cfg.q_lo[j]):
-            lo.append((cfg.q_lo[j] - q[j]) / dt)
+            r_lo = [(cfg.q_lo[j] - q[j]) / dt, -braking_rate(q[j] - cfg.q_lo[j], decel, dt)]
         if np.isfinite(cfg.q_hi[j]):
-            hi.append((cfg.q_hi[j] - q[j]) / dt)
-        lo_terms.append(_fold(ca.fmax, lo))
-        hi_terms.append(_fold(ca.fmin, hi))
+            r_hi = [(cfg.q_hi[j] - q[j]) / dt, braking_rate(cfg.q_hi[j] - q[j], decel, dt)]
+        lo_j, hi_j = a_lo, a_hi
+        if r_hi:
+            R_hi = _fold(ca.fmin, r_hi)
+            lo_j, hi_j = ca.fmin(lo_j, R_hi), ca.fmin(hi_j, R_hi)
+        if r_lo:
+            R_lo = _fold(ca.fmax, r_lo)
+            lo_j, hi_j = ca.fmax(lo_j, R_lo), ca.fmax(hi_j, R_lo)
+        lo_terms.append(lo_j)
+        hi_terms.append(hi_j)
     return ca.vertcat(*lo_terms), ca.vertcat(*hi_terms)
 
 

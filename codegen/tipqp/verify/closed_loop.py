@@ -13,8 +13,6 @@ from ..scenario.scenario import load_scenario
 from .checks import CheckResult
 from .qp_solutions import check_qp_solutions
 
-OK_STATUS = (0,)
-
 
 def _cols(cols, prefix):
     return [i for i, c in enumerate(cols) if c.startswith(prefix)]
