@@ -15,9 +15,28 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 
-def _rates(ax, t, log, cols, prefix, title, unit="rad/s"):
-    for c in [c for c in cols if c.startswith(prefix)]:
-        ax.plot(t, log[:, cols.index(c)], lw=1.2, label=c.removeprefix("qd_"))
+ARM_NAMES = {"l": "left arm", "r": "right arm"}
+
+
+def joint_groups(cfg) -> list[tuple[str, list[str]]]:
+    """(title, suffixes) of the rate panels: the base's rates, then one group per arm.
+
+    Arms are told apart by the letters their joint suffixes start with (l1..l7, r1..r7,
+    a1..a6), so any robot's log fills the panels without a per-robot figure.
+    """
+    nb = len(cfg.wheel_joints)
+    groups = [("wheel rotation rates" if cfg.base.get("type") != "planar" else "base twist rates", cfg.suffixes[:nb])]
+    arms: dict[str, list[str]] = {}
+    for s in cfg.suffixes[nb:]:
+        arms.setdefault(s.rstrip("0123456789") or s, []).append(s)
+    for key, sfx in arms.items():
+        groups.append((f"{ARM_NAMES.get(key, f'arm {key}')} joint rates", sfx))
+    return groups
+
+
+def _rates(ax, t, log, cols, suffixes, title, unit="rad/s"):
+    for s in suffixes:
+        ax.plot(t, log[:, cols.index(f"qd_{s}")], lw=1.2, label=s)
     ax.set_title(title, loc="left", fontsize=10)
     ax.set_xlabel("t (s)")
     ax.set_ylabel(unit)
@@ -26,7 +45,8 @@ def _rates(ax, t, log, cols, prefix, title, unit="rad/s"):
 
 
 def draw_figure(log: np.ndarray, cols: list[str], csp: np.ndarray, out: Path, title: str = "",
-                skeleton=None, suffixes=None) -> None:
+                skeleton=None, suffixes=None, groups=None) -> None:
+    """groups: joint_groups(cfg); by default the OMMS's wheels, left and right arm."""
     t = log[:, cols.index("t")]
     fig = plt.figure(figsize=(20, 9.5) if skeleton is not None else (15, 8.5), constrained_layout=True)
     if skeleton is not None:
@@ -39,9 +59,17 @@ def draw_figure(log: np.ndarray, cols: list[str], csp: np.ndarray, out: Path, ti
     else:
         gs = fig.add_gridspec(2, 3)
         a, b, c, d, e, f = (fig.add_subplot(gs[i // 3, i % 3]) for i in range(6))
-    _rates(a, t, log, cols, "qd_w", "(a) wheel rotation rates")
-    _rates(b, t, log, cols, "qd_l", "(b) left arm joint rates")
-    _rates(c, t, log, cols, "qd_r", "(c) right arm joint rates")
+    if groups is None:
+        pick = lambda p: [c.removeprefix("qd_") for c in cols if c.startswith("qd_" + p)]  # noqa: E731
+        groups = [("wheel rotation rates", pick("w")), ("left arm joint rates", pick("l")), ("right arm joint rates", pick("r"))]
+    for ax, label, (name, sfx) in zip((a, b, c), "abc", groups):
+        _rates(ax, t, log, cols, sfx, f"({label}) {name}")
+    # A robot with fewer than two arms leaves panel (c) free; more than two share panel (c).
+    if len(groups) < 3:
+        c.set_axis_off()
+    elif len(groups) > 3:
+        for name, sfx in groups[3:]:
+            _rates(c, t, log, cols, sfx, c.get_title(loc="left") + f" + {name}")
 
     d.plot(t, log[:, cols.index("u_norm")], color="k", lw=1.4)
     d.set_title("(d) norm of the virtual power vector u", loc="left", fontsize=10)
