@@ -16,6 +16,9 @@ from scipy.spatial.transform import Rotation
 from .scenario import Scenario
 
 STATUS_OK = 0
+# OSQP's status values -> the runtime's tipqp_status codes (runtime/include/tipqp/planner.h).
+OSQP_TO_TIPQP = {1: 0, 2: 8, 3: 6, 4: 6, 5: 7, 6: 7, 7: 8}
+TIPQP_QP_OTHER = 10
 
 
 def se2_step(pose, V_C, dt):
@@ -106,8 +109,12 @@ class ReferencePlanner:
             task = self.task_twist(q, pose, sc.ee_ref_p[k + 1], sc.ee_ref_R[k + 1], sc.task_gain)
             data = self.f["qp"](q, qd_prev, sc.g_C, sc.load[k], task, sc.lam[k], float(sc.tpc_on), csp)
             res = self.solve(*data)
-            status = STATUS_OK if res.info.status_val in (1,) else res.info.status_val
+            status = OSQP_TO_TIPQP.get(res.info.status_val, TIPQP_QP_OTHER)
             qd = np.array(res.x, dtype=float)
+            if status != STATUS_OK or not np.all(np.isfinite(qd)):
+                # The runtime's documented fallback: brake towards rest within the acceleration limits.
+                brake = cfg.gamma * cfg.qdd_max * dt
+                qd = np.sign(qd_prev) * np.maximum(np.abs(qd_prev) - brake, 0.0)
             mon = self.f["monitor"](q, qd_prev, qd, sc.g_C, sc.load[k], csp)
             u, zmp, V_C = (np.array(x).ravel() for x in (mon[0], mon[2], mon[3]))
             step_us = (time.perf_counter() - t0) * 1e6
@@ -118,7 +125,7 @@ class ReferencePlanner:
                 [k * dt], zmp, [np.linalg.norm(u)], u, pos_err, rot_err,
                 [status, res.info.iter, step_us], qd, q, pose, [res.info.prim_res, res.info.dual_res],
             ]))
-            if status != STATUS_OK or not np.all(np.isfinite(qd)):
+            if status != STATUS_OK:
                 return status, np.array(rows), log_columns(cfg)
             q = q + dt * qd
             pose = se2_step(pose, V_C, dt)
