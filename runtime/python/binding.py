@@ -26,7 +26,8 @@ class Dims(C.Structure):
 class _StepInput(C.Structure):
     _fields_ = [("q", _dp), ("qd_prev", _dp), ("base_pose", _dp), ("g_C", _dp), ("load", _dp),
                 ("csp", _dp), ("ee_ref_p", _dp), ("ee_ref_R", _dp), ("lambda_", C.c_double), ("tpc_on", C.c_int),
-                ("task_gain", C.c_double), ("margin_threshold", C.c_double), ("brake", _dp)]
+                ("task_gain", C.c_double), ("margin_threshold", C.c_double), ("brake", _dp),
+                ("task_relax_weight", C.c_double)]
 
 
 class _StepOutput(C.Structure):
@@ -40,13 +41,13 @@ class _Scenario(C.Structure):
                 ("g_C", C.c_double * 3), ("csp", _dp), ("lambda_", _dp), ("load", _dp), ("ee_ref_p", _dp),
                 ("ee_ref_R", _dp), ("tpc_on", C.c_int), ("task_gain", C.c_double),
                 ("margin_threshold", C.c_double), ("brake", _dp), ("continue_on_fault", C.c_int),
-                ("no_timing", C.c_int)]
+                ("no_timing", C.c_int), ("task_relax_weight", C.c_double)]
 
 
 # Status codes of planner.h (stable numbers).
 STATUS_NAMES = ("OK", "NULL_ARG", "MEM_TOO_SMALL", "PATTERN_MISMATCH", "NONFINITE_INPUT", "EVAL",
                 "QP_PRIMAL_INFEASIBLE", "QP_DUAL_INFEASIBLE", "QP_MAX_ITER", "QP_NONFINITE",
-                "QP_OTHER", "INPUT_RANGE", "MARGIN_LOW")
+                "QP_OTHER", "INPUT_RANGE", "MARGIN_LOW", "TASK_RELAXED")
 STATUS = {name: i for i, name in enumerate(STATUS_NAMES)}
 
 
@@ -162,7 +163,7 @@ class Planner:
             raise StaleLibraryError(expected, found)
 
     def step(self, q, qd_prev, base_pose, g_C, load, csp, ee_ref_p, ee_ref_R, lam=1.0, tpc_on=True,
-             task_gain=1.0, margin_threshold=0.0, brake=None) -> StepResult:
+             task_gain=1.0, margin_threshold=0.0, brake=None, task_relax_weight=0.0) -> StepResult:
         """One step; csp is (ns, 3) or flat, ee_ref_R column-major per end-effector (9 each);
         brake (nq) is the fallback's largest rate change per step (None: stop at once)."""
         d = self.dims
@@ -171,7 +172,7 @@ class Planner:
                _vec(ee_ref_p, 3 * d.nee, "ee_ref_p"), _vec(ee_ref_R, 9 * d.nee, "ee_ref_R")]
         brake = None if brake is None else _vec(brake, d.nq, "brake")
         sin = _StepInput(*[_ptr(a) for a in ins], float(lam), int(tpc_on), float(task_gain),
-                         float(margin_threshold), _ptr(brake))
+                         float(margin_threshold), _ptr(brake), float(task_relax_weight))
         outs = {k: np.zeros(n) for k, n in (("qd", d.nq), ("u", d.ns), ("zmp", 3), ("F_S", 6),
                                              ("V_C", 6), ("ee_p", 3 * d.nee), ("ee_R", 9 * d.nee))}
         sout = _StepOutput(*[_ptr(outs[k]) for k in ("qd", "u", "zmp", "F_S", "V_C", "ee_p", "ee_R")])
@@ -182,7 +183,7 @@ class Planner:
 
     def run(self, q0, base0, g_C, csp, lam, load, ee_ref_p, ee_ref_R, tpc_on=True, task_gain=1.0,
             qd0=None, joint_suffixes=None, ee_suffixes=None, margin_threshold=0.0, brake=None,
-            continue_on_fault=False, no_timing=False):
+            continue_on_fault=False, no_timing=False, task_relax_weight=0.0):
         """Run n = len(lam) steps; returns (status, log[rows, cols], column names).
 
         Per-step arrays are row-major: load (n, nload), ee_ref_p (n+1, 3*nee), ee_ref_R (n+1, 9*nee)
@@ -200,7 +201,7 @@ class Planner:
                        (C.c_double * 3)(*_vec(g_C, 3, "g_C")), _ptr(arrs["csp"]), _ptr(lam), _ptr(arrs["load"]),
                        _ptr(arrs["ee_ref_p"]), _ptr(arrs["ee_ref_R"]), int(tpc_on), float(task_gain),
                        float(margin_threshold), _ptr(arrs["brake"]), int(bool(continue_on_fault)),
-                       int(bool(no_timing)))
+                       int(bool(no_timing)), float(task_relax_weight))
         log = np.zeros((max(n, 1), d.log_cols))
         rows = C.c_size_t(0)
         st = self._run(self._p, C.byref(sc), log.ctypes.data_as(_dp), n, C.byref(rows))
@@ -220,4 +221,5 @@ class Planner:
                         task_gain=sc.task_gain, joint_suffixes=sc.cfg.suffixes,
                         ee_suffixes=[e.suffix for e in sc.cfg.end_effectors],
                         margin_threshold=getattr(sc, "margin_threshold", 0.0), brake=brake,
-                        continue_on_fault=getattr(sc, "continue_on_fault", False), no_timing=no_timing)
+                        continue_on_fault=getattr(sc, "continue_on_fault", False), no_timing=no_timing,
+                        task_relax_weight=getattr(sc, "task_relax_weight", 0.0))

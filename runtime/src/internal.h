@@ -38,6 +38,7 @@ struct tipqp_planner {
   double *ee_p_C;     /* [3*NEE] fk outputs in C */
   double *ee_R_C;     /* [9*NEE] */
   double *last_safe;  /* [NQ] last command that came from a solved QP (for the fallback) */
+  double *Jd;         /* [NTASK*QP_N] task rows of A, dense row-major (the relaxed re-solve) */
   int have_last_safe;
 };
 

@@ -74,6 +74,7 @@ tipqp_status TIPQP_API(run)(tipqp_planner *p, const tipqp_scenario *sc, double *
         .ee_ref_R = sc->ee_ref_R + (k + 1) * 9 * TIPQP_NEE,
         .lambda = sc->lambda[k], .tpc_on = sc->tpc_on, .task_gain = sc->task_gain,
         .margin_threshold = sc->margin_threshold, .brake = sc->brake,
+        .task_relax_weight = sc->task_relax_weight,
     };
     double t0 = now_us();
     tipqp_status st = TIPQP_API(step)(p, &in, &out);
@@ -81,7 +82,7 @@ tipqp_status TIPQP_API(run)(tipqp_planner *p, const tipqp_scenario *sc, double *
                  .ref_R = sc->ee_ref_R + k * 9 * TIPQP_NEE, .status = st, .step_us = sc->no_timing ? 0.0 : now_us() - t0};
     write_row(log + k * cols, &c, &out);
     *rows_written = k + 1;
-    if (st == TIPQP_WARN_MARGIN_LOW) {
+    if (st == TIPQP_WARN_MARGIN_LOW || st == TIPQP_WARN_TASK_RELAXED) {
       if (result == TIPQP_OK) result = st;
     } else if (st != TIPQP_OK) {
       if (!sc->continue_on_fault) return st;

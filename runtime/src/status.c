@@ -18,6 +18,7 @@ const char *TIPQP_API(status_str)(tipqp_status s) {
       [TIPQP_ERR_QP_OTHER] = "QP solver failure",
       [TIPQP_ERR_INPUT_RANGE] = "input out of range",
       [TIPQP_WARN_MARGIN_LOW] = "tip-over margin below threshold (command valid; re-plan)",
+      [TIPQP_WARN_TASK_RELAXED] = "task infeasible, solved as a penalty (command valid and safe; task not met)",
   };
   if ((int)s < 0 || (int)s >= TIPQP_STATUS_COUNT) return "unknown status";
   return text[s];

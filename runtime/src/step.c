@@ -40,10 +40,11 @@ static tipqp_status check_inputs(const tipqp_step_input *in) {
       !FIN(in->g_C, 3) || (TIPQP_NLOAD > 0 && !FIN(in->load, TIPQP_NLOAD)) || !FIN(in->csp, 3 * TIPQP_NS) ||
       !FIN(in->ee_ref_p, 3 * TIPQP_NEE) || !FIN(in->ee_ref_R, 9 * TIPQP_NEE) ||
       !isfinite(in->lambda) || !isfinite(in->task_gain) || !isfinite(in->margin_threshold) ||
+      !isfinite(in->task_relax_weight) ||
       (in->brake && !FIN(in->brake, TIPQP_NQ)))
     return TIPQP_ERR_NONFINITE_INPUT;
   if (!(in->task_gain > 0.0 && in->task_gain <= 1.0) || (in->tpc_on != 0 && in->tpc_on != 1) ||
-      in->margin_threshold < 0.0)
+      in->margin_threshold < 0.0 || in->task_relax_weight < 0.0)
     return TIPQP_ERR_INPUT_RANGE;
   for (i = 0; in->brake && i < TIPQP_NQ; i++)
     if (in->brake[i] < 0.0) return TIPQP_ERR_INPUT_RANGE;
@@ -106,24 +107,64 @@ static double max_violation(const tipqp_planner *p) {
   return v;
 }
 
+/* The task rows as a penalty: P += 2w J'J, q -= 2w J' task, task rows unbounded. Needs every
+ * upper-triangle entry of P in its pattern (true when the TPC rows couple all rates, as the
+ * mass-matrix rows do); returns 0 when the pattern cannot hold J'J. */
+static int relax_task(tipqp_planner *p, double w) {
+  const casadi_int *spA = p->qp.fn->sparsity_out(2), *spP = p->qp.fn->sparsity_out(0);
+  double inf = TIPQP_API(priv_osqp_infty)();
+  casadi_int k, r, c, i;
+  if (TIPQP_P_NNZ != TIPQP_QP_N * (TIPQP_QP_N + 1) / 2) return 0;
+  memset(p->Jd, 0, TIPQP_NTASK * TIPQP_QP_N * sizeof(double));
+  for (k = 0; k < TIPQP_A_NNZ; k++) {
+    TIPQP_API(priv_sp_entry)(spA, k, &r, &c);
+    if (r < TIPQP_NTASK) p->Jd[r * TIPQP_QP_N + c] = p->Ax[k];
+  }
+  for (k = 0; k < TIPQP_P_NNZ; k++) {
+    double s = 0.0;
+    TIPQP_API(priv_sp_entry)(spP, k, &r, &c);
+    for (i = 0; i < TIPQP_NTASK; i++) s += p->Jd[i * TIPQP_QP_N + r] * p->Jd[i * TIPQP_QP_N + c];
+    p->Px[k] += 2.0 * w * s;
+  }
+  for (c = 0; c < TIPQP_QP_N; c++) {
+    double s = 0.0;
+    for (i = 0; i < TIPQP_NTASK; i++) s += p->Jd[i * TIPQP_QP_N + c] * p->task_vel[i];
+    p->qlin[c] -= 2.0 * w * s;
+  }
+  for (i = 0; i < TIPQP_NTASK; i++) p->l[i] = -inf, p->u[i] = inf;
+  return 1;
+}
+
+static tipqp_status solve(tipqp_planner *p, tipqp_step_output *out) {
+  tipqp_qp_result r;
+  tipqp_status st;
+  if (TIPQP_API(priv_osqp_update)(p->Px, p->Ax, p->qlin, p->l, p->u) != 0) return TIPQP_ERR_QP_OTHER;
+  TIPQP_API(priv_osqp_solve)(p->x, &r);
+  out->qp_iter += r.iter, out->osqp_status = r.status_val;
+  out->prim_res = r.prim_res, out->dual_res = r.dual_res;
+  if ((st = TIPQP_API(priv_osqp_status_map)(&r)) != TIPQP_OK) return st;
+  if (!FIN(p->x, TIPQP_QP_N)) return TIPQP_ERR_QP_NONFINITE;
+  return TIPQP_OK;
+}
+
 static tipqp_status plan(tipqp_planner *p, const tipqp_step_input *in, tipqp_step_output *out) {
   const double *fk_in[] = {in->q};
   double *fk_out[] = {p->ee_p_C, p->ee_R_C};
-  tipqp_qp_result r;
   tipqp_status st;
   if (eval(&p->fk, fk_in, fk_out) != 0 || !FIN(p->ee_p_C, 3 * TIPQP_NEE) || !FIN(p->ee_R_C, 9 * TIPQP_NEE))
     return TIPQP_ERR_EVAL;
   ee_and_task(p, in, out);
   if ((st = qp_data(p, in)) != TIPQP_OK) return st;
-  if (TIPQP_API(priv_osqp_update)(p->Px, p->Ax, p->qlin, p->l, p->u) != 0) return TIPQP_ERR_QP_OTHER;
-  TIPQP_API(priv_osqp_solve)(p->x, &r);
-  out->qp_iter = r.iter, out->osqp_status = r.status_val;
-  out->prim_res = r.prim_res, out->dual_res = r.dual_res;
-  if ((st = TIPQP_API(priv_osqp_status_map)(&r)) != TIPQP_OK) return st;
-  if (!FIN(p->x, TIPQP_QP_N)) return TIPQP_ERR_QP_NONFINITE;
+  st = solve(p, out);
+  if (st == TIPQP_ERR_QP_PRIMAL_INFEASIBLE && in->task_relax_weight > 0.0 && relax_task(p, in->task_relax_weight)) {
+    /* At most one more solve per step, from a cold start: the failed iterate is no guide. */
+    TIPQP_API(priv_osqp_reset)();
+    if ((st = solve(p, out)) == TIPQP_OK) st = TIPQP_WARN_TASK_RELAXED;
+  }
+  if (st != TIPQP_OK && st != TIPQP_WARN_TASK_RELAXED) return st;
   out->max_viol = max_violation(p);
   memcpy(out->qd, p->x, TIPQP_NQ * sizeof(double));
-  return TIPQP_OK;
+  return st;
 }
 
 static int monitor(tipqp_planner *p, const tipqp_step_input *in, tipqp_step_output *out) {
@@ -152,7 +193,7 @@ tipqp_status TIPQP_API(step)(tipqp_planner *p, const tipqp_step_input *in, tipqp
     return st;
   }
   st = plan(p, in, out);
-  if (st == TIPQP_OK) {
+  if (st == TIPQP_OK || st == TIPQP_WARN_TASK_RELAXED) {
     memcpy(p->last_safe, out->qd, TIPQP_NQ * sizeof(double));
     p->have_last_safe = 1;
   } else {

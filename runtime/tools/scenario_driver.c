@@ -8,6 +8,10 @@
  *                                                         ended), memory and drift figures; with
  *                                                         continue_on_fault, faulty steps are counted
  *                                                         and the soak goes on
+ *   tipqp_scenario_driver SCENARIO.bin --soak N STATS.txt TRACE.bin   the same, and per step the
+ *                                                         wheel rates (NWHEEL) and the base pose at
+ *                                                         t_k (3) as raw float64 rows, so that the
+ *                                                         base integration can be checked offline
  *   tipqp_scenario_driver --se2 N STATS.txt               N steps of the runtime's SE(2) base
  *                                                         integrator under a constant twist vs the
  *                                                         closed form (long double): the drift
@@ -91,16 +95,21 @@ enum { C_STATUS = 5 + TIPQP_NS + 2 * TIPQP_NEE, C_QD = C_STATUS + 3, C_Q = C_QD 
 
 /* N steps as consecutive chunks of the scenario (n+1 steps each; chunk c+1 restarts from row n of
  * chunk c, whose q and base are logged, with qd_prev = row n-1's command). */
-static int soak(const dump *d, tipqp_planner *p, long long total, const char *stats_path) {
+static int soak(const dump *d, tipqp_planner *p, long long total, const char *stats_path, const char *trace_path) {
+  enum { TW = TIPQP_NWHEEL + 3 }; /* trace row: wheel rates over [t_k, t_k+1], base pose at t_k */
   const size_t cols = TIPQP_API(log_cols)(), n = (size_t)d->n - 1;
   double q0[TIPQP_NQ], qd0[TIPQP_NQ], b0[3], max_base = 0.0, max_pos_err = 0.0;
   double *log = malloc((n + 1) * cols * sizeof(double));
+  double *trace = trace_path ? malloc(n * TW * sizeof(double)) : NULL;
+  FILE *tf = trace_path ? fopen(trace_path, "wb") : NULL;
   long long done = 0, chunks = 0, margin_low = 0, faults = 0;
   long rss_first = -1, rss_last = -1;
   size_t rows = 0, k;
   int i, code = 0;
-  if (!log || n < 2) {
+  if (!log || n < 2 || (trace_path && (!trace || !tf))) {
     free(log);
+    free(trace);
+    if (tf) fclose(tf);
     return 2;
   }
   memcpy(q0, d->q0, sizeof(q0));
@@ -119,6 +128,14 @@ static int soak(const dump *d, tipqp_planner *p, long long total, const char *st
         if (fabs(r[C_BASE + i] - d->base0[i]) > max_base) max_base = fabs(r[C_BASE + i] - d->base0[i]);
       for (i = 0; i < TIPQP_NEE; i++)
         if (r[5 + TIPQP_NS + i] > max_pos_err) max_pos_err = r[5 + TIPQP_NS + i];
+      if (trace) {
+        memcpy(trace + k * TW, r + C_QD, TIPQP_NWHEEL * sizeof(double));
+        memcpy(trace + k * TW + TIPQP_NWHEEL, r + C_BASE, 3 * sizeof(double));
+      }
+    }
+    if (tf && fwrite(trace, sizeof(double), n * TW, tf) != n * TW) {
+      code = 2;
+      break;
     }
     memcpy(q0, log + n * cols + C_Q, sizeof(q0));
     memcpy(qd0, log + (n - 1) * cols + C_QD, sizeof(qd0));
@@ -136,6 +153,8 @@ static int soak(const dump *d, tipqp_planner *p, long long total, const char *st
             max_base, b0[0], b0[1], b0[2], max_pos_err, code);
     fclose(f);
   }
+  if (tf && fclose(tf) != 0) code = 2;
+  free(trace);
   free(log);
   return code;
 }
@@ -176,8 +195,8 @@ int main(int argc, char **argv) {
   tipqp_planner *p = NULL;
   int code = 2;
   if (mem && TIPQP_API(init)(mem, size, &p) == TIPQP_OK) {
-    if (strcmp(argv[2], "--soak") == 0 && argc == 5) {
-      code = soak(&d, p, atoll(argv[3]), argv[4]);
+    if (strcmp(argv[2], "--soak") == 0 && (argc == 5 || argc == 6)) {
+      code = soak(&d, p, atoll(argv[3]), argv[4], argc == 6 ? argv[5] : NULL);
     } else if (argc == 3) {
       const size_t cols = TIPQP_API(log_cols)();
       double *log = malloc((size_t)d.n * cols * sizeof(double));

@@ -15,6 +15,8 @@ TOL_U = 1e-6        # N m s: "u <= 0" allows the QP solver's tolerance
 STILL = 1e-3        # rad/s: a joint rate below this counts as "not moving"
 EE_TOL = 1e-3       # m: "end-effectors stay still"
 FLAT = 0.05         # relative spread of |u| that counts as "nearly constant"
+# Statuses whose command came from a solved QP: OK, MARGIN_LOW, TASK_RELAXED (runtime planner.h).
+SOLVED = (0, 12, 13)
 
 
 @dataclass
@@ -57,13 +59,13 @@ class Run:
 
     @property
     def completed(self) -> bool:
-        return self.status in (0, 12) and len(self.log) == self.sc.n_steps
+        return self.status in SOLVED and len(self.log) == self.sc.n_steps
 
     @property
     def ok_rows(self) -> int:
         """Rows whose QP was solved (a failing step's row holds the fallback command)."""
         st = self.col("qp_status")
-        bad = np.flatnonzero((st != 0) & (st != 12))
+        bad = np.flatnonzero(~np.isin(st, SOLVED))
         return int(bad[0]) if bad.size else len(self.log)
 
 
@@ -241,4 +243,21 @@ def centre_seeking(rc: Run, zmp_rest, settle_s: float = 0.5) -> list[Claim]:
               f"t = {rc.t[n - 1]:.3f} s; largest step increase after {settle_s:g} s {dd.max() * 1e3:+.4f} mm; "
               f"boundary distance {m_rest * 1e3:.1f} mm at rest -> {m[-1] * 1e3:.1f} mm",
               bool(d_rest - d[-1] >= 5e-3 and dd.max() <= 1e-6), _failure_note(rc)),
+    ]
+
+
+def exp4_relaxed(rr: Run) -> list[Claim]:
+    """tipqp's addition: experiment 4 with the task-relaxing fallback (task.relax_weight > 0)."""
+    st = rr.col("qp_status")
+    n = rr.ok_rows
+    relaxed = np.flatnonzero(st[:n] == 13)
+    pos = rr.cols_of([f"ee_pos_err_{e.suffix}" for e in rr.sc.cfg.end_effectors])[:n].max()
+    umax = float(rr.u[:n].max())
+    where = f"steps {relaxed[0]}-{relaxed[-1]} (t = {rr.t[relaxed[0]]:.3f}-{rr.t[relaxed[-1]]:.3f} s)" if relaxed.size else "no step"
+    return [
+        Claim("4 + fallback (own addition)", "with the task relaxed only where it and the TPC cannot both hold, the robot stays safe for the whole 10 s",
+              "every step's QP solved (hard task, or the task as a penalty), max_j u_j <= 1e-06 N m s and end-effector position error < 1 mm at every step",
+              f"{n} of {rr.sc.n_steps} steps solved; {relaxed.size} relaxed: {where}; max u_j = {umax:.4f} N m s; "
+              f"max position error {pos * 1e3:.3f} mm",
+              bool(rr.completed and umax <= TOL_U and pos < EE_TOL), _failure_note(rr)),
     ]

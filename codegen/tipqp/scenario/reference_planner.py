@@ -19,6 +19,8 @@ STATUS_OK = 0
 # OSQP's status values -> the runtime's tipqp_status codes (runtime/include/tipqp/planner.h).
 OSQP_TO_TIPQP = {1: 0, 2: 8, 3: 6, 4: 6, 5: 7, 6: 7, 7: 8}
 TIPQP_QP_OTHER = 10
+TIPQP_PRIMAL_INFEASIBLE = 6
+TIPQP_WARN_TASK_RELAXED = 13
 
 
 def se2_step(pose, V_C, dt):
@@ -98,20 +100,41 @@ class ReferencePlanner:
             self.solver.update(q=qlin, l=l, u=u, Px=P.data, Ax=A.data)
         return self.solver.solve(raise_error=False)
 
+    def relaxed(self, P, qlin, A, l, u, task, weight):
+        """The runtime's second chance (step.c relax_task): the task rows as a weighted penalty."""
+        nt = self.cfg.ntask
+        Pc, Ac = csc_of(P), csc_of(A)
+        J = Ac.toarray()[:nt]
+        Pd = Pc.toarray() + np.triu(2.0 * weight * J.T @ J)
+        cols = np.repeat(np.arange(Pc.shape[1]), np.diff(Pc.indptr))
+        P_new = sp.csc_matrix((Pd[Pc.indices, cols], Pc.indices, Pc.indptr), shape=Pc.shape)
+        q_new = np.array(qlin).ravel() - 2.0 * weight * J.T @ task
+        l_new, u_new = np.array(l).ravel().copy(), np.array(u).ravel().copy()
+        l_new[:nt], u_new[:nt] = -1e30, 1e30
+        self.solver.update(q=q_new, l=l_new, u=u_new, Px=P_new.data, Ax=Ac.data)
+        self.solver.warm_start(x=np.zeros(Pc.shape[0]), y=np.zeros(Ac.shape[0]))
+        return self.solver.solve(raise_error=False)
+
     def run(self, sc: Scenario):
         cfg = self.cfg
         dt = cfg.dt
         q, qd_prev, pose = sc.q0.copy(), np.zeros(cfg.nq), sc.base0.copy()
         csp = sc.csp.reshape(-1)
         rows = []
+        result = STATUS_OK
         for k in range(sc.n_steps):
             t0 = time.perf_counter()
             task = self.task_twist(q, pose, sc.ee_ref_p[k + 1], sc.ee_ref_R[k + 1], sc.task_gain)
             data = self.f["qp"](q, qd_prev, sc.g_C, sc.load[k], task, sc.lam[k], float(sc.tpc_on), csp)
             res = self.solve(*data)
             status = OSQP_TO_TIPQP.get(res.info.status_val, TIPQP_QP_OTHER)
+            weight = getattr(sc, "task_relax_weight", 0.0)
+            if status == TIPQP_PRIMAL_INFEASIBLE and weight > 0.0:
+                res = self.relaxed(*data, task, weight)
+                status = OSQP_TO_TIPQP.get(res.info.status_val, TIPQP_QP_OTHER)
+                status = TIPQP_WARN_TASK_RELAXED if status == STATUS_OK else status
             qd = np.array(res.x, dtype=float)
-            if status != STATUS_OK or not np.all(np.isfinite(qd)):
+            if status not in (STATUS_OK, TIPQP_WARN_TASK_RELAXED) or not np.all(np.isfinite(qd)):
                 # The runtime's documented fallback: brake towards rest within the acceleration limits.
                 brake = cfg.gamma * cfg.qdd_max * dt
                 qd = np.sign(qd_prev) * np.maximum(np.abs(qd_prev) - brake, 0.0)
@@ -125,9 +148,11 @@ class ReferencePlanner:
                 [k * dt], zmp, [np.linalg.norm(u)], u, pos_err, rot_err,
                 [status, res.info.iter, step_us], qd, q, pose, [res.info.prim_res, res.info.dual_res],
             ]))
-            if status != STATUS_OK:
+            if status not in (STATUS_OK, TIPQP_WARN_TASK_RELAXED):
                 return status, np.array(rows), log_columns(cfg)
+            if status == TIPQP_WARN_TASK_RELAXED and result == STATUS_OK:
+                result = status
             q = q + dt * qd
             pose = se2_step(pose, V_C, dt)
             qd_prev = qd
-        return STATUS_OK, np.array(rows), log_columns(cfg)
+        return result, np.array(rows), log_columns(cfg)

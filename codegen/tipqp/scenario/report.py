@@ -28,6 +28,7 @@ EXPERIMENTS = [
     ("fig8", "fig8.toml", "Experiment 3 (fig. 8): end-effectors held, load m g + 200 t N, no TPC, no stability term"),
     ("fig9", "fig9.toml", "Experiment 4 (fig. 9): end-effectors held, load m g + 200 t N, TPC, lambda = 0.005 t/T"),
     ("center_seeking", "center_seeking.toml", "Section 4 (own scenario): end-effectors held, lambda = 0.02, TPC"),
+    ("fig9_relaxed", "fig9_relaxed.toml", "Experiment 4 with tipqp's task-relaxing fallback (task.relax_weight = 1000)"),
 ]
 
 
@@ -73,7 +74,8 @@ def all_claims(runs: dict, sym) -> list[cl.Claim]:
     rc = r["center_seeking"]
     return (cl.exp1(r["fig6"]) + cl.exp2_vs_1(r["fig7"], r["fig6"])
             + cl.exp3(r["fig8"], x7, float(sym.info["total_mass"]), g=-float(r["fig8"].sc.g_C[2]))
-            + cl.exp4_vs_3(r["fig9"], r["fig8"]) + cl.centre_seeking(rc, static_zmp(sym, rc.sc.q0)))
+            + cl.exp4_vs_3(r["fig9"], r["fig8"]) + cl.centre_seeking(rc, static_zmp(sym, rc.sc.q0))
+            + cl.exp4_relaxed(r["fig9_relaxed"]))
 
 
 def write_report(md: Path, fig_dir: Path, runs: dict, claims: list, sym, log_dir: Path | None = None,

@@ -17,6 +17,7 @@ from .reference_planner import ReferencePlanner
 from .scenario import Scenario, load_scenario
 
 MARGIN_LOW = 12  # tipqp_status TIPQP_WARN_MARGIN_LOW (planner.h): a valid command, the re-planning trigger
+TASK_RELAXED = 13  # TIPQP_WARN_TASK_RELAXED: a valid, safe command that leaves the task (task.relax_weight)
 from .snapshots import Skeleton
 
 
@@ -60,7 +61,8 @@ def summarize(sc: Scenario, status, log: np.ndarray, cols: list[str]) -> dict:
     pos = log[:, [c[f"ee_pos_err_{e.suffix}"] for e in sc.cfg.end_effectors]]
     margin_low = int(np.sum(log[:, c["qp_status"]] == MARGIN_LOW)) if "margin" in c else 0
     return {
-        "status": "ok" if status in (0, MARGIN_LOW) else f"failed (status {int(status)})",
+        "status": "ok" if status in (0, MARGIN_LOW, TASK_RELAXED) else f"failed (status {int(status)})",
+        "task_relaxed_steps": int(np.sum(log[:, c["qp_status"]] == TASK_RELAXED)),
         "margin_low_steps": margin_low,
         "steps": int(len(log)),
         "max_u": float(us.max()),

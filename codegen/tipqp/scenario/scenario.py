@@ -33,6 +33,7 @@ class Scenario:
     title: str = ""
     margin_threshold: float = 0.0   # N m s; > 0: a step whose tip-over margin is below it reports MARGIN_LOW
     continue_on_fault: bool = False  # keep running (fallback command) after a failed step
+    task_relax_weight: float = 0.0   # > 0: an infeasible task is re-solved as a penalty (TASK_RELAXED)
 
     @property
     def t(self) -> np.ndarray:
@@ -79,9 +80,12 @@ def load_scenario(path: Path, fk=None, n_steps: int | None = None) -> Scenario:
     t = np.arange(n) * dt
     lt = top.table("lambda")
     kind = lt.string("profile", choices=["none", "constant", "bell", "ramp"])
+    lam_period = lt.number("period", duration, lo=0.0, lo_open=True)
+    # repeat = true: the profile restarts every period (a bounded lambda for periodic soak tasks)
+    t_lam = np.mod(t, lam_period) if lt.boolean("repeat", False) else t
     lam = lambda_profile(
-        kind, t,
-        lambda_m=lt.number("lambda_m", 0.0, lo=0.0), period=lt.number("period", duration, lo=0.0, lo_open=True),
+        kind, t_lam,
+        lambda_m=lt.number("lambda_m", 0.0, lo=0.0), period=lam_period,
         value=lt.number("value", 0.0, lo=0.0), rate=lt.number("rate", 0.0, lo=0.0),
     )
     lt.finish()
@@ -94,10 +98,13 @@ def load_scenario(path: Path, fk=None, n_steps: int | None = None) -> Scenario:
     load = np.zeros((n, nload)) if law == "none" else np.outer(rate * t, np.ones(nload))
 
     task = top.table("task")
-    tkind = task.string("kind", choices=["hold", "reach_plane_x"])
+    tkind = task.string("kind", choices=["hold", "reach_plane_x", "reach_plane_x_and_back"])
     gain = task.number("feedback_gain", 1.0, lo=0.0, hi=1.0, lo_open=True)
     target = task.number("target_x", 0.0)
     period = task.number("period", duration, lo=0.0, lo_open=True)
+    # The paper keeps the task a hard equality; a weight > 0 lets the runtime fall back to the
+    # task as a penalty when the equality is infeasible (tip-over and joint limits stay hard).
+    relax = task.number("relax_weight", 0.0, lo=0.0)
     task.finish()
     top.finish()
 
@@ -113,9 +120,16 @@ def load_scenario(path: Path, fk=None, n_steps: int | None = None) -> Scenario:
         goal = p0.copy()
         goal[:, 0] = target
         ref_p = p0[None] + quintic(tk / period)[:, None, None] * (goal - p0)[None]
+    elif tkind == "reach_plane_x_and_back":
+        # out to the plane in one period, back to the start in the next; then held (a closed path)
+        goal = p0.copy()
+        goal[:, 0] = target
+        s = quintic(tk / period) - quintic(tk / period - 1.0)
+        ref_p = p0[None] + s[:, None, None] * (goal - p0)[None]
     ref_R = np.repeat(R0[None], n + 1, axis=0)
     return Scenario(path, path.stem, cfg, n, q0, base0, g_C, tpc, gain, csp, lam, load, ref_p, ref_R, title,
-                    margin_threshold=margin_threshold, continue_on_fault=continue_on_fault)
+                    margin_threshold=margin_threshold, continue_on_fault=continue_on_fault,
+                    task_relax_weight=relax)
 
 
 def _rz(yaw: float) -> np.ndarray:

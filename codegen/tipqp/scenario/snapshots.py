@@ -2,8 +2,9 @@
 
 The exporter's `bodies(q)` gives every joint origin in C (Pinocchio's oMi); `fk(q)` gives the
 end-effector points. A pose is drawn as polylines in the world frame (C at t = 0, as the task
-is): trunk axis, shoulder bar, each arm's chain of joint origins out to its end-effector,
-spokes to the wheel centres, and the CSP on the support plane.
+is): trunk axis, each chain of joint origins from the trunk to a leaf link (out to its
+end-effector), spokes to the wheel centres, and the CSP on the support plane. The chains come
+from the kinematic tree (Pinocchio's parents), not from link names, so any robot is drawn.
 """
 
 from __future__ import annotations
@@ -27,19 +28,62 @@ def to_pinocchio_q(sym):
     return f
 
 
+def body_tree(cfg, body_names: list[str]) -> tuple[list[int], dict[str, int]]:
+    """(parent body of each body, -1 for the root; body each frame hangs on) of the exporter's
+    model, rebuilt with Pinocchio (same URDF, free flyer, locked joints: same tree and order).
+
+    Body k of the exporter's `bodies(q)` is the link of joint k + 1 (joint 0 is the universe).
+    """
+    import pinocchio as pin
+
+    from ..verify.numeric_model import build_reduced_model
+
+    model = build_reduced_model(cfg)
+    names = []
+    for j in range(1, model.njoints):
+        # the exporter names a body by the first BODY frame on its joint
+        names.append(next((f.name for f in model.frames if f.type == pin.FrameType.BODY and f.parentJoint == j), model.names[j]))
+    if names != list(body_names):
+        raise RuntimeError(f"the exporter's bodies {list(body_names)} differ from Pinocchio's reduced model {names}")
+    parents = [int(model.parents[j]) - 1 for j in range(1, model.njoints)]
+    frame_body = {}
+    for f in model.frames:
+        # a BODY frame wins over a joint frame of the same name, as in the exporter
+        if f.name not in frame_body or f.type == pin.FrameType.BODY:
+            frame_body[f.name] = int(f.parentJoint) - 1
+    return parents, frame_body
+
+
 class Skeleton:
+    """The robot's tree as polylines: one chain of joint origins from the trunk to each leaf
+    link (an arm, a torso and its arms, ...), spokes to the wheel centres, the CSP."""
+
     def __init__(self, sym):
+        cfg = sym.cfg
         self.bodies = sym.rigid_body["bodies"]
         self.pin_q = to_pinocchio_q(sym)
         self.fk = sym.fk
         names = list(sym.info["bodies"])
-        self.root = names.index(sym.cfg.root_link) if sym.cfg.root_link in names else 0
-        self.wheels = [i for i, n in enumerate(names) if n.startswith("wheel")]
-        arms = sorted({n.rsplit("_link_", 1)[0] for n in names if "_link_" in n})
-        # One chain per arm, in joint order; the EE frames are matched to arms by name prefix.
-        self.arms = [[i for i, n in enumerate(names) if n.startswith(a + "_link_")] for a in arms]
-        ee_frames = [e.frame for e in sym.cfg.end_effectors]
-        self.arm_ee = [next((k for k, f in enumerate(ee_frames) if f.startswith(a)), None) for a in arms]
+        parents, frame_body = body_tree(cfg, names)
+        self.root = names.index(cfg.root_link) if cfg.root_link in names else 0
+        joint_of = {j["name"]: int(j["idx_v"]) - 6 for j in sym.info["joints"]}
+        # the exporter's joint list starts after the free flyer: joint entry i carries body i + 1
+        wheel_bodies = {joint_of[w] + 1 for w in cfg.wheel_joints if w in joint_of}
+        self.wheels = sorted(wheel_bodies)
+        children = {i for i in parents if i >= 0}
+        self.arms, self.arm_ee = [], []
+        for leaf in range(len(names)):
+            if leaf in children or leaf == self.root:
+                continue
+            chain = [leaf]
+            while parents[chain[-1]] not in (-1, self.root):
+                chain.append(parents[chain[-1]])
+            chain.reverse()
+            if any(b in wheel_bodies for b in chain):  # a wheel (or its rollers): drawn as a spoke
+                continue
+            self.arms.append(chain)
+            # the end-effector point closes the chain when its frame hangs on the leaf link
+            self.arm_ee.append(next((k for k, e in enumerate(cfg.end_effectors) if frame_body.get(e.frame) == leaf), None))
 
     def lines(self, q, base, csp) -> list[tuple[str, np.ndarray]]:
         """(kind, points (k, 3)) polylines of the pose `q` with C at `base` = (x, y, yaw)."""
@@ -51,9 +95,7 @@ class Skeleton:
         axis_top = np.array([c[0], c[1], top_z])
         out = [("trunk", np.array([c, axis_top]))]
         for arm, e in zip(self.arms, self.arm_ee):
-            if not arm:
-                continue
-            pts = [axis_top, P[arm[0]]] + [P[i] for i in arm[1:]]
+            pts = [axis_top] + [P[i] for i in arm]
             if e is not None:
                 pts.append(ee_p[e])
             out.append(("arm", _dedupe(np.array(pts))))

@@ -3,6 +3,8 @@ expressions straight from the URDF) against tipqp's symbolic F^S, mass rows and 
 
 adam's floating base uses the body-fixed velocity of the root link, as Pinocchio's free flyer
 does, so with the base at the identity its first six rows are the support wrench in C.
+adam is given the planner's URDF joints only (a planar base's rates are no joints; they enter
+through P); joints the config locks at 0 are welded by being left out.
 """
 
 from __future__ import annotations
@@ -11,6 +13,7 @@ import casadi as ca
 import numpy as np
 
 from .checks import CheckResult, rel_err
+from .numeric_model import planner_joint_columns
 from .samples import random_states
 
 
@@ -29,11 +32,12 @@ def _adam_functions(cfg):
     from adam.core.constants import Representations
 
     g = ca.SX.sym("g", 3)
-    kd = KinDynComputations(str(cfg.urdf), list(cfg.joints))
+    joints = [cfg.joints[j] for j in planner_joint_columns(cfg)]  # a planar base's rates are no URDF joints
+    kd = KinDynComputations(str(cfg.urdf), joints)
     kd.set_frame_velocity_representation(Representations.BODY_FIXED_REPRESENTATION)
     kd.g = ca.vertcat(g, ca.SX.zeros(3))  # gravity as an input: adam's algorithms take it symbolically
     H = ca.SX.eye(4)
-    s, sd = ca.SX.sym("s", cfg.nq), ca.SX.sym("sd", cfg.nq)
+    s, sd = ca.SX.sym("s", len(joints)), ca.SX.sym("sd", len(joints))
     vb = ca.SX.sym("vb", 6)
     M = kd.mass_matrix(H, s)
     h = kd.bias_force(H, s, vb, sd)
@@ -43,27 +47,36 @@ def _adam_functions(cfg):
 
 
 def adam_checks(sym, n=200, seed=9, tol=1e-9) -> list[CheckResult]:
+    cfg = sym.cfg
+    nonzero = sorted(n for n, v in cfg.locked.items() if v != 0.0)
+    if nonzero:
+        # adam has no reduced model: a movable joint left out of its joint list is welded at
+        # its URDF zero (which is exact for joints locked at 0), never at another value.
+        # Reported as a skipped row, not silently dropped.
+        names = ", ".join(f"{n} = {cfg.locked[n]:g}" for n in nonzero)
+        return [CheckResult("adam-robotics third voice", 0, float("nan"), tol,
+                            f"skipped: adam-robotics cannot lock joints at a non-zero value ({names})", skipped=True)]
     reason = adam_available()
     if reason:
         return [CheckResult("adam-robotics third voice", 0, np.inf, tol, reason)]
-    cfg = sym.cfg
     Mf, hf, fkf = _adam_functions(cfg)
     mon = sym.functions["monitor"]
     fk = sym.rigid_body["frames"]
     nw = len(cfg.wheel_joints)
+    real = planner_joint_columns(cfg)
     pin_sel = _pin_selection(sym)
     e_F = e_fk = 0.0
     for q, qd_prev, qd, g, load, _, _, csp in random_states(cfg, n, seed):
         vb = cfg.P @ qd_prev[:nw]
         qdd = (qd - qd_prev) / cfg.dt
-        a_full = np.concatenate([cfg.P @ qdd[:nw], qdd])
-        M = np.array(Mf(q))
-        h = np.array(hf(q, vb, qd_prev, g)).ravel()
-        F_adam = M[:6] @ a_full + h[:6] - _load_wrench(cfg, np.array(fkf(q)), g, load)
+        a_full = np.concatenate([cfg.P @ qdd[:nw], qdd[real]])
+        M = np.array(Mf(q[real]))
+        h = np.array(hf(q[real], vb, qd_prev[real], g)).ravel()
+        Ha = np.array(fkf(q[real]))
+        F_adam = M[:6] @ a_full + h[:6] - _load_wrench(cfg, Ha, g, load)
         F_sym = np.array(mon(q, qd_prev, qd, g, load, csp)[1]).ravel()
         e_F = max(e_F, rel_err(F_sym, F_adam))
         p, R = (np.array(x) for x in fk(pin_sel @ q))
-        Ha = np.array(fkf(q))
         for i in range(len(cfg.frames)):
             e_fk = max(e_fk, rel_err(p[:, i], Ha[:3, 4 * i + 3]), rel_err(R[:, 3 * i: 3 * i + 3], Ha[:3, 4 * i: 4 * i + 3]))
     return [

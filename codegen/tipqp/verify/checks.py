@@ -22,9 +22,13 @@ class CheckResult:
     max_error: float
     tolerance: float
     detail: str = ""
+    # A check that cannot apply to this robot (the reason is in detail): reported, never failed.
+    skipped: bool = False
 
     @property
     def holds(self) -> bool:
+        if self.skipped:
+            return True
         return bool(np.isfinite(self.max_error) and self.max_error <= self.tolerance)
 
     def as_dict(self) -> dict:

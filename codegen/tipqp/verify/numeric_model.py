@@ -1,4 +1,10 @@
-"""Pinocchio's double-precision model of the same URDF, indexed like the planner."""
+"""Pinocchio's double-precision model of the same robot, indexed like the planner.
+
+The same model the exporter instantiates on SX: the URDF with a free flyer, reduced by the
+config's locked joints (Pinocchio's buildReducedModel, here through its Python binding), so
+the numeric and the symbolic side agree on bodies, joint order and velocity layout. A planar
+base's rates (vx, vy, wz) are no URDF joints: they enter only through P, v_full = S qd.
+"""
 
 from __future__ import annotations
 
@@ -6,23 +12,55 @@ import numpy as np
 import pinocchio as pin
 
 
+def build_reduced_model(cfg) -> pin.Model:
+    """The URDF on a free flyer with every joint of cfg.locked held at its value."""
+    full = pin.buildModelFromUrdf(str(cfg.urdf), pin.JointModelFreeFlyer())
+    if not cfg.locked:
+        return full
+    q_ref = pin.neutral(full)
+    ids = []
+    for name, value in sorted(cfg.locked.items()):
+        j = full.getJointId(name)
+        jm = full.joints[j]
+        if jm.nq == 2:  # continuous joint: Pinocchio stores (cos, sin)
+            q_ref[jm.idx_q:jm.idx_q + 2] = [np.cos(value), np.sin(value)]
+        else:
+            q_ref[jm.idx_q] = value
+        ids.append(j)
+    return pin.buildReducedModel(full, ids, q_ref)
+
+
+def planner_joint_columns(cfg) -> list[int]:
+    """Planner rates that are URDF joints (a planar base's three virtual rates are not)."""
+    return [j for j, n in enumerate(cfg.joints) if n not in cfg.virtual_joints]
+
+
 class NumericModel:
-    def __init__(self, cfg, info):
+    def __init__(self, cfg, info=None):
+        """info (the exporter's model_info) is not needed: the model is rebuilt here by name,
+        independently of the exporter's indexing, and the checks compare the two."""
         self.cfg = cfg
-        self.model = pin.buildModelFromUrdf(str(cfg.urdf), pin.JointModelFreeFlyer())
+        self.model = build_reduced_model(cfg)
         self.data = self.model.createData()
-        by_name = {j["name"]: j for j in info["joints"]}
-        self.idx = [int(by_name[n]["idx_v"]) for n in cfg.joints]
+        self.cols = planner_joint_columns(cfg)
+        self.idx = [int(self.model.joints[self.model.getJointId(cfg.joints[j])].idx_v) for j in self.cols]
         nw = len(cfg.wheel_joints)
+        # v_full = S qd: the trunk twist V_C = P qd_base on top of the joint rates.
         self.S = np.zeros((self.model.nv, cfg.nq))
         self.S[:6, :nw] = cfg.P
-        for j, k in enumerate(self.idx):
+        for j, k in zip(self.cols, self.idx):
             self.S[k, j] = 1.0
-        self.frame_ids = {f: self.model.getFrameId(f) for f in cfg.frames}
+        self.frame_ids = {f: self._frame_id(f) for f in cfg.frames}
+
+    def _frame_id(self, name):
+        # URDF link names are BODY frames; a joint of the same name must not win (as in the exporter).
+        if self.model.existFrame(name, pin.FrameType.BODY):
+            return self.model.getFrameId(name, pin.FrameType.BODY)
+        return self.model.getFrameId(name)
 
     def q_pin(self, q):
         dq = np.zeros(self.model.nv)
-        dq[self.idx] = q
+        dq[self.idx] = np.asarray(q, float)[self.cols]
         return pin.integrate(self.model, pin.neutral(self.model), dq)
 
     def load_points(self, q, g_C, load):

@@ -74,7 +74,7 @@ def all_checks(cfg, samples: int, scenarios=(), gdir: Path | None = None, work: 
     lib = compile_generated(gdir, work, cfg.robot)
     results += checks.generated_vs_casadi(sym, lib, c_samples)
     num_frames = _all_frames(cfg, sym)
-    rb_all = export_rigid_body(cfg.urdf, num_frames, work / "export-all-frames")
+    rb_all = export_rigid_body(cfg.urdf, num_frames, work / "export-all-frames", locked=cfg.locked)
     rb_all_info = rb_all.pop("model_info")
     results += checks.kinematics_checks(sym, samples, rb_all=(rb_all, rb_all_info))
     results += checks.support_wrench_checks(sym, samples)
@@ -108,7 +108,8 @@ def print_table(results, out=None) -> None:
     w = max(len(r.name) for r in results)
     print(f"{'check':<{w}}  {'samples':>7}  {'max error':>10}  {'tolerance':>9}  holds", file=out)
     for r in results:
-        print(f"{r.name:<{w}}  {r.samples:>7}  {r.max_error:>10.3e}  {r.tolerance:>9.1e}  {'yes' if r.holds else 'NO'}"
+        holds = "skipped" if r.skipped else "yes" if r.holds else "NO"
+        print(f"{r.name:<{w}}  {r.samples:>7}  {r.max_error:>10.3e}  {r.tolerance:>9.1e}  {holds}"
               + (f"  ({r.detail})" if r.detail else ""), file=out)
 
 
@@ -145,5 +146,7 @@ def run_verify(config: Path | None = None, samples: int = 200, json_path: str | 
     if json_path:
         Path(json_path).write_text(json.dumps([r.as_dict() for r in results], indent=2) + "\n")
     failed = [r for r in results if not r.holds]
-    print(f"{len(results) - len(failed)} passed, {len(failed)} failed")
+    skipped = [r for r in results if r.skipped]
+    print(f"{len(results) - len(failed) - len(skipped)} passed, {len(failed)} failed"
+          + (f", {len(skipped)} skipped (reason in the row)" if skipped else ""))
     return 1 if failed else 0

@@ -34,7 +34,11 @@ typedef enum tipqp_status {
   TIPQP_WARN_MARGIN_LOW = 12,         /* QP solved and its command is output, but with tpc_on the tip-over margin
                                          (out->margin = -max_j u_j) is below in->margin_threshold: the re-planning
                                          trigger for a supervisor. Not a fault: run() goes on. */
-  TIPQP_STATUS_COUNT = 13
+  TIPQP_WARN_TASK_RELAXED = 13,       /* the QP with the task as an equality was infeasible; with
+                                         in->task_relax_weight > 0 it was re-solved with the task as a weighted
+                                         penalty (tip-over and joint-rate constraints still hard): the command is
+                                         valid and safe but the end-effectors leave their reference. Not a fault. */
+  TIPQP_STATUS_COUNT = 14
 } tipqp_status;
 
 typedef struct tipqp_planner tipqp_planner; /* opaque; lives inside the caller's memory block */
@@ -65,6 +69,8 @@ typedef struct tipqp_step_input {
   double margin_threshold; /* >= 0 (N m s); with tpc_on, margin < threshold -> TIPQP_WARN_MARGIN_LOW; 0 = off */
   const double *brake;     /* [TIPQP_NQ] >= 0, largest rate change per step (rad/s) the fallback may apply,
                               normally gamma * qdd_max * dt; NULL: the fallback stops every joint at once */
+  double task_relax_weight; /* >= 0; > 0: a primal-infeasible QP is solved again with the task rows replaced by
+                               the penalty weight * |J qd - task|^2 -> TIPQP_WARN_TASK_RELAXED; 0 = off */
 } tipqp_step_input;
 
 /* Results of one step; every array must be caller-provided (sizes in brackets). */
@@ -102,6 +108,7 @@ typedef struct tipqp_scenario {
   const double *brake;     /* [TIPQP_NQ] for every step, or NULL (see tipqp_step_input) */
   int continue_on_fault;   /* 0: stop after the first failing step; 1: apply the fallback command and go on */
   int no_timing;           /* 1: write 0 in the step_us column (byte-identical logs across runs) */
+  double task_relax_weight; /* for every step (see tipqp_step_input) */
 } tipqp_scenario;
 
 /* Text of a status code; allocates nothing; never NULL ("unknown status" for bad codes). */
@@ -131,7 +138,7 @@ tipqp_status TIPQP_API(step)(tipqp_planner *p, const tipqp_step_input *in, tipqp
 /* Doubles per row of run()'s log; allocates nothing. */
 size_t TIPQP_API(log_cols)(void);
 
-/* Runs a scenario: step k with reference k+1, integrates q and the SE(2) base pose, writes log row k (log[log_rows*log_cols], caller-owned); stops after the first failing step (its row is written) unless continue_on_fault, then integrates the fallback command and returns the first fault's status; TIPQP_WARN_MARGIN_LOW never stops it and is returned (when no fault occurred) if any step raised it; allocates nothing; step's codes, NULL_ARG, MEM_TOO_SMALL (log_rows < n_steps). */
+/* Runs a scenario: step k with reference k+1, integrates q and the SE(2) base pose, writes log row k (log[log_rows*log_cols], caller-owned); stops after the first failing step (its row is written) unless continue_on_fault, then integrates the fallback command and returns the first fault's status; TIPQP_WARN_MARGIN_LOW and TIPQP_WARN_TASK_RELAXED never stop it and the first is returned (when no fault occurred) if any step raised one; allocates nothing; step's codes, NULL_ARG, MEM_TOO_SMALL (log_rows < n_steps). */
 tipqp_status TIPQP_API(run)(tipqp_planner *p, const tipqp_scenario *sc, double *log, size_t log_rows,
                             size_t *rows_written);
 

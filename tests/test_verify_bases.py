@@ -1,0 +1,102 @@
+"""`tipqp verify` (run_verify, the CLI's entry) on robots whose planner rates are not simply
+URDF joints: a differential base with joints locked at non-zero values (Pinocchio's reduced
+model) and a planar base commanded by (vx, vy, wz), both copies of mecanum6 in tmp_path
+(configs from tests/test_bases_config.py), generated into tmp_path."""
+
+from __future__ import annotations
+
+import json
+import sys
+from dataclasses import replace
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import numpy as np
+import pytest
+
+from test_bases_config import ARM, WHEELS, _write
+from tipqp.generate.pipeline import generate
+from tipqp.model.planner_config import load_planner_config
+from tipqp.symbolic.model import load_symbolic_model
+from tipqp.verify import checks
+from tipqp.verify.numeric_model import NumericModel
+from tipqp.verify.report import run_verify
+
+LOCKED = {"joint_6": 0.7, "wheel_rl_joint": 1.3, "wheel_rr_joint": -0.4}
+
+
+def _locked_config(root):
+    return _write(root, 'type = "differential"\nwheel_joints = ["wheel_fl_joint", "wheel_fr_joint"]\n'
+                        'wheel_radius = 0.05\ntrack_width = 0.38\naxle_x = 0.22',
+                  WHEELS[:2] + ARM[:5], LOCKED, tasks=("position",),
+                  support='csp = "wheels"\nextra_contacts = [[-0.22, 0.19, -0.05], [-0.22, -0.19, -0.05]]\ncsp_margin = 0.03')
+
+
+def _planar_config(root):
+    return _write(root, 'type = "planar"\nvelocity_limits = [0.8, 0.6, 1.2]', ["base_vx", "base_vy", "base_wz"] + ARM,
+                  {w: 0.0 for w in WHEELS}, tasks=("pose", "none"))
+
+
+def _verify(tmp_path, make_config, capsys):
+    model = tmp_path / "model"
+    model.mkdir()
+    config = make_config(model)
+    gdir = generate(config, out_root=tmp_path / "generated").outdir
+    out = tmp_path / "verify.json"
+    rc = run_verify(model=gdir, samples=60, c_samples=30, json_path=str(out), work=tmp_path / "work")
+    text = capsys.readouterr().out
+    return rc, {r["name"]: r for r in json.loads(out.read_text())}, text, config
+
+
+def test_verify_passes_with_locked_joints(tmp_path, capsys):
+    rc, by, text, _ = _verify(tmp_path, _locked_config, capsys)
+    assert rc == 0, text
+    assert all(r["holds"] for r in by.values()), text
+    # the numeric side is the reduced model: 13 body frames (locked links included), 7 rates
+    assert by["frame placements (13 frames) vs Pinocchio numeric"]["max_error"] < 1e-12
+    assert by["support wrench: CasADi vs Pinocchio numeric floating-base RNEA"]["max_error"] < 1e-12
+    assert by["mass matrix, all rows, vs Pinocchio crba"]["max_error"] < 1e-12
+    # adam cannot hold joint_6 at 0.7: its row says so and is not counted as a pass or a failure
+    adam = by["adam-robotics third voice"]
+    assert adam["skipped"] is True and adam["samples"] == 0
+    assert "joint_6 = 0.7" in adam["detail"] and "cannot lock" in adam["detail"]
+    assert "skipped" in text and "1 skipped" in text
+
+
+def test_verify_passes_on_a_planar_base(tmp_path, capsys):
+    rc, by, text, _ = _verify(tmp_path, _planar_config, capsys)
+    assert rc == 0, text
+    assert all(r["holds"] and not r["skipped"] for r in by.values()), text
+    # wheels locked at 0 are welded in adam too, so the third voice runs on the arm joints
+    for name in ("support wrench: CasADi vs adam-robotics (body-fixed floating base)",
+                 "planner frame placements: CasADi vs adam-robotics"):
+        assert by[name]["samples"] == 60 and by[name]["max_error"] < 1e-12, by[name]
+    assert by["frame Jacobians LOCAL_WORLD_ALIGNED (13 frames, over planner rates) vs Pinocchio"]["max_error"] < 1e-12
+
+
+def test_planar_rates_enter_the_free_flyer_through_P(tmp_path):
+    cfg = load_planner_config(_planar_config(tmp_path))
+    num = NumericModel(cfg)
+    assert num.model.nv == 6 + 6
+    np.testing.assert_array_equal(num.S[:6, :3], cfg.P[:, :3])
+    np.testing.assert_array_equal(num.S[6:, :3], 0.0)          # no URDF joint carries a base rate
+    np.testing.assert_array_equal(num.S[6:, 3:], np.eye(6))
+    # the base-rate entries of q are no joint angles
+    q = np.concatenate([[5.0, -3.0, 2.0], np.radians([10, 60, -110, -40, 20, 30])])
+    q2 = q.copy()
+    q2[:3] = 0.0
+    np.testing.assert_array_equal(num.q_pin(q), num.q_pin(q2))
+
+
+def test_numeric_model_really_holds_the_locked_values(tmp_path):
+    """The checks can fail: a numeric model locked at other values disagrees with the export."""
+    cfg = load_planner_config(_locked_config(tmp_path))
+    sym = load_symbolic_model(cfg, tmp_path / "export")
+    good = {r.name: r for r in checks.kinematics_checks(sym, 10)}
+    assert all(r.holds for r in good.values())
+    sym.cfg = replace(cfg, locked={**LOCKED, "joint_6": 0.2})
+    bad = {r.name: r for r in checks.kinematics_checks(sym, 10)}
+    fk = next(r for n, r in bad.items() if n.startswith("frame placements"))
+    assert not fk.holds and fk.max_error > 1e-3
+    sym.cfg = cfg
