@@ -43,7 +43,7 @@ def _driver(lib: Path) -> Path:
 
 
 def _expected_rc(st: int) -> int:
-    return 0 if st in (0, 12) else 10 + st
+    return 0 if st in (0, 12, 13) else 10 + st
 
 
 @pytest.mark.parametrize("name", SCENARIOS)

@@ -18,6 +18,7 @@
  * Exit status: 0 when every step gave OK or MARGIN_LOW (run's status), 10 + status otherwise,
  * 2 for a bad file. The harness allocates at start-up only; the runtime never allocates. */
 #define _POSIX_C_SOURCE 200809L
+#include <malloc.h> /* mallinfo2 (glibc): heap bytes in use, to show that nothing is allocated */
 #include <math.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -31,7 +32,7 @@
 
 typedef struct dump {
   int64_t n, tpc_on, continue_on_fault;
-  double task_gain, margin_threshold;
+  double task_gain, margin_threshold, task_relax_weight;
   double *q0, *qd0, *base0, *g_C, *csp, *lambda, *load, *ref_p, *ref_R, *brake;
   double *block; /* every array above lives in this one allocation */
 } dump;
@@ -40,7 +41,7 @@ static int read_dump(const char *path, dump *d) {
   int64_t h[9];
   FILE *f = fopen(path, "rb");
   if (!f) return 0;
-  int ok = fread(h, sizeof(int64_t), 9, f) == 9 && h[0] == MAGIC && h[1] == 1 && h[2] > 0 &&
+  int ok = fread(h, sizeof(int64_t), 9, f) == 9 && h[0] == MAGIC && h[1] == 2 && h[2] > 0 &&
            h[3] == TIPQP_NQ && h[4] == TIPQP_NS && h[5] == TIPQP_NEE && h[6] == TIPQP_NLOAD;
   if (!ok) {
     fclose(f);
@@ -48,7 +49,7 @@ static int read_dump(const char *path, dump *d) {
   }
   d->n = h[2], d->tpc_on = h[7], d->continue_on_fault = h[8];
   size_t n = (size_t)d->n;
-  size_t sizes[] = {2, TIPQP_NQ, TIPQP_NQ, 3, 3, 3 * TIPQP_NS, n, n * TIPQP_NLOAD,
+  size_t sizes[] = {3, TIPQP_NQ, TIPQP_NQ, 3, 3, 3 * TIPQP_NS, n, n * TIPQP_NLOAD,
                     (n + 1) * 3 * TIPQP_NEE, (n + 1) * 9 * TIPQP_NEE, TIPQP_NQ};
   size_t total = 0, i, off = 0;
   for (i = 0; i < sizeof(sizes) / sizeof(sizes[0]); i++) total += sizes[i];
@@ -62,7 +63,7 @@ static int read_dump(const char *path, dump *d) {
     if (ptr[i]) *ptr[i] = d->block + off;
     off += sizes[i];
   }
-  d->task_gain = d->block[0], d->margin_threshold = d->block[1];
+  d->task_gain = d->block[0], d->margin_threshold = d->block[1], d->task_relax_weight = d->block[2];
   return 1;
 }
 
@@ -71,7 +72,7 @@ static tipqp_scenario scenario_of(const dump *d, const double *q0, const double 
       .n_steps = (size_t)d->n, .q0 = q0, .qd0 = qd0, .csp = d->csp, .lambda = d->lambda, .load = d->load,
       .ee_ref_p = d->ref_p, .ee_ref_R = d->ref_R, .tpc_on = (int)d->tpc_on, .task_gain = d->task_gain,
       .margin_threshold = d->margin_threshold, .brake = d->brake,
-      .continue_on_fault = (int)d->continue_on_fault, .no_timing = 1,
+      .continue_on_fault = (int)d->continue_on_fault, .no_timing = 1, .task_relax_weight = d->task_relax_weight,
   };
   memcpy(sc.base0, base0, sizeof(sc.base0));
   memcpy(sc.g_C, d->g_C, sizeof(sc.g_C));
@@ -88,7 +89,9 @@ static long rss_kb(void) {
   return rss < 0 ? -1 : rss * 4;
 }
 
-static int exit_code(tipqp_status st) { return (st == TIPQP_OK || st == TIPQP_WARN_MARGIN_LOW) ? 0 : 10 + (int)st; }
+static int exit_code(tipqp_status st) {
+  return (st == TIPQP_OK || st == TIPQP_WARN_MARGIN_LOW || st == TIPQP_WARN_TASK_RELAXED) ? 0 : 10 + (int)st;
+}
 
 /* Column offsets of run()'s log (planner.h). */
 enum { C_STATUS = 5 + TIPQP_NS + 2 * TIPQP_NEE, C_QD = C_STATUS + 3, C_Q = C_QD + TIPQP_NQ, C_BASE = C_Q + TIPQP_NQ };
@@ -102,8 +105,9 @@ static int soak(const dump *d, tipqp_planner *p, long long total, const char *st
   double *log = malloc((n + 1) * cols * sizeof(double));
   double *trace = trace_path ? malloc(n * TW * sizeof(double)) : NULL;
   FILE *tf = trace_path ? fopen(trace_path, "wb") : NULL;
-  long long done = 0, chunks = 0, margin_low = 0, faults = 0;
-  long rss_first = -1, rss_last = -1;
+  long long done = 0, chunks = 0, margin_low = 0, faults = 0, hist[TIPQP_STATUS_COUNT + 1] = {0};
+  long rss_first = -1, rss_last = -1, rss_max = -1;
+  size_t heap_first = 0, heap_last = 0;
   size_t rows = 0, k;
   int i, code = 0;
   if (!log || n < 2 || (trace_path && (!trace || !tf))) {
@@ -122,8 +126,10 @@ static int soak(const dump *d, tipqp_planner *p, long long total, const char *st
     if ((code = exit_code(st)) != 0 && !(d->continue_on_fault && rows == n + 1)) break;
     for (k = 0; k < n; k++) {
       const double *r = log + k * cols;
-      margin_low += r[C_STATUS] == (double)TIPQP_WARN_MARGIN_LOW;
-      faults += r[C_STATUS] != 0.0 && r[C_STATUS] != (double)TIPQP_WARN_MARGIN_LOW;
+      const int s = r[C_STATUS] >= 0.0 && r[C_STATUS] < TIPQP_STATUS_COUNT ? (int)r[C_STATUS] : TIPQP_STATUS_COUNT;
+      hist[s]++; /* last bin: a status the runtime does not define (never expected) */
+      margin_low += s == TIPQP_WARN_MARGIN_LOW;
+      faults += s != TIPQP_OK && s != TIPQP_WARN_MARGIN_LOW;
       for (i = 0; i < 2; i++)
         if (fabs(r[C_BASE + i] - d->base0[i]) > max_base) max_base = fabs(r[C_BASE + i] - d->base0[i]);
       for (i = 0; i < TIPQP_NEE; i++)
@@ -142,13 +148,21 @@ static int soak(const dump *d, tipqp_planner *p, long long total, const char *st
     memcpy(b0, log + n * cols + C_BASE, sizeof(b0));
     done += (long long)n, chunks++;
     code = 0;
-    if (chunks == 1) rss_first = rss_kb();
     rss_last = rss_kb();
+    heap_last = mallinfo2().uordblks;
+    if (chunks == 1) rss_first = rss_last, heap_first = heap_last;
+    if (rss_last > rss_max) rss_max = rss_last;
   }
   FILE *f = fopen(stats_path, "w");
   if (f) {
     fprintf(f, "steps %lld\nchunks %lld\nmargin_low_steps %lld\nfault_steps %lld\nrss_kb_after_first_chunk %ld\nrss_kb_at_end %ld\n",
             done, chunks, margin_low, faults, rss_first, rss_last);
+    fprintf(f, "rss_kb_max_after_a_chunk %ld\nheap_bytes_in_use_after_first_chunk %zu\nheap_bytes_in_use_at_end %zu\n",
+            rss_max, heap_first, heap_last);
+    fprintf(f, "status_histogram");
+    for (i = 0; i <= TIPQP_STATUS_COUNT; i++)
+      if (hist[i]) fprintf(f, " %d:%lld", i, hist[i]);
+    fprintf(f, "\n");
     fprintf(f, "max_base_xy_offset_m %.6e\nfinal_base %.17g %.17g %.17g\nmax_ee_pos_err_m %.6e\nexit %d\n",
             max_base, b0[0], b0[1], b0[2], max_pos_err, code);
     fclose(f);
