@@ -1,8 +1,12 @@
-"""Why QP_DUAL_INFEASIBLE cannot occur (docs/reliability.md, section 4): the generated QP is
-strictly convex. P = 2 (W + lambda A_T'A_T) with W diagonal and positive (enforced when the
-config is loaded) and lambda >= 0 (enforced by step(): INPUT_RANGE otherwise... and by the
-scenario loader), so P >= 2 min(W) I > 0 and 1/2 x'Px + q'x is bounded below on any set: no
-certificate of dual infeasibility (P dx = 0, q'dx < 0) exists."""
+"""Why QP_DUAL_INFEASIBLE cannot occur (docs/reliability.md, section 4), two independent reasons
+checked on the generated `qp` function:
+1. strictly convex: P = 2 (W + lambda A_T'A_T) with W diagonal and positive (enforced when the
+   config is loaded) and lambda >= 0 (the scenario loader; any other lambda is tested here too),
+   so P >= 2 min(W) I: OSQP's certificate needs |P dx|_inf < eps_dual_inf |dx|_inf (1e-6), but
+   |P dx|_inf >= 2 min(W) |dx|_inf / sqrt(n) = 0.12 |dx|_inf for the OMMS;
+2. bounded: the last nq rows of A are the identity with finite l and u (the joint bounds,
+   eqs. 31-35, wheels included), so the feasible set is a subset of a box and no direction dx
+   with (A dx)_i within eps |dx| of the recession cone of [l, u] exists."""
 
 import shutil
 
@@ -34,7 +38,8 @@ def test_config_refuses_a_weight_that_is_not_positive(tmp_path, bad, expected):
 def test_generated_hessian_is_positive_definite_on_random_states(omms_sym, omms_casadi_lib):
     """The compiled `qp` function's P (what OSQP gets) at random states, gravity, loads and
     lambda up to 1e3: symmetric, and its smallest eigenvalue at least 2 min(W) (Weyl: lambda
-    A_T'A_T is positive semidefinite), at lambda = 0 exactly 2 diag(W)."""
+    A_T'A_T is positive semidefinite), at lambda = 0 exactly 2 diag(W); the joint-bound rows of
+    A are the identity with finite bounds."""
     import ctypes
 
     cfg = omms_sym.cfg
@@ -55,10 +60,14 @@ def test_generated_hessian_is_positive_definite_on_random_states(omms_sym, omms_
         task = rng.uniform(-1, 1, cfg.ntask)
         lam = 0.0 if k < 20 else 10.0 ** rng.uniform(-3, 3)
         tpc = float(rng.integers(0, 2))
-        nz = cf(q, qd, g, load, task, lam, tpc, cfg.csp.reshape(-1))[0]
+        nz, _, nzA, l, u = cf(q, qd, g, load, task, lam, tpc, cfg.csp.reshape(-1))
         U = np.array(ca.DM(f.sparsity_out(0), nz).full())
         assert np.all(np.tril(U, -1) == 0.0)          # OSQP's upper-triangular form
         P = U + np.triu(U, 1).T
+        A = np.array(ca.DM(f.sparsity_out(2), nzA).full())
+        np.testing.assert_array_equal(A[-cfg.nq:], np.eye(cfg.nq))
+        assert np.all(np.isfinite(l[-cfg.nq:])) and np.all(np.isfinite(u[-cfg.nq:]))
+        assert np.all(u[-cfg.nq:] - l[-cfg.nq:] < 1e3)     # far from OSQP's infinity (1e30)
         if lam == 0.0:
             np.testing.assert_array_equal(P, 2.0 * np.diag(W))
         ev = np.linalg.eigvalsh(P)

@@ -33,24 +33,56 @@ def _locked_config(root):
                   support='csp = "wheels"\nextra_contacts = [[-0.22, 0.19, -0.05], [-0.22, -0.19, -0.05]]\ncsp_margin = 0.03')
 
 
-def _planar_config(root):
+def _planar_config(root, tasks=("pose", "none")):
     return _write(root, 'type = "planar"\nvelocity_limits = [0.8, 0.6, 1.2]', ["base_vx", "base_vy", "base_wz"] + ARM,
-                  {w: 0.0 for w in WHEELS}, tasks=("pose", "none"))
+                  {w: 0.0 for w in WHEELS}, tasks=tasks)
 
 
-def _verify(tmp_path, make_config, capsys):
+def _reach_scenario(root, q_deg):
+    """A 2 s reach of the tool 0.9 m forward, TPC on (80 steps: the closed-loop checks)."""
+    path = root / "reach.toml"
+    path.write_text(f"""[scenario]
+title = "reach"
+model = "planner.toml"
+duration = 2.0
+tpc = true
+
+[initial]
+q_deg = {q_deg!r}
+base_pose = [0.0, 0.0, 0.0]
+gravity = [0.0, 0.0, -9.81]
+
+[task]
+kind = "reach_plane_x"
+target_x = 0.9
+period = 2.0
+feedback_gain = 1.0
+
+[lambda]
+profile = "bell"
+lambda_m = 0.36
+period = 2.0
+
+[load]
+law = "none"
+""")
+    return path
+
+
+def _verify(tmp_path, make_config, capsys, q_deg=None, samples=60):
     model = tmp_path / "model"
     model.mkdir()
     config = make_config(model)
     gdir = generate(config, out_root=tmp_path / "generated").outdir
     out = tmp_path / "verify.json"
-    rc = run_verify(model=gdir, samples=60, c_samples=30, json_path=str(out), work=tmp_path / "work")
+    scenario = None if q_deg is None else _reach_scenario(model, q_deg)
+    rc = run_verify(model=gdir, samples=samples, c_samples=30, json_path=str(out), work=tmp_path / "work", scenario=scenario)
     text = capsys.readouterr().out
     return rc, {r["name"]: r for r in json.loads(out.read_text())}, text, config
 
 
 def test_verify_passes_with_locked_joints(tmp_path, capsys):
-    rc, by, text, _ = _verify(tmp_path, _locked_config, capsys)
+    rc, by, text, _ = _verify(tmp_path, _locked_config, capsys, q_deg=[0.0, 0.0, 0.0, 60.0, -110.0, -40.0, 0.0])
     assert rc == 0, text
     assert all(r["holds"] for r in by.values()), text
     # the numeric side is the reduced model: 13 body frames (locked links included), 7 rates
@@ -62,6 +94,13 @@ def test_verify_passes_with_locked_joints(tmp_path, capsys):
     assert adam["skipped"] is True and adam["samples"] == 0
     assert "joint_6 = 0.7" in adam["detail"] and "cannot lock" in adam["detail"]
     assert "skipped" in text and "1 skipped" in text
+    _closed_loop_holds(by)
+
+
+def _closed_loop_holds(by):
+    loop = {n: r for n, r in by.items() if n.startswith(("closed loop", "QP solutions", "left invariance"))}
+    assert len(loop) == 9 and all(r["samples"] == 80 for r in loop.values()), sorted(loop)
+    assert by["closed loop reach: compiled vs reference, max |qd| deviation (rad/s)"]["max_error"] < 1e-6
 
 
 def test_verify_passes_on_a_planar_base(tmp_path, capsys):
@@ -73,6 +112,15 @@ def test_verify_passes_on_a_planar_base(tmp_path, capsys):
                  "planner frame placements: CasADi vs adam-robotics"):
         assert by[name]["samples"] == 60 and by[name]["max_error"] < 1e-12, by[name]
     assert by["frame Jacobians LOCAL_WORLD_ALIGNED (13 frames, over planner rates) vs Pinocchio"]["max_error"] < 1e-12
+
+
+def test_verify_closed_loop_on_a_planar_base(tmp_path, capsys):
+    """The compiled planner with the base commanded by (vx, vy, wz), against the reference planner,
+    with one end-effector tracked (pose) and one only logged (task = "none")."""
+    rc, by, text, _ = _verify(tmp_path, lambda root: _planar_config(root, tasks=("pose", "none")), capsys,
+                              q_deg=[0.0, 0.0, 0.0, 0.0, 60.0, -110.0, -40.0, 0.0, 0.0], samples=20)
+    assert rc == 0, text
+    _closed_loop_holds(by)
 
 
 def test_planar_rates_enter_the_free_flyer_through_P(tmp_path):
@@ -100,3 +148,12 @@ def test_numeric_model_really_holds_the_locked_values(tmp_path):
     fk = next(r for n, r in bad.items() if n.startswith("frame placements"))
     assert not fk.holds and fk.max_error > 1e-3
     sym.cfg = cfg
+
+
+def test_verify_passes_on_a_fixed_base(tmp_path, capsys):
+    """No base rates at all (P is 6 x 0): the arm alone, wheels welded at 0."""
+    rc, by, text, _ = _verify(tmp_path, lambda root: _write(root, 'type = "fixed"', ARM, {w: 0.0 for w in WHEELS}),
+                              capsys, samples=30)
+    assert rc == 0, text
+    assert all(r["holds"] and not r["skipped"] for r in by.values()), text
+    assert by["support wrench: CasADi vs adam-robotics (body-fixed floating base)"]["max_error"] < 1e-12

@@ -103,7 +103,7 @@ static int task_dims_ok(void) {
   static const int dims[TIPQP_NEE] = TIPQP_EE_TASK_DIM;
   int i, sum = 0;
   for (i = 0; i < TIPQP_NEE; i++) {
-    if (dims[i] != 3 && dims[i] != 6) return 0;
+    if (dims[i] != 0 && dims[i] != 3 && dims[i] != 6) return 0; /* task "none", "position", "pose" */
     sum += dims[i];
   }
   return sum == TIPQP_NTASK && TIPQP_QP_N == TIPQP_NQ;

@@ -64,6 +64,7 @@ static void ee_and_task(tipqp_planner *p, const tipqp_step_input *in, tipqp_step
     pW[0] += in->base_pose[0];
     pW[1] += in->base_pose[1];
     TIPQP_API(priv_matmul3)(Rz, p->ee_R_C + 9 * e, RW);
+    if (dims[e] == 0) continue; /* tracked for the log only: no task rows */
     for (i = 0; i < 3; i++) d[i] = k * (in->ee_ref_p[3 * e + i] - pW[i]);
     TIPQP_API(priv_matTvec3)(Rz, d, p->task_vel + row);
     row += 3;

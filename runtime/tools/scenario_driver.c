@@ -15,8 +15,9 @@
  *   tipqp_scenario_driver --se2 N STATS.txt               N steps of the runtime's SE(2) base
  *                                                         integrator under a constant twist vs the
  *                                                         closed form (long double): the drift
- * Exit status: 0 when every step gave OK or MARGIN_LOW (run's status), 10 + status otherwise,
- * 2 for a bad file. The harness allocates at start-up only; the runtime never allocates. */
+ * Exit status: 0 when every step gave OK or a warning (MARGIN_LOW, TASK_RELAXED), 10 + status of
+ * the first fault otherwise (also when continue_on_fault let a soak go on), 2 for a bad file.
+ * The harness allocates at start-up only; the runtime never allocates. */
 #define _POSIX_C_SOURCE 200809L
 #include <malloc.h> /* mallinfo2 (glibc): heap bytes in use, to show that nothing is allocated */
 #include <math.h>
@@ -109,7 +110,7 @@ static int soak(const dump *d, tipqp_planner *p, long long total, const char *st
   long rss_first = -1, rss_last = -1, rss_max = -1;
   size_t heap_first = 0, heap_last = 0;
   size_t rows = 0, k;
-  int i, code = 0;
+  int i, code = 0, first_fault = 0; /* exit code of the first faulty chunk (continue_on_fault) */
   if (!log || n < 2 || (trace_path && (!trace || !tf))) {
     free(log);
     free(trace);
@@ -124,12 +125,13 @@ static int soak(const dump *d, tipqp_planner *p, long long total, const char *st
     sc.n_steps = n + 1;
     tipqp_status st = TIPQP_API(run)(p, &sc, log, n + 1, &rows);
     if ((code = exit_code(st)) != 0 && !(d->continue_on_fault && rows == n + 1)) break;
+    if (code != 0 && first_fault == 0) first_fault = code;
     for (k = 0; k < n; k++) {
       const double *r = log + k * cols;
       const int s = r[C_STATUS] >= 0.0 && r[C_STATUS] < TIPQP_STATUS_COUNT ? (int)r[C_STATUS] : TIPQP_STATUS_COUNT;
       hist[s]++; /* last bin: a status the runtime does not define (never expected) */
       margin_low += s == TIPQP_WARN_MARGIN_LOW;
-      faults += s != TIPQP_OK && s != TIPQP_WARN_MARGIN_LOW;
+      faults += s != TIPQP_OK && s != TIPQP_WARN_MARGIN_LOW && s != TIPQP_WARN_TASK_RELAXED; /* warnings: valid commands */
       for (i = 0; i < 2; i++)
         if (fabs(r[C_BASE + i] - d->base0[i]) > max_base) max_base = fabs(r[C_BASE + i] - d->base0[i]);
       for (i = 0; i < TIPQP_NEE; i++)
@@ -153,6 +155,7 @@ static int soak(const dump *d, tipqp_planner *p, long long total, const char *st
     if (chunks == 1) rss_first = rss_last, heap_first = heap_last;
     if (rss_last > rss_max) rss_max = rss_last;
   }
+  if (code == 0) code = first_fault; /* faults were counted and the soak went on: still not a pass */
   FILE *f = fopen(stats_path, "w");
   if (f) {
     fprintf(f, "steps %lld\nchunks %lld\nmargin_low_steps %lld\nfault_steps %lld\nrss_kb_after_first_chunk %ld\nrss_kb_at_end %ld\n",
