@@ -1,7 +1,7 @@
 """Why QP_DUAL_INFEASIBLE cannot occur (docs/reliability.md, section 4), two independent reasons
 checked on the generated `qp` function:
 1. strictly convex: P = 2 (W + lambda A_T'A_T) with W diagonal and positive (enforced when the
-   config is loaded) and lambda >= 0 (the scenario loader; any other lambda is tested here too),
+   config is loaded) and lambda >= 0 (the scenario loader; negative lambda: test_faults_extreme.py),
    so P >= 2 min(W) I: OSQP's certificate needs |P dx|_inf < eps_dual_inf |dx|_inf (1e-6), but
    |P dx|_inf >= 2 min(W) |dx|_inf / sqrt(n) = 0.12 |dx|_inf for the OMMS;
 2. bounded: the last nq rows of A are the identity with finite l and u (the joint bounds,

@@ -64,3 +64,16 @@ def test_extreme_finite_inputs_never_give_a_nonfinite_or_dual_infeasible_qp(star
         assert _finite(r)
     # the scan reaches every other outcome, so it does exercise the solver on extreme data
     assert {"OK", "EVAL", "QP_PRIMAL_INFEASIBLE", "QP_OTHER", "QP_MAX_ITER"} <= set(seen), seen
+
+
+def test_negative_lambda_is_refused_never_dual_infeasible(start, omms_runtime_lib):
+    """A negative lambda would make P indefinite: step() refuses it as INPUT_RANGE, with a finite
+    braking command, before any generated function or the solver runs."""
+    cfg, a = start
+    p = Planner(omms_runtime_lib)
+    brake = cfg.gamma * cfg.qdd_max * cfg.dt
+    for lam in (-1e-3, -0.1, -1.0, -1e3):
+        for tpc in (False, True):
+            r = p.step(**a, lam=lam, tpc_on=tpc, brake=brake)
+            assert r.status == STATUS["INPUT_RANGE"], (lam, r.status_str)
+            assert _finite(r)

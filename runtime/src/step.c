@@ -44,7 +44,7 @@ static tipqp_status check_inputs(const tipqp_step_input *in) {
       (in->brake && !FIN(in->brake, TIPQP_NQ)))
     return TIPQP_ERR_NONFINITE_INPUT;
   if (!(in->task_gain > 0.0 && in->task_gain <= 1.0) || (in->tpc_on != 0 && in->tpc_on != 1) ||
-      in->margin_threshold < 0.0 || in->task_relax_weight < 0.0)
+      in->margin_threshold < 0.0 || in->task_relax_weight < 0.0 || in->lambda < 0.0)
     return TIPQP_ERR_INPUT_RANGE;
   for (i = 0; in->brake && i < TIPQP_NQ; i++)
     if (in->brake[i] < 0.0) return TIPQP_ERR_INPUT_RANGE;

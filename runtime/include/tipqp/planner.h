@@ -30,7 +30,7 @@ typedef enum tipqp_status {
   TIPQP_ERR_QP_NONFINITE = 9,         /* OSQP returned NaN/Inf in the solution */
   TIPQP_ERR_QP_OTHER = 10,            /* any other OSQP failure (update error, non-convex, ...) */
   TIPQP_ERR_INPUT_RANGE = 11,         /* finite input out of its range (task_gain not in (0,1], tpc_on not 0/1,
-                                         margin_threshold < 0, a brake entry < 0) */
+                                         lambda < 0, margin_threshold < 0, task_relax_weight < 0, a brake entry < 0) */
   TIPQP_WARN_MARGIN_LOW = 12,         /* QP solved and its command is output, but with tpc_on the tip-over margin
                                          (out->margin = -max_j u_j) is below in->margin_threshold: the re-planning
                                          trigger for a supervisor. Not a fault: run() goes on. */
