@@ -151,3 +151,16 @@ def test_cli_prints_one_line_and_exits_2_for_a_bad_config(tmp_path):
     assert r.returncode == 2 and "Traceback" not in r.stderr
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and "base.wheel_joints[1]" in lines[0] and str(p) in lines[0], r.stderr
+
+
+def test_self_intersecting_star_is_refused():
+    """A pentagram turns left at every vertex but winds twice: not a convex polygon."""
+    import numpy as np
+
+    from tipqp.errors import TipqpError
+    from tipqp.model.polygon import check_csp
+
+    ang = np.radians(90 + 144 * np.arange(5))
+    star = [[0.2 * np.cos(a), 0.2 * np.sin(a), -0.06] for a in ang]
+    with pytest.raises(TipqpError, match="self-intersecting"):
+        check_csp(star, np.array([0.0, 0.0, 1.0]), "f.toml", "support.csp")

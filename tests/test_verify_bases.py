@@ -13,7 +13,6 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import numpy as np
-import pytest
 
 from test_bases_config import ARM, WHEELS, _write
 from tipqp.generate.pipeline import generate

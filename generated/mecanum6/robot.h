@@ -3,7 +3,7 @@
 #define TIPQP_MECANUM6_ROBOT_H
 
 #define TIPQP_ROBOT_NAME "mecanum6"
-#define TIPQP_MANIFEST_HASH "f5a7cc6729b7eb62c85038a494508c0934fa8fe4a5a101747037203a91f24afa"
+#define TIPQP_MANIFEST_HASH "2aad1a9ca12e910d4a307bd1971cc56504cc1fbb8d52392446b30eabd711525b"
 #define TIPQP_API(name) tipqp_mecanum6_##name
 #define TIPQP_NQ 10
 #define TIPQP_NWHEEL 4

@@ -13,7 +13,6 @@ import casadi as ca
 import numpy as np
 import scipy.sparse as sp
 
-from ..errors import TipqpError
 from ..model.planner_config import PlannerConfig, load_planner_config
 from ..paths import repo_root
 from ..symbolic.exporter import export_rigid_body

@@ -79,7 +79,7 @@ def differential_P(track_width: float, radius: float, axle_x: float = 0.0) -> np
     """
     a = np.array([0.0, 1.0, 0.0])
     t = np.cross(E_Z, a)
-    rows, rhs = [], []
+    rows = []
     for y in (track_width / 2.0, -track_width / 2.0):
         c = np.array([axle_x, y, -radius])
         # rolling: t.(v + wz e_z x c) + r qdot = 0 ; lateral: a.(v + wz e_z x c) = 0

@@ -47,7 +47,7 @@ class Table:
         return self.data[key]
 
     def table(self, key: str, default=...) -> "Table":
-        value = self.raw(key, {} if default is not ... else ...)
+        value = self.raw(key) if default is ... else self.raw(key, {})
         return Table(value, self.file, self._name(key))
 
     def tables(self, key: str) -> list["Table"]:

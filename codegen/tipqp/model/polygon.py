@@ -23,17 +23,20 @@ def check_csp(value, normal: np.ndarray, file, name: str, tol: float = 1e-9) -> 
         i = int(np.argmax(np.abs(heights)))
         raise TipqpError(file, f"{name}[{i}]", "all vertices on one plane normal to support.normal", f"{heights[i]:.3g} m off the plane")
     n = len(pts)
+    edges = np.roll(pts, -1, axis=0) - pts            # edge i: vertex i -> i + 1
     for i in range(n):
-        a, b, c = pts[i], pts[(i + 1) % n], pts[(i + 2) % n]
-        turn = float(np.cross(b - a, c - b) @ normal)
-        if np.linalg.norm(b - a) < 1e-9:
+        if np.linalg.norm(edges[i]) < 1e-9:
             raise TipqpError(file, f"{name}[{(i + 1) % n}]", "distinct consecutive vertices", pts[(i + 1) % n].tolist())
-        if abs(turn) < tol:
+    # turn[i] > 0: a left turn at vertex i + 1; all left turns = convex and counter-clockwise.
+    turns = np.cross(edges, np.roll(edges, -1, axis=0)) @ normal
+    for i in range(n):
+        if abs(turns[i]) < tol:
             raise TipqpError(file, f"{name}[{(i + 1) % n}]", "a strictly convex polygon (no collinear vertices)", "a degenerate corner")
-        if turn < 0:
-            area = sum(float(np.cross(pts[k], pts[(k + 1) % n]) @ normal) for k in range(n))
-            what = "clockwise order" if area < 0 and all(
-                float(np.cross(pts[(k + 1) % n] - pts[k], pts[(k + 2) % n] - pts[(k + 1) % n]) @ normal) < 0 for k in range(n)
-            ) else "a non-convex corner"
-            raise TipqpError(file, name, "vertices counter-clockwise about support.normal (convex)", what)
+    if np.any(turns < 0):
+        what = "clockwise order" if np.all(turns < 0) else "a non-convex corner"
+        raise TipqpError(file, name, "vertices counter-clockwise about support.normal (convex)", what)
+    # Left turns everywhere also fit a star that winds twice; a convex polygon turns once.
+    dots = np.einsum("ij,ij->i", edges, np.roll(edges, -1, axis=0))
+    if abs(np.sum(np.arctan2(turns, dots)) - 2.0 * np.pi) > 1e-6:
+        raise TipqpError(file, name, "a simple convex polygon (turning once around)", "a self-intersecting polygon")
     return pts
