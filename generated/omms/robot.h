@@ -3,7 +3,7 @@
 #define TIPQP_OMMS_ROBOT_H
 
 #define TIPQP_ROBOT_NAME "omms"
-#define TIPQP_MANIFEST_HASH "d8566cdd52d3d315bad9bd368252cc950f23ec34371dc4f22f21a6dd5c9f4950"
+#define TIPQP_MANIFEST_HASH "f8d041ed4a7a39cfb8fa7c350fa7039bfa9d130bf0c199e39b72d1f6b162925d"
 #define TIPQP_API(name) tipqp_omms_##name
 #define TIPQP_NQ 17
 #define TIPQP_NWHEEL 3

@@ -9,9 +9,7 @@ import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
-import casadi as ca
 import numpy as np
-import scipy.sparse as sp
 
 from ..model.planner_config import PlannerConfig, load_planner_config
 from ..paths import repo_root
@@ -19,7 +17,7 @@ from ..symbolic.exporter import export_rigid_body
 from ..symbolic.functions import build_functions
 from . import casadi_code
 from .manifest import input_record, read_manifest, sha256_file, write_manifest
-from .osqp_code import write_osqp
+from .osqp_code import casadi_to_csc, write_osqp
 
 
 @dataclass
@@ -40,12 +38,6 @@ def nominal_inputs(cfg: PlannerConfig) -> dict:
     }
 
 
-def to_csc(dm: ca.DM) -> sp.csc_matrix:
-    """A CasADi matrix as scipy CSC with CasADi's structural pattern kept (explicit zeros too)."""
-    s = dm.sparsity()
-    return sp.csc_matrix((np.array(dm.nonzeros(), dtype=float), np.array(s.row()), np.array(s.colind())), shape=dm.shape)
-
-
 def generate_into(cfg: PlannerConfig, record: dict, outdir: Path) -> None:
     # The exporter's serialized functions are an intermediate: they live beside the new code
     # only until the swap, so a test generating into tmp_path writes nothing elsewhere.
@@ -58,7 +50,7 @@ def generate_into(cfg: PlannerConfig, record: dict, outdir: Path) -> None:
     files += casadi_code.write_robot_header(cfg, functions, record["input_hash"], outdir)
     nom = functions["qp"](**nominal_inputs(cfg))
     qp_info = write_osqp(
-        outdir / "osqp", to_csc(nom["P"]), np.array(nom["qlin"]).ravel(), to_csc(nom["A"]),
+        outdir / "osqp", casadi_to_csc(nom["P"]), np.array(nom["qlin"]).ravel(), casadi_to_csc(nom["A"]),
         np.array(nom["l"]).ravel(), np.array(nom["u"]).ravel(), cfg.solver, prefix=f"tipqp_{cfg.robot}_",
     )
     qp = functions["qp"]

@@ -13,6 +13,7 @@ import osqp
 import scipy.sparse as sp
 from scipy.spatial.transform import Rotation
 
+from ..generate.osqp_code import casadi_to_csc
 from .scenario import Scenario
 
 STATUS_OK = 0
@@ -40,11 +41,6 @@ def se2_step(pose, V_C, dt):
 def rz(yaw):
     c, s = np.cos(yaw), np.sin(yaw)
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-
-
-def csc_of(dm):
-    s = dm.sparsity()
-    return sp.csc_matrix((np.array(dm.nonzeros(), float), np.array(s.row()), np.array(s.colind())), shape=dm.shape)
 
 
 def log_columns(cfg) -> list[str]:
@@ -85,7 +81,7 @@ class ReferencePlanner:
         return np.concatenate(out)
 
     def solve(self, P, qlin, A, l, u):
-        P, A = csc_of(P), csc_of(A)
+        P, A = casadi_to_csc(P), casadi_to_csc(A)
         qlin, l, u = (np.array(x).ravel() for x in (qlin, l, u))
         if self.solver is None:
             # Structural zeros must survive setup so later value updates fit the same pattern.
@@ -103,7 +99,7 @@ class ReferencePlanner:
     def relaxed(self, P, qlin, A, l, u, task, weight):
         """The runtime's second chance (step.c relax_task): the task rows as a weighted penalty."""
         nt = self.cfg.ntask
-        Pc, Ac = csc_of(P), csc_of(A)
+        Pc, Ac = casadi_to_csc(P), casadi_to_csc(A)
         J = Ac.toarray()[:nt]
         Pd = Pc.toarray() + np.triu(2.0 * weight * J.T @ J)
         cols = np.repeat(np.arange(Pc.shape[1]), np.diff(Pc.indptr))

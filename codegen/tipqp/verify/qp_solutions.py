@@ -11,7 +11,8 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
-from ..scenario.reference_planner import ReferencePlanner, csc_of
+from ..generate.osqp_code import casadi_to_csc
+from ..scenario.reference_planner import ReferencePlanner
 from .checks import CheckResult
 
 ACTIVE = 1e-7  # a row counts as active when A x is this close (relative) to a bound
@@ -54,9 +55,9 @@ def check_qp_solutions(sc, sym, osqp_settings, log, cols, tol=1e-6) -> list[Chec
         q, x, pose = row[q_i], row[qd_i], row[pose_i]
         task = ref.task_twist(q, pose, sc.ee_ref_p[k + 1], sc.ee_ref_R[k + 1], sc.task_gain)
         P, qlin, A, l, u = sym.functions["qp"](q, qd_prev, sc.g_C, sc.load[k], task, sc.lam[k], float(sc.tpc_on), csp)
-        Pu = csc_of(P)
+        Pu = casadi_to_csc(P)
         Pf = (Pu + sp.triu(Pu, 1).T).toarray()
-        A = csc_of(A).toarray()
+        A = casadi_to_csc(A).toarray()
         qlin, l, u = (np.array(v).ravel() for v in (qlin, l, u))
         Ax = A @ x
         viol = np.maximum(0.0, np.maximum(Ax - u, l - Ax))
