@@ -3,7 +3,7 @@
 #define TIPQP_MECANUM6_ROBOT_H
 
 #define TIPQP_ROBOT_NAME "mecanum6"
-#define TIPQP_MANIFEST_HASH "355b3d019ea37dc2798cd4cc3ce1d4da72011ec2b232e843ff321e6c6f0e8432"
+#define TIPQP_MANIFEST_HASH "14154ddcdf463c10ec4cb7bec533e99b792774ca4ff84335e2b4488927093a04"
 #define TIPQP_API(name) tipqp_mecanum6_##name
 #define TIPQP_NQ 10
 #define TIPQP_NWHEEL 4

@@ -134,6 +134,7 @@ static void step_loop(tipqp_planner *p, const bench_scn *s, states *st, double *
 static void parts_loop(tipqp_planner *p, const bench_scn *s, const states *st, double *rec, double *dump) {
   double ee_p[3 * TIPQP_NEE], ee_R[9 * TIPQP_NEE], u[TIPQP_NS], zmp[3], F_S[6], V_C[6], x[TIPQP_QP_N];
   double tpc = s->tpc_on ? 1.0 : 0.0, inf = TIPQP_API(priv_osqp_infty)();
+  static const double zero = 0.0;
   const size_t per = TIPQP_P_NNZ + TIPQP_QP_N + TIPQP_A_NNZ + 2 * TIPQP_QP_M + TIPQP_QP_N;
   size_t k;
   int i;
@@ -143,7 +144,8 @@ static void parts_loop(tipqp_planner *p, const bench_scn *s, const states *st, d
     const double *load = TIPQP_NLOAD > 0 ? s->load + k * TIPQP_NLOAD : NULL;
     const double *fk_in[] = {q};
     double *fk_out[] = {ee_p, ee_R};
-    const double *qp_in[] = {q, qdp, s->g_C, load, st->task_vel + k * TIPQP_NTASK, s->lambda + k, &tpc, s->csp};
+    /* the benchmarked experiments have no posture term: weight 0, any finite posture (q) */
+    const double *qp_in[] = {q, qdp, s->g_C, load, st->task_vel + k * TIPQP_NTASK, s->lambda + k, &tpc, s->csp, q, &zero};
     double *qp_out[] = {p->Px, p->qlin, p->Ax, p->l, p->u};
     const double *mon_in[] = {q, qdp, qd, s->g_C, load, s->csp};
     double *mon_out[] = {u, F_S, zmp, V_C};

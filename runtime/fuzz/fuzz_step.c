@@ -10,7 +10,7 @@
  * every 200 iterations. Each iteration builds a step input in one of four ways: a plausible
  * state (the walk's, with loads, tilted gravity and random CSP size), the same with some entries replaced by extreme
  * values (+-1e300, 1e-310, NaN, +-Inf, -0), the same with one input array overwritten by random
- * bytes, and garbage scalars (lambda, tpc_on, task_gain, margin_threshold, brake). After every
+ * bytes, and garbage scalars (lambda, tpc_on, task_gain, margin_threshold, posture_weight). After every
  * step it checks the contract of planner.h: a known status, every output finite, and on a fault
  * the fallback contract (each rate moved towards zero by at most brake[j]). Built with
  * -fsanitize=address,undefined this also catches any memory error or undefined behaviour.
@@ -51,10 +51,10 @@ static void garbage(double *a, size_t n) { /* random bit patterns: NaNs, subnorm
   }
 }
 
-enum { N_ARRAYS = 9 };
+enum { N_ARRAYS = 10 };
 typedef struct arrays {
   double q[TIPQP_NQ], qd_prev[TIPQP_NQ], base[3], g[3], load[TIPQP_NLOAD + 1], csp[3 * TIPQP_NS],
-      ref_p[3 * TIPQP_NEE], ref_R[9 * TIPQP_NEE], brake[TIPQP_NQ];
+      ref_p[3 * TIPQP_NEE], ref_R[9 * TIPQP_NEE], brake[TIPQP_NQ], posture[TIPQP_NQ];
 } arrays;
 
 typedef struct walk {
@@ -68,7 +68,7 @@ static void plausible(arrays *a, const walk *w) {
     a->q[i] = w->have_q0 ? w->q[i] : uniform(-3.2, 3.2);
     a->qd_prev[i] = w->have_q0 ? w->qd[i] : uniform(-1.0, 1.0);
   }
-  for (i = 0; i < TIPQP_NQ; i++) a->brake[i] = uniform(0.0, 0.2);
+  for (i = 0; i < TIPQP_NQ; i++) a->brake[i] = uniform(0.0, 0.2), a->posture[i] = a->q[i] + uniform(-0.5, 0.5);
   a->base[0] = uniform(-10, 10), a->base[1] = uniform(-10, 10), a->base[2] = uniform(-4, 4);
   double tilt = uniform(0.0, 0.3), az = uniform(-3.2, 3.2);
   a->g[0] = 9.81 * sin(tilt) * cos(az), a->g[1] = 9.81 * sin(tilt) * sin(az), a->g[2] = -9.81 * cos(tilt);
@@ -86,8 +86,9 @@ static void plausible(arrays *a, const walk *w) {
 }
 
 static double *array_k(arrays *a, int k, size_t *n) {
-  double *p[N_ARRAYS] = {a->q, a->qd_prev, a->base, a->g, a->load, a->csp, a->ref_p, a->ref_R, a->brake};
-  size_t s[N_ARRAYS] = {TIPQP_NQ, TIPQP_NQ, 3, 3, TIPQP_NLOAD, 3 * TIPQP_NS, 3 * TIPQP_NEE, 9 * TIPQP_NEE, TIPQP_NQ};
+  double *p[N_ARRAYS] = {a->q, a->qd_prev, a->base, a->g, a->load, a->csp, a->ref_p, a->ref_R, a->brake, a->posture};
+  size_t s[N_ARRAYS] = {TIPQP_NQ, TIPQP_NQ, 3, 3, TIPQP_NLOAD, 3 * TIPQP_NS, 3 * TIPQP_NEE, 9 * TIPQP_NEE, TIPQP_NQ,
+                        TIPQP_NQ};
   *n = s[k];
   return p[k];
 }
@@ -145,7 +146,10 @@ int main(int argc, char **argv) {
     tipqp_step_input in = {.q = a.q, .qd_prev = a.qd_prev, .base_pose = a.base, .g_C = a.g, .load = a.load,
                            .csp = a.csp, .ee_ref_p = a.ref_p, .ee_ref_R = a.ref_R, .lambda = uniform(0, 1),
                            .tpc_on = below(2), .task_gain = uniform(0.01, 1.0),
-                           .margin_threshold = uniform(0, 1), .brake = below(8) ? a.brake : NULL};
+                           .margin_threshold = uniform(0, 1), .brake = below(8) ? a.brake : NULL,
+                           .posture = below(4) ? a.posture : NULL};
+    /* a NULL posture needs weight 0 (else NULL_ARG, a caller error the fuzz does not aim at) */
+    in.posture_weight = in.posture && below(2) ? uniform(0.0, 2000.0) : 0.0;
     tipqp_step_output out = {.qd = qd, .u = u, .zmp = zmp, .F_S = F_S, .V_C = V_C, .ee_p = ee_p, .ee_R = ee_R};
     if (w.have_q0) { /* probe the current world EE poses (fk runs before the QP), aim about a millimetre away */
       in.lambda = uniform(0, 0.5), in.tpc_on = 1, in.task_gain = uniform(0.02, 0.3), in.margin_threshold = 0;
@@ -165,10 +169,11 @@ int main(int argc, char **argv) {
       garbage(arr, n);
     }
     if (mode == 3) { /* garbage scalars */
-      double g[3];
-      garbage(g, 3);
+      double g[4];
+      garbage(g, 4);
       in.lambda = below(2) ? g[0] : extreme(), in.task_gain = below(2) ? g[1] : extreme();
       in.margin_threshold = below(2) ? g[2] : extreme();
+      if (in.posture) in.posture_weight = below(2) ? g[3] : extreme();
       in.tpc_on = (int)(next_u64() & 0xffffffffu);
     }
     double qd_prev_copy[TIPQP_NQ], brake_copy[TIPQP_NQ];

@@ -75,6 +75,7 @@ tipqp_status TIPQP_API(run)(tipqp_planner *p, const tipqp_scenario *sc, double *
         .lambda = sc->lambda[k], .tpc_on = sc->tpc_on, .task_gain = sc->task_gain,
         .margin_threshold = sc->margin_threshold, .brake = sc->brake,
         .task_relax_weight = sc->task_relax_weight,
+        .posture = sc->posture ? sc->posture : sc->q0, .posture_weight = sc->posture_weight,
     };
     double t0 = now_us();
     tipqp_status st = TIPQP_API(step)(p, &in, &out);

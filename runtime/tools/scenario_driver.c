@@ -33,8 +33,8 @@
 
 typedef struct dump {
   int64_t n, tpc_on, continue_on_fault;
-  double task_gain, margin_threshold, task_relax_weight;
-  double *q0, *qd0, *base0, *g_C, *csp, *lambda, *load, *ref_p, *ref_R, *brake;
+  double task_gain, margin_threshold, task_relax_weight, posture_weight;
+  double *q0, *qd0, *base0, *g_C, *csp, *lambda, *load, *ref_p, *ref_R, *brake, *posture;
   double *block; /* every array above lives in this one allocation */
 } dump;
 
@@ -42,7 +42,7 @@ static int read_dump(const char *path, dump *d) {
   int64_t h[9];
   FILE *f = fopen(path, "rb");
   if (!f) return 0;
-  int ok = fread(h, sizeof(int64_t), 9, f) == 9 && h[0] == MAGIC && h[1] == 2 && h[2] > 0 &&
+  int ok = fread(h, sizeof(int64_t), 9, f) == 9 && h[0] == MAGIC && h[1] == 3 && h[2] > 0 &&
            h[3] == TIPQP_NQ && h[4] == TIPQP_NS && h[5] == TIPQP_NEE && h[6] == TIPQP_NLOAD;
   if (!ok) {
     fclose(f);
@@ -50,8 +50,8 @@ static int read_dump(const char *path, dump *d) {
   }
   d->n = h[2], d->tpc_on = h[7], d->continue_on_fault = h[8];
   size_t n = (size_t)d->n;
-  size_t sizes[] = {3, TIPQP_NQ, TIPQP_NQ, 3, 3, 3 * TIPQP_NS, n, n * TIPQP_NLOAD,
-                    (n + 1) * 3 * TIPQP_NEE, (n + 1) * 9 * TIPQP_NEE, TIPQP_NQ};
+  size_t sizes[] = {4, TIPQP_NQ, TIPQP_NQ, 3, 3, 3 * TIPQP_NS, n, n * TIPQP_NLOAD,
+                    (n + 1) * 3 * TIPQP_NEE, (n + 1) * 9 * TIPQP_NEE, TIPQP_NQ, TIPQP_NQ};
   size_t total = 0, i, off = 0;
   for (i = 0; i < sizeof(sizes) / sizeof(sizes[0]); i++) total += sizes[i];
   d->block = malloc(total * sizeof(double));
@@ -59,12 +59,13 @@ static int read_dump(const char *path, dump *d) {
   fclose(f);
   if (!ok) return 0;
   double **ptr[] = {NULL, &d->q0, &d->qd0, &d->base0, &d->g_C, &d->csp, &d->lambda, &d->load,
-                    &d->ref_p, &d->ref_R, &d->brake};
+                    &d->ref_p, &d->ref_R, &d->brake, &d->posture};
   for (i = 0; i < sizeof(sizes) / sizeof(sizes[0]); i++) {
     if (ptr[i]) *ptr[i] = d->block + off;
     off += sizes[i];
   }
   d->task_gain = d->block[0], d->margin_threshold = d->block[1], d->task_relax_weight = d->block[2];
+  d->posture_weight = d->block[3];
   return 1;
 }
 
@@ -74,6 +75,7 @@ static tipqp_scenario scenario_of(const dump *d, const double *q0, const double 
       .ee_ref_p = d->ref_p, .ee_ref_R = d->ref_R, .tpc_on = (int)d->tpc_on, .task_gain = d->task_gain,
       .margin_threshold = d->margin_threshold, .brake = d->brake,
       .continue_on_fault = (int)d->continue_on_fault, .no_timing = 1, .task_relax_weight = d->task_relax_weight,
+      .posture = d->posture, .posture_weight = d->posture_weight, /* the scenario's, also for later soak chunks */
   };
   memcpy(sc.base0, base0, sizeof(sc.base0));
   memcpy(sc.g_C, d->g_C, sizeof(sc.g_C));

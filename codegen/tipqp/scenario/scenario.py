@@ -34,6 +34,12 @@ class Scenario:
     margin_threshold: float = 0.0   # N m s; > 0: a step whose tip-over margin is below it reports MARGIN_LOW
     continue_on_fault: bool = False  # keep running (fallback command) after a failed step
     task_relax_weight: float = 0.0   # > 0: an infeasible task is re-solved as a penalty (TASK_RELAXED)
+    posture: np.ndarray | None = None  # nominal angles of the posture term (None: q0)
+    posture_weight: float = 0.0      # > 0: the posture term of docs/model.md M13; 0: the paper's cost
+
+    @property
+    def posture_target(self) -> np.ndarray:
+        return self.q0 if self.posture is None else self.posture
 
     @property
     def t(self) -> np.ndarray:
@@ -61,13 +67,7 @@ def load_scenario(path: Path, fk=None, n_steps: int | None = None) -> Scenario:
     base0 = np.array(ini.vector("base_pose", 3, [0.0, 0.0, 0.0]))
     g_C = np.array(ini.vector("gravity", 3, [0.0, 0.0, -9.81]))
     ini.finish()
-    for j in range(cfg.nq):
-        if not cfg.q_lo[j] - 1e-12 <= q0[j] <= cfg.q_hi[j] + 1e-12:
-            raise TipqpError(
-                path, f"initial.q_deg[{j}]",
-                f"{cfg.joints[j]} within its scaled range [{np.degrees(cfg.q_lo[j]):.6g}, {np.degrees(cfg.q_hi[j]):.6g}] deg",
-                float(np.degrees(q0[j])),
-            )
+    _check_in_range(cfg, q0, path, "initial.q_deg")
 
     csp = cfg.csp
     if top.has("support"):
@@ -106,6 +106,15 @@ def load_scenario(path: Path, fk=None, n_steps: int | None = None) -> Scenario:
     # task as a penalty when the equality is infeasible (tip-over and joint limits stay hard).
     relax = task.number("relax_weight", 0.0, lo=0.0)
     task.finish()
+
+    posture, posture_weight = None, 0.0
+    if top.has("posture"):
+        pt = top.table("posture")
+        posture_weight = pt.number("weight", lo=0.0)
+        if pt.has("target_deg"):
+            posture = np.radians(pt.vector("target_deg", cfg.nq))
+            _check_in_range(cfg, posture, path, "posture.target_deg")
+        pt.finish()
     top.finish()
 
     if fk is None:
@@ -129,7 +138,17 @@ def load_scenario(path: Path, fk=None, n_steps: int | None = None) -> Scenario:
     ref_R = np.repeat(R0[None], n + 1, axis=0)
     return Scenario(path, path.stem, cfg, n, q0, base0, g_C, tpc, gain, csp, lam, load, ref_p, ref_R, title,
                     margin_threshold=margin_threshold, continue_on_fault=continue_on_fault,
-                    task_relax_weight=relax)
+                    task_relax_weight=relax, posture=posture, posture_weight=posture_weight)
+
+
+def _check_in_range(cfg: PlannerConfig, q: np.ndarray, path: Path, field: str) -> None:
+    for j in range(cfg.nq):
+        if not cfg.q_lo[j] - 1e-12 <= q[j] <= cfg.q_hi[j] + 1e-12:
+            raise TipqpError(
+                path, f"{field}[{j}]",
+                f"{cfg.joints[j]} within its scaled range [{np.degrees(cfg.q_lo[j]):.6g}, {np.degrees(cfg.q_hi[j]):.6g}] deg",
+                float(np.degrees(q[j])),
+            )
 
 
 def _rz(yaw: float) -> np.ndarray:

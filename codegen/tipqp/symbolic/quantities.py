@@ -27,6 +27,8 @@ class Symbols:
     task_vel: ca.SX
     lam: ca.SX
     tpc_on: ca.SX
+    posture: ca.SX
+    posture_weight: ca.SX
 
 
 def make_symbols(cfg: PlannerConfig) -> Symbols:
@@ -35,6 +37,7 @@ def make_symbols(cfg: PlannerConfig) -> Symbols:
         q=ca.SX.sym("q", nq), qd_prev=ca.SX.sym("qd_prev", nq), qd=ca.SX.sym("qd", nq),
         g_C=ca.SX.sym("g_C", 3), load=ca.SX.sym("load", len(cfg.loads)), csp=ca.SX.sym("csp", 3 * cfg.ns),
         task_vel=ca.SX.sym("task_vel", cfg.ntask), lam=ca.SX.sym("lambda", 1), tpc_on=ca.SX.sym("tpc_on", 1),
+        posture=ca.SX.sym("posture", nq), posture_weight=ca.SX.sym("posture_weight", 1),
     )
 
 
@@ -192,21 +195,38 @@ def _fold(op, xs):
     return out
 
 
+def posture_scales(cfg: PlannerConfig) -> np.ndarray:
+    """1/h_j^2 with h_j half the scaled range of joint j; 0 for a joint without a finite range
+    (wheels, a planar base's rates, one-sided limits): the posture term leaves those free."""
+    fin = np.isfinite(cfg.q_lo) & np.isfinite(cfg.q_hi)
+    half = np.where(fin, 0.5 * (np.where(fin, cfg.q_hi, 1.0) - np.where(fin, cfg.q_lo, -1.0)), 1.0)
+    return np.where(fin & (half > 0.0), 1.0 / half**2, 0.0)
+
+
 def qp_data(rb: RigidBody, s: Symbols):
     """Eqs. 39-41 in OSQP's form with u eliminated: min qd'W qd + lambda |A_T qd - B_T|^2
-    s.t. J qd = task_vel, A_T qd <= B_T (when tpc_on), joint rate bounds.
+    + mu sum_j c_j (q_j + dt qd_j - posture_j)^2 s.t. J qd = task_vel, A_T qd <= B_T (when
+    tpc_on), joint rate bounds.
 
     Substituting u = A_T qd - B_T is the same problem as (39)-(41), but the solver's
     tolerance then applies to A_T qd - B_T itself, so the safety rows hold to eps, not to
     eps plus an equality residual.
+
+    The posture term (mu = posture_weight, c_j = posture_scales) is not in the paper: with
+    mu = 0 the QP is exactly eqs. 39-41. lambda |u|^2 has no minimum inside the joint ranges
+    for most states, so over minutes it walks the arms onto their limits, where the task
+    equality loses its solutions (docs/model.md M13); the posture term gives the null-space
+    motion a resting point.
     """
     cfg = rb.cfg
     A_T, B_T, _, _ = tpc_matrices(rb, s)
     J = task_jacobian(rb, s.q)
     Wd = ca.diag(ca.DM(cfg.W))
-    H = 2 * (Wd + s.lam * ca.mtimes(A_T.T, A_T))
+    C = ca.diag(ca.DM(posture_scales(cfg)))
+    dt = cfg.dt
+    H = 2 * (Wd + s.lam * ca.mtimes(A_T.T, A_T) + (s.posture_weight * dt * dt) * C)
     P = ca.triu(H)
-    qlin = -2 * s.lam * ca.mtimes(A_T.T, B_T)
+    qlin = -2 * s.lam * ca.mtimes(A_T.T, B_T) + (2 * dt) * s.posture_weight * ca.mtimes(C, s.q - s.posture)
     lo_b, hi_b = joint_rate_bounds(cfg, s.q, s.qd_prev)
     # Entries that are symbolically zero (a left-arm joint in the right task) are dropped from
     # the pattern; every other entry stays, whatever its value at a given state.

@@ -30,7 +30,8 @@ typedef enum tipqp_status {
   TIPQP_ERR_QP_NONFINITE = 9,         /* OSQP returned NaN/Inf in the solution */
   TIPQP_ERR_QP_OTHER = 10,            /* any other OSQP failure (update error, non-convex, ...) */
   TIPQP_ERR_INPUT_RANGE = 11,         /* finite input out of its range (task_gain not in (0,1], tpc_on not 0/1,
-                                         lambda < 0, margin_threshold < 0, task_relax_weight < 0, a brake entry < 0) */
+                                         lambda < 0, margin_threshold < 0, task_relax_weight < 0, posture_weight < 0,
+                                         a brake entry < 0) */
   TIPQP_WARN_MARGIN_LOW = 12,         /* QP solved and its command is output, but with tpc_on the tip-over margin
                                          (out->margin = -max_j u_j) is below in->margin_threshold: the re-planning
                                          trigger for a supervisor. Not a fault: run() goes on. */
@@ -71,6 +72,10 @@ typedef struct tipqp_step_input {
                               normally gamma * qdd_max * dt; NULL: the fallback stops every joint at once */
   double task_relax_weight; /* >= 0; > 0: a primal-infeasible QP is solved again with the task rows replaced by
                                the penalty weight * |J qd - task|^2 -> TIPQP_WARN_TASK_RELAXED; 0 = off */
+  const double *posture;   /* [TIPQP_NQ] nominal joint angles of the posture term; may be NULL when posture_weight == 0 */
+  double posture_weight;   /* >= 0; cost + weight * sum_j ((q_j + dt qd_j - posture_j) / h_j)^2 over joints with a
+                              finite range (h_j half the scaled range); keeps lambda from walking the arms onto their
+                              limits (docs/model.md M13); 0 = the paper's cost */
 } tipqp_step_input;
 
 /* Results of one step; every array must be caller-provided (sizes in brackets). */
@@ -109,6 +114,8 @@ typedef struct tipqp_scenario {
   int continue_on_fault;   /* 0: stop after the first failing step; 1: apply the fallback command and go on */
   int no_timing;           /* 1: write 0 in the step_us column (byte-identical logs across runs) */
   double task_relax_weight; /* for every step (see tipqp_step_input) */
+  const double *posture;   /* [TIPQP_NQ] for every step; NULL = q0 (see tipqp_step_input) */
+  double posture_weight;   /* for every step (see tipqp_step_input) */
 } tipqp_scenario;
 
 /* Text of a status code; allocates nothing; never NULL ("unknown status" for bad codes). */
