@@ -84,8 +84,8 @@ static tipqp_status qp_data(tipqp_planner *p, const tipqp_step_input *in) {
   double tpc = in->tpc_on ? 1.0 : 0.0, inf = TIPQP_API(priv_osqp_infty)();
   /* without a posture (weight 0) any finite angles do: q makes the term's data exactly zero */
   const double *posture = in->posture ? in->posture : in->q;
-  const double *args[] = {in->q,           in->qd_prev, in->g_C,         in->load, p->task_vel, &in->lambda, &tpc,
-                          in->csp,         posture,     &in->posture_weight};
+  const double *args[] = {in->q,   in->qd_prev, in->g_C, in->load, p->task_vel, &in->lambda, &tpc,
+                          in->csp, posture,     &in->posture_weight};
   double *res[] = {p->Px, p->qlin, p->Ax, p->l, p->u};
   int i;
   if (eval(&p->qp, args, res) != 0) return TIPQP_ERR_EVAL;
