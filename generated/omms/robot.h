@@ -3,7 +3,7 @@
 #define TIPQP_OMMS_ROBOT_H
 
 #define TIPQP_ROBOT_NAME "omms"
-#define TIPQP_MANIFEST_HASH "6cef9b76cb05894ed8ea4c26b0f800a7cc26f224b0f871ec934be8bb4d7a601a"
+#define TIPQP_MANIFEST_HASH "cd577dec8a96d6598359bbb3b18cac6e893e8493c422530c978bf0daa8041df9"
 #define TIPQP_API(name) tipqp_omms_##name
 #define TIPQP_NQ 17
 #define TIPQP_NWHEEL 3

@@ -198,9 +198,10 @@ def _fold(op, xs):
 def posture_scales(cfg: PlannerConfig) -> np.ndarray:
     """1/h_j^2 with h_j half the scaled range of joint j; 0 for a joint without a finite range
     (wheels, a planar base's rates, one-sided limits): the posture term leaves those free."""
-    fin = np.isfinite(cfg.q_lo) & np.isfinite(cfg.q_hi)
-    half = np.where(fin, 0.5 * (np.where(fin, cfg.q_hi, 1.0) - np.where(fin, cfg.q_lo, -1.0)), 1.0)
-    return np.where(fin & (half > 0.0), 1.0 / half**2, 0.0)
+    half = 0.5 * (np.asarray(cfg.q_hi) - np.asarray(cfg.q_lo))  # inf unless both limits are finite
+    c = np.zeros(cfg.nq)
+    np.divide(1.0, half**2, out=c, where=np.isfinite(half) & (half > 0.0))
+    return c
 
 
 def qp_data(rb: RigidBody, s: Symbols):
