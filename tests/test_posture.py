@@ -211,3 +211,26 @@ def test_scenario_posture_target_is_read_in_degrees(tmp_path, omms_sym):
     sc = load_scenario(p, fk=omms_sym.fk)
     assert sc.posture_weight == 5.0
     np.testing.assert_allclose(sc.posture_target, np.radians(target), rtol=0, atol=0)
+
+
+def test_sweep_with_the_posture_term_keeps_every_lambda_running(omms_sym, omms_runtime_lib):
+    """`tipqp sweep --posture-weight`: over the first 500 steps of reach_back_lambda (past the
+    weight-0 failure at step 464) lambda 0.36 stops without the term and completes with it."""
+    from dataclasses import replace
+
+    from tipqp.scenario.sweep import run_sweep
+
+    sc = load_scenario(SCEN / "soak" / "reach_back_lambda.toml", fk=omms_sym.fk, n_steps=500)
+    free, held = (run_sweep(replace(sc, posture_weight=w), omms_runtime_lib, [0.0, 0.36], processes=2)
+                  for w in (0.0, 1000.0))
+    assert free[0].steps_solved == 500 and free[1].steps_solved < 500 and free[1].stop_status == STATUS["QP_PRIMAL_INFEASIBLE"]
+    assert held[0].steps_solved == held[1].steps_solved == 500
+    assert held[1].u_mean < held[0].u_mean                # lambda still lowers |u| under the term
+
+
+def test_sweep_cli_rejects_a_bad_posture_weight(capsys):
+    from tipqp.cli import main
+
+    assert main(["sweep", "scenarios/fig7.toml", "--out", "unused", "--posture-weight", "-1"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--posture-weight" in err[0]

@@ -95,11 +95,11 @@ def run_sweep(sc, lib: Path, lambdas, processes: int | None = None, progress=Non
     return out
 
 
-def write_table(points: list[SweepPoint], path: Path, title: str) -> None:
+def write_table(points: list[SweepPoint], path: Path, title: str, posture_weight: float = 0.0) -> None:
     lines = [f"# Lambda sweep: {title}", "",
              "Written by `tipqp sweep`. lambda = peak of the scenario's lambda profile (rescaled); "
              "rate norm = mean of sqrt(qd' W qd) over the solved steps; margin = smallest distance of the "
-             "ZMP to the CSP boundary.", "",
+             f"ZMP to the CSP boundary. Posture weight (docs/model.md M13): {posture_weight:g}.", "",
              "| lambda | steps solved (status of the failing step) | mean weighted rate norm | mean \\|u\\| (N m s) | max \\|u\\| (N m s) | min margin (mm) |",
              "|---|---|---|---|---|---|"]
     for p in points:
@@ -122,7 +122,7 @@ def write_csv(points: list[SweepPoint], path: Path) -> None:
             fh.write(f"{p.lam!r},{p.steps_solved},{p.steps},{p.rate_norm!r},{p.u_mean!r},{p.u_max!r},{p.margin_min_mm!r},{p.stop_status}\n")
 
 
-def plot(points: list[SweepPoint], path: Path, title: str) -> None:
+def plot(points: list[SweepPoint], path: Path, title: str, posture_weight: float = 0.0) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -139,13 +139,15 @@ def plot(points: list[SweepPoint], path: Path, title: str) -> None:
         ax.set_xlabel("mean weighted joint-rate norm sqrt(qd' W qd)")
         ax.set_ylabel(lab)
         ax.grid(alpha=0.3)
-    fig.suptitle(f"lambda trade-off: {title} (labels: lambda)")
+    extra = f", posture weight {posture_weight:g}" if posture_weight else ""
+    fig.suptitle(f"lambda trade-off: {title} (labels: lambda{extra})")
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
 
 def sweep(scenario: Path, out: Path, lambdas, processes: int | None = None, steps: int | None = None,
-          progress: bool | None = None) -> list[SweepPoint]:
+          progress: bool | None = None, posture_weight: float | None = None) -> list[SweepPoint]:
+    """posture_weight: overrides the scenario's [posture] weight in every run (None: keep it)."""
     from ..runtime_build import build_for_config, require_fresh
     from ..symbolic.model import load_symbolic_model
     from .progress import ProgressBar
@@ -156,12 +158,14 @@ def sweep(scenario: Path, out: Path, lambdas, processes: int | None = None, step
     require_fresh(cfg)
     sym = load_symbolic_model(cfg)
     sc = load_scenario(scenario, fk=sym.fk, n_steps=steps)
+    if posture_weight is not None:
+        sc = replace(sc, posture_weight=float(posture_weight))
     lib = build_for_config(cfg.file)
     pts = run_sweep(sc, lib, lambdas, processes, ProgressBar(len(lambdas), "sweep", enabled=progress))
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     title = sc.title or sc.name
     write_csv(pts, out / "sweep.csv")
-    write_table(pts, out / "sweep.md", title)
-    plot(pts, out / "sweep.png", title)
+    write_table(pts, out / "sweep.md", title, sc.posture_weight)
+    plot(pts, out / "sweep.png", title, sc.posture_weight)
     return pts
