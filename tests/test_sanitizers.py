@@ -58,7 +58,7 @@ def test_scenario_under_asan_ubsan_matches_normal_build(name, dumps, omms_saniti
     np.testing.assert_array_equal(san, log)
 
 
-@pytest.mark.parametrize("name", ["fig7", "overload"])
+@pytest.mark.parametrize("name", SCENARIOS)
 def test_scenario_under_valgrind_memcheck(name, dumps, omms_runtime_lib, tmp_path):
     if shutil.which("valgrind") is None:
         pytest.skip("valgrind is not installed (.ci/run requires it)")
