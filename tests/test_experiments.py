@@ -103,6 +103,25 @@ def test_experiment_4_suppresses_u_but_stops_at_a_joint_limit(runs, claims):
     assert "l1" in r4.failure_reason and "r1" in r4.failure_reason
 
 
+def test_experiment_4_with_the_posture_term_completes_with_the_task_hard(runs, claims):
+    """The same hold under the growing load with the posture term (docs/model.md M13): every QP
+    solved with the task as an equality, and the stability term still beats experiment 3."""
+    rp, r3, r4 = runs["fig9_posture"], runs["fig8"], runs["fig9"]
+    assert rp.sc.posture_weight == 100.0 and rp.sc.task_relax_weight == 0.0
+    for start in ("with the posture term", "the stability term still suppresses u"):
+        assert _claim(claims, "4 + posture term (own addition)", start).holds
+    assert rp.completed and np.all(rp.col("qp_status") == 0)
+    cfg = rp.sc.cfg
+    q = rp.cols_of([f"q_{s}" for s in cfg.suffixes])
+    j = cfg.suffixes.index("l1")
+    assert cfg.q_hi[j] - q[:, j].max() > np.radians(2.0)      # the shoulder stays off its limit
+    # without the term the same shoulder is within half a degree of it when experiment 4 stops
+    assert np.max(r4.cols_of([f"q_{s}" for s in cfg.suffixes])[: r4.ok_rows + 1, j]) > cfg.q_hi[j] - np.radians(0.5)
+    # the term costs part of lambda's effect: less margin than the paper's run had when it stopped
+    n = r4.ok_rows
+    assert cl.margin(rp.zmp_xy[:n], rp.sc.csp)[-1] < cl.margin(r4.zmp_xy[:n], r4.sc.csp)[-1]
+
+
 def test_minimising_u_seeks_the_csp_centre(runs, claims, omms_sym):
     c = _claim(claims, "section 4 (own scenario)", "minimising u^T u")
     assert c.holds
@@ -162,7 +181,7 @@ def test_report_writes_figures_and_claims(runs, omms_sym, tmp_path):
     md = tmp_path / "experiments.md"
     write_report(md, tmp_path / "experiments", runs, cs, omms_sym)
     text = md.read_text()
-    for key in ("fig6", "fig7", "fig8", "fig9", "center_seeking"):
+    for key in ("fig6", "fig7", "fig8", "fig9", "center_seeking", "fig9_relaxed", "fig9_posture"):
         png = tmp_path / "experiments" / f"{key}.png"
         assert png.stat().st_size > 20000 and f"](experiments/{key}.png)" in text
     assert text.count("| **does not hold** |") == sum(not c.holds for c in cs) == 2

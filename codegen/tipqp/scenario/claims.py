@@ -261,3 +261,33 @@ def exp4_relaxed(rr: Run) -> list[Claim]:
               f"max position error {pos * 1e3:.3f} mm",
               bool(rr.completed and umax <= TOL_U and pos < EE_TOL), _failure_note(rr)),
     ]
+
+
+def exp4_posture(rp: Run, r3: Run, r4: Run) -> list[Claim]:
+    """tipqp's addition: experiment 4 with the posture term (docs/model.md M13), task still hard."""
+    n = rp.ok_rows
+    st = rp.col("qp_status")[:n]
+    pos = rp.cols_of([f"ee_pos_err_{e.suffix}" for e in rp.sc.cfg.end_effectors])[:n].max()
+    umax = float(rp.u[:n].max())
+    cfg = rp.sc.cfg
+    q_end = rp.cols_of([f"q_{s}" for s in cfg.suffixes])[n - 1]
+    shoulders = [j for j, s in enumerate(cfg.suffixes) if s in ("l1", "r1")]
+    gap = min(min(q_end[j] - cfg.q_lo[j], cfg.q_hi[j] - q_end[j]) for j in shoulders)
+    m = min(n, r3.ok_rows)
+    up, u3 = rp.col("u_norm")[:m], r3.col("u_norm")[:m]
+    mp, m3 = margin(rp.zmp_xy[:m], rp.sc.csp), margin(r3.zmp_xy[:m], r3.sc.csp)
+    w = rp.sc.posture_weight
+    return [
+        Claim("4 + posture term (own addition)", f"with the posture term (weight {w:g}) the hard-task experiment 4 stays safe for the whole 10 s",
+              f"all {rp.sc.n_steps} QPs solved with the task as an equality (status 0 at every step), max_j u_j <= {TOL_U:g} N m s, "
+              f"end-effector position error < {EE_TOL * 1e3:g} mm",
+              f"{int(np.sum(st == 0))} of {rp.sc.n_steps} steps with status 0; max u_j = {umax:.4f} N m s; max position error "
+              f"{pos * 1e3:.4f} mm; shoulders (l1, r1) end {np.degrees(gap):.2f} deg from their range limit",
+              bool(rp.completed and np.all(st == 0) and umax <= TOL_U and pos < EE_TOL), _failure_note(rp)),
+        Claim("4 + posture term (own addition)", "the stability term still suppresses u against experiment 3",
+              f"|u| <= that of experiment 3 at every step and the ZMP ends farther from the CSP boundary (over {m} steps)",
+              f"|u| at the end {up[-1]:.3f} vs {u3[-1]:.3f} N m s; ZMP boundary distance at the end {mp[-1] * 1e3:.1f} vs "
+              f"{m3[-1] * 1e3:.1f} mm (experiment 4 without the term: {r4.ok_rows} of {r4.sc.n_steps} steps solved)",
+              bool(np.all(up <= u3 + 1e-9) and mp[-1] > m3[-1])),
+    ]
+

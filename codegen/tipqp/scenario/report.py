@@ -29,6 +29,7 @@ EXPERIMENTS = [
     ("fig9", "fig9.toml", "Experiment 4 (fig. 9): end-effectors held, load m g + 200 t N, TPC, lambda = 0.005 t/T"),
     ("center_seeking", "center_seeking.toml", "Section 4 (own scenario): end-effectors held, lambda = 0.02, TPC"),
     ("fig9_relaxed", "fig9_relaxed.toml", "Experiment 4 with tipqp's task-relaxing fallback (task.relax_weight = 1000)"),
+    ("fig9_posture", "fig9_posture.toml", "Experiment 4 with tipqp's posture term (posture.weight = 100), task hard"),
 ]
 
 
@@ -75,7 +76,7 @@ def all_claims(runs: dict, sym) -> list[cl.Claim]:
     return (cl.exp1(r["fig6"]) + cl.exp2_vs_1(r["fig7"], r["fig6"])
             + cl.exp3(r["fig8"], x7, float(sym.info["total_mass"]), g=-float(r["fig8"].sc.g_C[2]))
             + cl.exp4_vs_3(r["fig9"], r["fig8"]) + cl.centre_seeking(rc, static_zmp(sym, rc.sc.q0))
-            + cl.exp4_relaxed(r["fig9_relaxed"]))
+            + cl.exp4_relaxed(r["fig9_relaxed"]) + cl.exp4_posture(r["fig9_posture"], r["fig8"], r["fig9"]))
 
 
 def write_report(md: Path, fig_dir: Path, runs: dict, claims: list, sym, log_dir: Path | None = None,
