@@ -35,7 +35,7 @@ def test_manifest_records_inputs_and_signatures(generated_copy, omms_cfg):
     assert man["input_hash"] == generated_copy.input_hash
     assert set(man["functions"]) == {"fk", "monitor", "qp"}
     qp = man["functions"]["qp"]
-    assert [p["name"] for p in qp["inputs"]] == ["q", "qd_prev", "g_C", "load", "task_vel", "lambda", "tpc_on", "csp", "posture", "posture_weight"]
+    assert [p["name"] for p in qp["inputs"]] == ["q", "qd_prev", "g_C", "load", "task_vel", "lambda", "tpc_on", "csp", "posture", "posture_weight", "limit_weight"]
     assert qp["outputs"][0]["rows"] == omms_cfg.nq
     assert man["tools"]["casadi"] and man["urdf"]["sha256"] and man["planner_config"]["sha256"]
     for rel, digest in man["files"].items():

@@ -32,7 +32,7 @@ def _unit(n):
 def test_generated_c_matches_casadi_on_drawn_inputs(omms_sym, omms_casadi_lib, data):
     """Any point of the box: joint ranges (wheels at any angle), rates up to 3x the limit, any
     gravity direction in the lower half-sphere, loads up to 3 kN, any lambda, TPC on or off, any
-    posture in the ranges with weights up to 1e4."""
+    posture in the ranges with weights up to 1e4, limit weights up to 100."""
     cfg = omms_sym.cfg
     lo = np.where(np.isfinite(cfg.q_lo), cfg.q_lo, -np.pi)
     hi = np.where(np.isfinite(cfg.q_hi), cfg.q_hi, np.pi)
@@ -47,9 +47,10 @@ def test_generated_c_matches_casadi_on_drawn_inputs(omms_sym, omms_casadi_lib, d
     tpc = float(data.draw(st.booleans()))
     posture = lo + data.draw(_unit(cfg.nq)) * (hi - lo)
     mu = data.draw(st.floats(0.0, 1e4))
+    kl = data.draw(st.floats(0.0, 100.0))
     csp = cfg.csp.reshape(-1)
     lib = ctypes.CDLL(str(omms_casadi_lib))
-    inputs = {"qp": [q, qd_prev, g, load, task, lam, tpc, csp, posture, mu], "monitor": [q, qd_prev, qd, g, load, csp], "fk": [q]}
+    inputs = {"qp": [q, qd_prev, g, load, task, lam, tpc, csp, posture, mu, kl], "monitor": [q, qd_prev, qd, g, load, csp], "fk": [q]}
     for key, f in omms_sym.functions.items():
         cf = CFunction(lib, f)
         assert cf.patterns_equal

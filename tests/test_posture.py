@@ -6,6 +6,7 @@ their limits)."""
 import json
 import subprocess
 import sys
+from dataclasses import replace
 
 import casadi as ca
 import numpy as np
@@ -27,12 +28,18 @@ SCEN = ROOT / "scenarios"
 STATUS = {n: i for i, n in enumerate(STATUS_NAMES)}
 
 
+def _reach(sym, n_steps=None, **over):
+    """soak/reach_back_lambda.toml with the posture term (weight 1000) instead of its limit weighting."""
+    sc = load_scenario(SCEN / "soak" / "reach_back_lambda.toml", fk=sym.fk, n_steps=n_steps)
+    return replace(sc, **{"posture_weight": 1000.0, "limit_weight": 0.0, **over})
+
+
 def _qp(sym, q, qd_prev, lam, posture, mu, seed=0):
     cfg = sym.cfg
     rng = np.random.default_rng(seed)
     task = rng.uniform(-0.2, 0.2, cfg.ntask)
     out = sym.functions["qp"](q, qd_prev, [0.0, 0.0, -9.81], np.zeros(len(cfg.loads)), task, lam, 1.0,
-                              cfg.csp.reshape(-1), posture, mu)
+                              cfg.csp.reshape(-1), posture, mu, 0.0)
     return [np.array(ca.densify(x)) for x in out]
 
 
@@ -89,9 +96,9 @@ def test_zero_weight_leaves_the_papers_qp_bit_for_bit(omms_sym):
 
 @pytest.fixture(scope="module")
 def one_cycle(omms_sym, omms_runtime_lib):
-    """reach_back_lambda.toml (experiment 2's bell, lambda_m = 0.36, out and back, posture weight
-    1000): one 800-step cycle, compiled and reference."""
-    sc = load_scenario(SCEN / "soak" / "reach_back_lambda.toml", fk=omms_sym.fk)
+    """reach_back_lambda.toml (experiment 2's bell, lambda_m = 0.36, out and back) with posture
+    weight 1000: one 800-step cycle, compiled and reference."""
+    sc = _reach(omms_sym)
     man = read_manifest(generated_dir(sc.cfg) / "manifest.json")
     compiled = Planner(omms_runtime_lib).run_scenario(sc, no_timing=True)
     reference = ReferencePlanner(omms_sym.functions, sc.cfg, man["qp"]["osqp"]["settings"]).run(sc)
@@ -117,8 +124,7 @@ def test_the_cycle_fails_without_the_posture_term_and_holds_with_it(one_cycle, o
     sc, (st, log, cols), _ = one_cycle
     p = Planner(omms_runtime_lib)
     c = {n: i for i, n in enumerate(cols)}
-    zero = load_scenario(SCEN / "soak" / "reach_back_lambda.toml", fk=omms_sym.fk)
-    zero.posture_weight, zero.continue_on_fault = 0.0, False
+    zero = _reach(omms_sym, posture_weight=0.0, continue_on_fault=False)
     st0, log0, _ = p.run_scenario(zero, no_timing=True)
     assert st0 == STATUS["QP_PRIMAL_INFEASIBLE"] and len(log0) < sc.n_steps
     assert np.all(log0[:-1, c["qp_status"]] == 0) and len(log0) > sc.n_steps // 2   # on the way back
@@ -129,7 +135,7 @@ def test_the_cycle_fails_without_the_posture_term_and_holds_with_it(one_cycle, o
     arms = slice(len(sc.cfg.wheel_joints), None)
     assert np.max(np.abs(log[-1, qcols][arms] - sc.q0[arms])) < np.radians(1.0)
 
-    no_lambda = load_scenario(SCEN / "soak" / "reach_back_lambda.toml", fk=omms_sym.fk)
+    no_lambda = _reach(omms_sym)
     no_lambda.lam = np.zeros_like(no_lambda.lam)
     st1, log1, _ = p.run_scenario(no_lambda, no_timing=True)
     assert st1 == 0
@@ -144,10 +150,15 @@ def _stats(path):
 
 
 @pytest.mark.parametrize("name, steps", [("reach_back_lambda", 3 * 800), ("hold_lambda", 10 * 1000)])
-def test_soak_with_the_stability_term_solves_every_step(name, steps, omms_sym, omms_runtime_lib, tmp_path):
-    """CI-sized versions of the recorded million-step runs (docs/reliability.md, section 6): with
-    weight 0 reach_back_lambda fails at step 464 and hold_lambda at step 8317."""
+@pytest.mark.parametrize("term", ["posture 1000", "both"])
+def test_soak_with_the_stability_term_solves_every_step(name, steps, term, omms_sym, omms_runtime_lib, tmp_path):
+    """CI-sized versions of the recorded million-step runs (docs/reliability.md, section 6), with
+    the posture term alone (weight 1000) or the scenarios' own set-up (limit weighting 1 and
+    posture 100): with neither, reach_back_lambda fails at step 464 and hold_lambda at step 8317."""
     sc = load_scenario(SCEN / "soak" / f"{name}.toml", fk=omms_sym.fk)
+    assert sc.limit_weight == 1.0 and sc.posture_weight == 100.0
+    if term == "posture 1000":
+        sc = replace(sc, posture_weight=1000.0, limit_weight=0.0)
     dump = write_scenario_dump(sc, tmp_path / f"{name}.bin")
     driver = omms_runtime_lib.parent / "tipqp_scenario_driver"
     subprocess.run([str(driver), str(dump), "--soak", str(steps), str(tmp_path / "stats.txt"),
@@ -216,11 +227,9 @@ def test_scenario_posture_target_is_read_in_degrees(tmp_path, omms_sym):
 def test_sweep_with_the_posture_term_keeps_every_lambda_running(omms_sym, omms_runtime_lib):
     """`tipqp sweep --posture-weight`: over the first 500 steps of reach_back_lambda (past the
     weight-0 failure at step 464) lambda 0.36 stops without the term and completes with it."""
-    from dataclasses import replace
-
     from tipqp.scenario.sweep import run_sweep
 
-    sc = load_scenario(SCEN / "soak" / "reach_back_lambda.toml", fk=omms_sym.fk, n_steps=500)
+    sc = _reach(omms_sym, n_steps=500)
     free, held = (run_sweep(replace(sc, posture_weight=w), omms_runtime_lib, [0.0, 0.36], processes=2)
                   for w in (0.0, 1000.0))
     assert free[0].steps_solved == 500 and free[1].steps_solved < 500 and free[1].stop_status == STATUS["QP_PRIMAL_INFEASIBLE"]

@@ -74,7 +74,7 @@ def task_vel(q, base, ref_p, ref_R, gain):
 
 def python_qp(q, qd_prev, base, load, ref_p, ref_R, lam, tpc, gain):
     tv = task_vel(q, base, ref_p, ref_R, gain)
-    P, qlin, A, lo, hi = FNS["qp"](q, qd_prev, G, load, tv, lam, tpc, CSP, q, 0.0)
+    P, qlin, A, lo, hi = FNS["qp"](q, qd_prev, G, load, tv, lam, tpc, CSP, q, 0.0, 0.0)
     s = osqp.OSQP()
     s.setup(casadi_to_csc(P), np.array(qlin).ravel(), casadi_to_csc(A), np.array(lo).ravel(),
             np.array(hi).ravel(), **DEFAULT_SETTINGS)

@@ -104,6 +104,7 @@ def toy_functions() -> dict[str, ca.Function]:
     task_vel, lam, tpc_on = ca.SX.sym("task_vel", NTASK), ca.SX.sym("lambda"), ca.SX.sym("tpc_on")
     csp = ca.SX.sym("csp", 3 * NS)
     posture, posture_weight = ca.SX.sym("posture", NQ), ca.SX.sym("posture_weight")
+    limit_weight = ca.SX.sym("limit_weight")
     p, R = _ee(q)
     pc, Rc = _cam(q)
 
@@ -125,7 +126,9 @@ def toy_functions() -> dict[str, ca.Function]:
     W = ca.diag(ca.DM(W_DIAG))
     # + the runtime's posture term on the arm joints: weight |q + DT qd - posture|^2
     Cp = ca.diag(ca.DM([0.0, 0.0] + [1.0] * (NQ - 2)))
-    P = ca.triu(W_TASK * J.T @ J + lam * W + gv @ gv.T + 0.01 * ca.DM.eye(NQ) + 2 * DT * DT * posture_weight * Cp)
+    # and a stand-in for the limit weighting: limit_weight scales W on the arm joints
+    P = ca.triu(W_TASK * J.T @ J + lam * W + gv @ gv.T + 0.01 * ca.DM.eye(NQ) + 2 * DT * DT * posture_weight * Cp
+                + limit_weight * Cp @ W)
     qlin = -W_TASK * J.T @ task_vel - lam * W @ qd_prev + 2 * DT * posture_weight * Cp @ (q - posture)
 
     lo_q = ca.vertcat(-QD_MAX[:2], ca.fmax(-QD_MAX[2:], (Q_MIN - q[2:]) / DT))
@@ -140,9 +143,11 @@ def toy_functions() -> dict[str, ca.Function]:
     zmp = ca.vertcat(-f[4] / f[2], f[3] / f[2], 0)
     u_mon = A_T @ qd - B_T
     return {
-        "qp": ca.Function(f"tipqp_{ROBOT}_qp", [q, qd_prev, g_C, load, task_vel, lam, tpc_on, csp, posture, posture_weight],
+        "qp": ca.Function(f"tipqp_{ROBOT}_qp", [q, qd_prev, g_C, load, task_vel, lam, tpc_on, csp, posture, posture_weight,
+                                                    limit_weight],
                           [P, qlin, A, lo, hi],
-                          ["q", "qd_prev", "g_C", "load", "task_vel", "lambda", "tpc_on", "csp", "posture", "posture_weight"],
+                          ["q", "qd_prev", "g_C", "load", "task_vel", "lambda", "tpc_on", "csp", "posture", "posture_weight",
+                           "limit_weight"],
                           ["P", "qlin", "A", "l", "u"], FN_OPTS),
         "monitor": ca.Function(f"tipqp_{ROBOT}_monitor", [q, qd_prev, qd, g_C, load, csp],
                                [u_mon, F_S, zmp, _base_twist(qd)],
@@ -207,7 +212,7 @@ def _write_tables(fns, base, outdir: Path):
 def nominal_qp(fns):
     """QP data at the nominal point (q = 0 gives exact zeros at structural entries)."""
     out = fns["qp"](np.zeros(NQ), np.zeros(NQ), [0, 0, -9.81], np.zeros(NLOAD), np.zeros(NTASK), 1.0, 1.0,
-                    CSP.reshape(-1), np.zeros(NQ), 0.0)
+                    CSP.reshape(-1), np.zeros(NQ), 0.0, 0.0)
     P, qlin, A, lo, hi = out
     return (casadi_to_csc(P), np.array(qlin).ravel(), casadi_to_csc(A),
             np.array(lo).ravel(), np.array(hi).ravel())

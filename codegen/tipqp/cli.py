@@ -104,11 +104,11 @@ def cmd_sweep(args) -> int:
     lambdas = _lambdas(args.lambdas) if args.lambdas else list(DEFAULT_LAMBDAS)
     if args.processes is not None and args.processes < 1:
         raise TipqpError(None, "--processes", "an integer >= 1", args.processes)
-    pw = args.posture_weight
-    if pw is not None and not (0.0 <= pw < float("inf")):
-        raise TipqpError(None, "--posture-weight", "a finite number >= 0", pw)
+    for flag, w in (("--posture-weight", args.posture_weight), ("--limit-weight", args.limit_weight)):
+        if w is not None and not (0.0 <= w < float("inf")):
+            raise TipqpError(None, flag, "a finite number >= 0", w)
     pts = sweep(Path(args.scenario), Path(args.out), lambdas, processes=args.processes, steps=args.steps,
-                progress=args.progress, posture_weight=pw)
+                progress=args.progress, posture_weight=args.posture_weight, limit_weight=args.limit_weight)
     for p in pts:
         print(f"lambda {p.lam:g}: {p.steps_solved}/{p.steps} steps, rate norm {p.rate_norm:.4f}, "
               f"mean |u| {p.u_mean:.4f}, min margin {p.margin_min_mm:.2f} mm")
@@ -184,6 +184,7 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--processes", type=int, help="worker processes (default: the number of cores)")
     sw.add_argument("--steps", type=int, help="run only the first N control steps")
     sw.add_argument("--posture-weight", type=float, help="posture term weight for every run (docs/model.md M13; default: the scenario's)")
+    sw.add_argument("--limit-weight", type=float, help="limit weighting for every run (docs/model.md M14; default: the scenario's)")
     sw.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None, help="progress bar on stderr (default: only when stderr is a terminal)")
     sw.set_defaults(func=cmd_sweep)
 

@@ -3,7 +3,7 @@
 #define TIPQP_MECANUM6_ROBOT_H
 
 #define TIPQP_ROBOT_NAME "mecanum6"
-#define TIPQP_MANIFEST_HASH "8db3adcea0252134fc6e3db092f55a97ee8e0b3c2ba9ca334ffd71c2f35411c2"
+#define TIPQP_MANIFEST_HASH "84bed8fbc94f977dba7ce00799f463c20a62a8072e259dd55c8f2e1194c7b8c9"
 #define TIPQP_API(name) tipqp_mecanum6_##name
 #define TIPQP_NQ 10
 #define TIPQP_NWHEEL 4

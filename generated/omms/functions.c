@@ -27,6 +27,6 @@ const tipqp_casadi_fn tipqp_omms_fn_qp = {
   .work = tipqp_omms_qp_work,
   .sparsity_in = tipqp_omms_qp_sparsity_in,
   .sparsity_out = tipqp_omms_qp_sparsity_out,
-  .n_in = 10,
+  .n_in = 11,
   .n_out = 5,
 };

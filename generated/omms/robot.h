@@ -3,7 +3,7 @@
 #define TIPQP_OMMS_ROBOT_H
 
 #define TIPQP_ROBOT_NAME "omms"
-#define TIPQP_MANIFEST_HASH "cd577dec8a96d6598359bbb3b18cac6e893e8493c422530c978bf0daa8041df9"
+#define TIPQP_MANIFEST_HASH "b7558d7059753c9110fdee81ae793394b22b247f43c0a239911e4f2d12dccc56"
 #define TIPQP_API(name) tipqp_omms_##name
 #define TIPQP_NQ 17
 #define TIPQP_NWHEEL 3

@@ -67,7 +67,7 @@ const casadi_int* tipqp_omms_qp_sparsity_in(casadi_int i);
 const casadi_int* tipqp_omms_qp_sparsity_out(casadi_int i);
 int tipqp_omms_qp_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
 int tipqp_omms_qp_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w);
-#define tipqp_omms_qp_SZ_ARG 10
+#define tipqp_omms_qp_SZ_ARG 11
 #define tipqp_omms_qp_SZ_RES 5
 #define tipqp_omms_qp_SZ_IW 0
 #define tipqp_omms_qp_SZ_W 0

@@ -144,8 +144,9 @@ static void parts_loop(tipqp_planner *p, const bench_scn *s, const states *st, d
     const double *load = TIPQP_NLOAD > 0 ? s->load + k * TIPQP_NLOAD : NULL;
     const double *fk_in[] = {q};
     double *fk_out[] = {ee_p, ee_R};
-    /* the benchmarked experiments have no posture term: weight 0, any finite posture (q) */
-    const double *qp_in[] = {q, qdp, s->g_C, load, st->task_vel + k * TIPQP_NTASK, s->lambda + k, &tpc, s->csp, q, &zero};
+    /* the benchmarked experiments have neither posture term nor limit weighting: weights 0 */
+    const double *qp_in[] = {q,      qdp, s->g_C, load, st->task_vel + k * TIPQP_NTASK, s->lambda + k, &tpc,
+                             s->csp, q,   &zero,  &zero};
     double *qp_out[] = {p->Px, p->qlin, p->Ax, p->l, p->u};
     const double *mon_in[] = {q, qdp, qd, s->g_C, load, s->csp};
     double *mon_out[] = {u, F_S, zmp, V_C};

@@ -10,7 +10,7 @@
  * every 200 iterations. Each iteration builds a step input in one of four ways: a plausible
  * state (the walk's, with loads, tilted gravity and random CSP size), the same with some entries replaced by extreme
  * values (+-1e300, 1e-310, NaN, +-Inf, -0), the same with one input array overwritten by random
- * bytes, and garbage scalars (lambda, tpc_on, task_gain, margin_threshold, posture_weight). After every
+ * bytes, and garbage scalars (lambda, tpc_on, task_gain, margin_threshold, posture and limit weights). After every
  * step it checks the contract of planner.h: a known status, every output finite, and on a fault
  * the fallback contract (each rate moved towards zero by at most brake[j]). Built with
  * -fsanitize=address,undefined this also catches any memory error or undefined behaviour.
@@ -150,6 +150,7 @@ int main(int argc, char **argv) {
                            .posture = below(4) ? a.posture : NULL};
     /* a NULL posture needs weight 0 (else NULL_ARG, a caller error the fuzz does not aim at) */
     in.posture_weight = in.posture && below(2) ? uniform(0.0, 2000.0) : 0.0;
+    in.limit_weight = below(2) ? uniform(0.0, 100.0) : 0.0;
     tipqp_step_output out = {.qd = qd, .u = u, .zmp = zmp, .F_S = F_S, .V_C = V_C, .ee_p = ee_p, .ee_R = ee_R};
     if (w.have_q0) { /* probe the current world EE poses (fk runs before the QP), aim about a millimetre away */
       in.lambda = uniform(0, 0.5), in.tpc_on = 1, in.task_gain = uniform(0.02, 0.3), in.margin_threshold = 0;
@@ -169,11 +170,12 @@ int main(int argc, char **argv) {
       garbage(arr, n);
     }
     if (mode == 3) { /* garbage scalars */
-      double g[4];
-      garbage(g, 4);
+      double g[5];
+      garbage(g, 5);
       in.lambda = below(2) ? g[0] : extreme(), in.task_gain = below(2) ? g[1] : extreme();
       in.margin_threshold = below(2) ? g[2] : extreme();
       if (in.posture) in.posture_weight = below(2) ? g[3] : extreme();
+      in.limit_weight = below(2) ? g[4] : extreme();
       in.tpc_on = (int)(next_u64() & 0xffffffffu);
     }
     double qd_prev_copy[TIPQP_NQ], brake_copy[TIPQP_NQ];

@@ -27,7 +27,8 @@ class _StepInput(C.Structure):
     _fields_ = [("q", _dp), ("qd_prev", _dp), ("base_pose", _dp), ("g_C", _dp), ("load", _dp),
                 ("csp", _dp), ("ee_ref_p", _dp), ("ee_ref_R", _dp), ("lambda_", C.c_double), ("tpc_on", C.c_int),
                 ("task_gain", C.c_double), ("margin_threshold", C.c_double), ("brake", _dp),
-                ("task_relax_weight", C.c_double), ("posture", _dp), ("posture_weight", C.c_double)]
+                ("task_relax_weight", C.c_double), ("posture", _dp), ("posture_weight", C.c_double),
+                ("limit_weight", C.c_double)]
 
 
 class _StepOutput(C.Structure):
@@ -42,7 +43,7 @@ class _Scenario(C.Structure):
                 ("ee_ref_R", _dp), ("tpc_on", C.c_int), ("task_gain", C.c_double),
                 ("margin_threshold", C.c_double), ("brake", _dp), ("continue_on_fault", C.c_int),
                 ("no_timing", C.c_int), ("task_relax_weight", C.c_double), ("posture", _dp),
-                ("posture_weight", C.c_double)]
+                ("posture_weight", C.c_double), ("limit_weight", C.c_double)]
 
 
 # Status codes of planner.h (stable numbers).
@@ -165,10 +166,11 @@ class Planner:
 
     def step(self, q, qd_prev, base_pose, g_C, load, csp, ee_ref_p, ee_ref_R, lam=1.0, tpc_on=True,
              task_gain=1.0, margin_threshold=0.0, brake=None, task_relax_weight=0.0, posture=None,
-             posture_weight=0.0) -> StepResult:
+             posture_weight=0.0, limit_weight=0.0) -> StepResult:
         """One step; csp is (ns, 3) or flat, ee_ref_R column-major per end-effector (9 each);
         brake (nq) is the fallback's largest rate change per step (None: stop at once);
-        posture (nq) with posture_weight > 0 adds the posture term (docs/model.md M13)."""
+        posture (nq) with posture_weight > 0 adds the posture term (docs/model.md M13),
+        limit_weight > 0 the limit weighting (M14)."""
         d = self.dims
         ins = [_vec(q, d.nq, "q"), _vec(qd_prev, d.nq, "qd_prev"), _vec(base_pose, 3, "base_pose"),
                _vec(g_C, 3, "g_C"), _vec(load, d.nload, "load"), _vec(csp, 3 * d.ns, "csp"),
@@ -177,7 +179,7 @@ class Planner:
         posture = None if posture is None else _vec(posture, d.nq, "posture")
         sin = _StepInput(*[_ptr(a) for a in ins], float(lam), int(tpc_on), float(task_gain),
                          float(margin_threshold), _ptr(brake), float(task_relax_weight), _ptr(posture),
-                         float(posture_weight))
+                         float(posture_weight), float(limit_weight))
         outs = {k: np.zeros(n) for k, n in (("qd", d.nq), ("u", d.ns), ("zmp", 3), ("F_S", 6),
                                              ("V_C", 6), ("ee_p", 3 * d.nee), ("ee_R", 9 * d.nee))}
         sout = _StepOutput(*[_ptr(outs[k]) for k in ("qd", "u", "zmp", "F_S", "V_C", "ee_p", "ee_R")])
@@ -188,7 +190,8 @@ class Planner:
 
     def run(self, q0, base0, g_C, csp, lam, load, ee_ref_p, ee_ref_R, tpc_on=True, task_gain=1.0,
             qd0=None, joint_suffixes=None, ee_suffixes=None, margin_threshold=0.0, brake=None,
-            continue_on_fault=False, no_timing=False, task_relax_weight=0.0, posture=None, posture_weight=0.0):
+            continue_on_fault=False, no_timing=False, task_relax_weight=0.0, posture=None, posture_weight=0.0,
+            limit_weight=0.0):
         """Run n = len(lam) steps; returns (status, log[rows, cols], column names).
 
         Per-step arrays are row-major: load (n, nload), ee_ref_p (n+1, 3*nee), ee_ref_R (n+1, 9*nee)
@@ -208,7 +211,7 @@ class Planner:
                        _ptr(arrs["ee_ref_p"]), _ptr(arrs["ee_ref_R"]), int(tpc_on), float(task_gain),
                        float(margin_threshold), _ptr(arrs["brake"]), int(bool(continue_on_fault)),
                        int(bool(no_timing)), float(task_relax_weight), _ptr(arrs["posture"]),
-                       float(posture_weight))
+                       float(posture_weight), float(limit_weight))
         log = np.zeros((max(n, 1), d.log_cols))
         rows = C.c_size_t(0)
         st = self._run(self._p, C.byref(sc), log.ctypes.data_as(_dp), n, C.byref(rows))
@@ -230,4 +233,5 @@ class Planner:
                         margin_threshold=getattr(sc, "margin_threshold", 0.0), brake=brake,
                         continue_on_fault=getattr(sc, "continue_on_fault", False), no_timing=no_timing,
                         task_relax_weight=getattr(sc, "task_relax_weight", 0.0),
-                        posture=getattr(sc, "posture", None), posture_weight=getattr(sc, "posture_weight", 0.0))
+                        posture=getattr(sc, "posture", None), posture_weight=getattr(sc, "posture_weight", 0.0),
+                        limit_weight=getattr(sc, "limit_weight", 0.0))

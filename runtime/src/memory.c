@@ -110,7 +110,7 @@ static int task_dims_ok(void) {
 }
 
 static int patterns_ok(void) {
-  const casadi_int qp_in[] = {TIPQP_NQ, TIPQP_NQ, 3, TIPQP_NLOAD, TIPQP_NTASK, 1, 1, 3 * TIPQP_NS, TIPQP_NQ, 1};
+  const casadi_int qp_in[] = {TIPQP_NQ, TIPQP_NQ, 3, TIPQP_NLOAD, TIPQP_NTASK, 1, 1, 3 * TIPQP_NS, TIPQP_NQ, 1, 1};
   const casadi_int qp_out[] = {0, TIPQP_QP_N, 0, TIPQP_QP_M, TIPQP_QP_M};
   const int qp_skip[] = {1, 0, 1, 0, 0};
   const casadi_int mon_in[] = {TIPQP_NQ, TIPQP_NQ, TIPQP_NQ, 3, TIPQP_NLOAD, 3 * TIPQP_NS};
@@ -120,7 +120,7 @@ static int patterns_ok(void) {
   const int none[] = {0, 0, 0, 0};
   const tipqp_casadi_fn *qp = &TIPQP_FN_QP;
   if (!task_dims_ok()) return 0;
-  if (!ports_ok(qp, 10, qp_in, 5, qp_out, qp_skip)) return 0;
+  if (!ports_ok(qp, 11, qp_in, 5, qp_out, qp_skip)) return 0;
   if (!ports_ok(&TIPQP_FN_MONITOR, 6, mon_in, 4, mon_out, none)) return 0;
   if (!ports_ok(&TIPQP_FN_FK, 1, fk_in, 2, fk_out, none)) return 0;
   if (!matrix_ok(qp->sparsity_out(0), TIPQP_QP_N, TIPQP_QP_N, TIPQP_P_NNZ, 1)) return 0;

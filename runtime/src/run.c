@@ -76,6 +76,7 @@ tipqp_status TIPQP_API(run)(tipqp_planner *p, const tipqp_scenario *sc, double *
         .margin_threshold = sc->margin_threshold, .brake = sc->brake,
         .task_relax_weight = sc->task_relax_weight,
         .posture = sc->posture ? sc->posture : sc->q0, .posture_weight = sc->posture_weight,
+        .limit_weight = sc->limit_weight,
     };
     double t0 = now_us();
     tipqp_status st = TIPQP_API(step)(p, &in, &out);

@@ -40,12 +40,12 @@ static tipqp_status check_inputs(const tipqp_step_input *in) {
       !FIN(in->g_C, 3) || (TIPQP_NLOAD > 0 && !FIN(in->load, TIPQP_NLOAD)) || !FIN(in->csp, 3 * TIPQP_NS) ||
       !FIN(in->ee_ref_p, 3 * TIPQP_NEE) || !FIN(in->ee_ref_R, 9 * TIPQP_NEE) ||
       !isfinite(in->lambda) || !isfinite(in->task_gain) || !isfinite(in->margin_threshold) ||
-      !isfinite(in->task_relax_weight) || !isfinite(in->posture_weight) ||
+      !isfinite(in->task_relax_weight) || !isfinite(in->posture_weight) || !isfinite(in->limit_weight) ||
       (in->posture && !FIN(in->posture, TIPQP_NQ)) || (in->brake && !FIN(in->brake, TIPQP_NQ)))
     return TIPQP_ERR_NONFINITE_INPUT;
   if (!(in->task_gain > 0.0 && in->task_gain <= 1.0) || (in->tpc_on != 0 && in->tpc_on != 1) ||
       in->margin_threshold < 0.0 || in->task_relax_weight < 0.0 || in->lambda < 0.0 ||
-      in->posture_weight < 0.0)
+      in->posture_weight < 0.0 || in->limit_weight < 0.0)
     return TIPQP_ERR_INPUT_RANGE;
   for (i = 0; in->brake && i < TIPQP_NQ; i++)
     if (in->brake[i] < 0.0) return TIPQP_ERR_INPUT_RANGE;
@@ -85,7 +85,7 @@ static tipqp_status qp_data(tipqp_planner *p, const tipqp_step_input *in) {
   /* without a posture (weight 0) any finite angles do: q makes the term's data exactly zero */
   const double *posture = in->posture ? in->posture : in->q;
   const double *args[] = {in->q,   in->qd_prev, in->g_C, in->load, p->task_vel, &in->lambda, &tpc,
-                          in->csp, posture,     &in->posture_weight};
+                          in->csp, posture,     &in->posture_weight, &in->limit_weight};
   double *res[] = {p->Px, p->qlin, p->Ax, p->l, p->u};
   int i;
   if (eval(&p->qp, args, res) != 0) return TIPQP_ERR_EVAL;

@@ -33,7 +33,7 @@
 
 typedef struct dump {
   int64_t n, tpc_on, continue_on_fault;
-  double task_gain, margin_threshold, task_relax_weight, posture_weight;
+  double task_gain, margin_threshold, task_relax_weight, posture_weight, limit_weight;
   double *q0, *qd0, *base0, *g_C, *csp, *lambda, *load, *ref_p, *ref_R, *brake, *posture;
   double *block; /* every array above lives in this one allocation */
 } dump;
@@ -42,7 +42,7 @@ static int read_dump(const char *path, dump *d) {
   int64_t h[9];
   FILE *f = fopen(path, "rb");
   if (!f) return 0;
-  int ok = fread(h, sizeof(int64_t), 9, f) == 9 && h[0] == MAGIC && h[1] == 3 && h[2] > 0 &&
+  int ok = fread(h, sizeof(int64_t), 9, f) == 9 && h[0] == MAGIC && h[1] == 4 && h[2] > 0 &&
            h[3] == TIPQP_NQ && h[4] == TIPQP_NS && h[5] == TIPQP_NEE && h[6] == TIPQP_NLOAD;
   if (!ok) {
     fclose(f);
@@ -50,7 +50,7 @@ static int read_dump(const char *path, dump *d) {
   }
   d->n = h[2], d->tpc_on = h[7], d->continue_on_fault = h[8];
   size_t n = (size_t)d->n;
-  size_t sizes[] = {4, TIPQP_NQ, TIPQP_NQ, 3, 3, 3 * TIPQP_NS, n, n * TIPQP_NLOAD,
+  size_t sizes[] = {5, TIPQP_NQ, TIPQP_NQ, 3, 3, 3 * TIPQP_NS, n, n * TIPQP_NLOAD,
                     (n + 1) * 3 * TIPQP_NEE, (n + 1) * 9 * TIPQP_NEE, TIPQP_NQ, TIPQP_NQ};
   size_t total = 0, i, off = 0;
   for (i = 0; i < sizeof(sizes) / sizeof(sizes[0]); i++) total += sizes[i];
@@ -65,7 +65,7 @@ static int read_dump(const char *path, dump *d) {
     off += sizes[i];
   }
   d->task_gain = d->block[0], d->margin_threshold = d->block[1], d->task_relax_weight = d->block[2];
-  d->posture_weight = d->block[3];
+  d->posture_weight = d->block[3], d->limit_weight = d->block[4];
   return 1;
 }
 
@@ -76,6 +76,7 @@ static tipqp_scenario scenario_of(const dump *d, const double *q0, const double 
       .margin_threshold = d->margin_threshold, .brake = d->brake,
       .continue_on_fault = (int)d->continue_on_fault, .no_timing = 1, .task_relax_weight = d->task_relax_weight,
       .posture = d->posture, .posture_weight = d->posture_weight, /* the scenario's, also for later soak chunks */
+      .limit_weight = d->limit_weight,
   };
   memcpy(sc.base0, base0, sizeof(sc.base0));
   memcpy(sc.g_C, d->g_C, sizeof(sc.g_C));

@@ -35,6 +35,7 @@ def nominal_inputs(cfg: PlannerConfig) -> dict:
         "q": q, "qd_prev": np.zeros(cfg.nq), "g_C": np.array([0.0, 0.0, -9.81]),
         "load": np.zeros(len(cfg.loads)), "task_vel": np.zeros(cfg.ntask), "lambda": 1.0,
         "tpc_on": 1.0, "csp": cfg.csp.reshape(-1), "posture": q, "posture_weight": 0.0,
+        "limit_weight": 0.0,
     }
 
 

@@ -28,7 +28,7 @@ def infeasibility_reason(sym, run, k: int) -> str:
     pose = run.cols_of(["base_x", "base_y", "base_yaw"])[k]
     task = ReferencePlanner(sym.functions, cfg, {}).task_twist(q, pose, sc.ee_ref_p[k + 1], sc.ee_ref_R[k + 1], sc.task_gain)
     P, qlin, A, l, u = sym.functions["qp"](q, qd_prev, sc.g_C, sc.load[k], task, sc.lam[k], float(sc.tpc_on),
-                                           sc.csp.reshape(-1), sc.posture_target, sc.posture_weight)
+                                           sc.csp.reshape(-1), sc.posture_target, sc.posture_weight, sc.limit_weight)
     A, l, u = np.array(A), np.array(l).ravel(), np.array(u).ravel()
     nt, ns, nq = cfg.ntask, cfg.ns, cfg.nq
     lo, hi = l[nt + ns:], u[nt + ns:]

@@ -122,7 +122,7 @@ class ReferencePlanner:
             t0 = time.perf_counter()
             task = self.task_twist(q, pose, sc.ee_ref_p[k + 1], sc.ee_ref_R[k + 1], sc.task_gain)
             data = self.f["qp"](q, qd_prev, sc.g_C, sc.load[k], task, sc.lam[k], float(sc.tpc_on), csp,
-                                sc.posture_target, sc.posture_weight)
+                                sc.posture_target, sc.posture_weight, sc.limit_weight)
             res = self.solve(*data)
             status = OSQP_TO_TIPQP.get(res.info.status_val, TIPQP_QP_OTHER)
             weight = getattr(sc, "task_relax_weight", 0.0)

@@ -36,6 +36,7 @@ class Scenario:
     task_relax_weight: float = 0.0   # > 0: an infeasible task is re-solved as a penalty (TASK_RELAXED)
     posture: np.ndarray | None = None  # nominal angles of the posture term (None: q0)
     posture_weight: float = 0.0      # > 0: the posture term of docs/model.md M13; 0: the paper's cost
+    limit_weight: float = 0.0        # > 0: the limit weighting of docs/model.md M14; 0: the paper's cost
 
     @property
     def posture_target(self) -> np.ndarray:
@@ -115,6 +116,11 @@ def load_scenario(path: Path, fk=None, n_steps: int | None = None) -> Scenario:
             posture = np.radians(pt.vector("target_deg", cfg.nq))
             _check_in_range(cfg, posture, path, "posture.target_deg")
         pt.finish()
+    limit_weight = 0.0
+    if top.has("limit_avoidance"):
+        la = top.table("limit_avoidance")
+        limit_weight = la.number("weight", lo=0.0)
+        la.finish()
     top.finish()
 
     if fk is None:
@@ -138,7 +144,8 @@ def load_scenario(path: Path, fk=None, n_steps: int | None = None) -> Scenario:
     ref_R = np.repeat(R0[None], n + 1, axis=0)
     return Scenario(path, path.stem, cfg, n, q0, base0, g_C, tpc, gain, csp, lam, load, ref_p, ref_R, title,
                     margin_threshold=margin_threshold, continue_on_fault=continue_on_fault,
-                    task_relax_weight=relax, posture=posture, posture_weight=posture_weight)
+                    task_relax_weight=relax, posture=posture, posture_weight=posture_weight,
+                    limit_weight=limit_weight)
 
 
 def _check_in_range(cfg: PlannerConfig, q: np.ndarray, path: Path, field: str) -> None:

@@ -95,11 +95,13 @@ def run_sweep(sc, lib: Path, lambdas, processes: int | None = None, progress=Non
     return out
 
 
-def write_table(points: list[SweepPoint], path: Path, title: str, posture_weight: float = 0.0) -> None:
+def write_table(points: list[SweepPoint], path: Path, title: str, posture_weight: float = 0.0,
+                limit_weight: float = 0.0) -> None:
     lines = [f"# Lambda sweep: {title}", "",
              "Written by `tipqp sweep`. lambda = peak of the scenario's lambda profile (rescaled); "
              "rate norm = mean of sqrt(qd' W qd) over the solved steps; margin = smallest distance of the "
-             f"ZMP to the CSP boundary. Posture weight (docs/model.md M13): {posture_weight:g}.", "",
+             f"ZMP to the CSP boundary. Posture weight (docs/model.md M13): {posture_weight:g}; "
+             f"limit weight (M14): {limit_weight:g}.", "",
              "| lambda | steps solved (status of the failing step) | mean weighted rate norm | mean \\|u\\| (N m s) | max \\|u\\| (N m s) | min margin (mm) |",
              "|---|---|---|---|---|---|"]
     for p in points:
@@ -122,7 +124,8 @@ def write_csv(points: list[SweepPoint], path: Path) -> None:
             fh.write(f"{p.lam!r},{p.steps_solved},{p.steps},{p.rate_norm!r},{p.u_mean!r},{p.u_max!r},{p.margin_min_mm!r},{p.stop_status}\n")
 
 
-def plot(points: list[SweepPoint], path: Path, title: str, posture_weight: float = 0.0) -> None:
+def plot(points: list[SweepPoint], path: Path, title: str, posture_weight: float = 0.0,
+         limit_weight: float = 0.0) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -139,15 +142,18 @@ def plot(points: list[SweepPoint], path: Path, title: str, posture_weight: float
         ax.set_xlabel("mean weighted joint-rate norm sqrt(qd' W qd)")
         ax.set_ylabel(lab)
         ax.grid(alpha=0.3)
-    extra = f", posture weight {posture_weight:g}" if posture_weight else ""
+    extra = (f", posture weight {posture_weight:g}" if posture_weight else "") + (
+        f", limit weight {limit_weight:g}" if limit_weight else "")
     fig.suptitle(f"lambda trade-off: {title} (labels: lambda{extra})")
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
 
 def sweep(scenario: Path, out: Path, lambdas, processes: int | None = None, steps: int | None = None,
-          progress: bool | None = None, posture_weight: float | None = None) -> list[SweepPoint]:
-    """posture_weight: overrides the scenario's [posture] weight in every run (None: keep it)."""
+          progress: bool | None = None, posture_weight: float | None = None,
+          limit_weight: float | None = None) -> list[SweepPoint]:
+    """posture_weight, limit_weight: override the scenario's [posture] / [limit_avoidance] weight in
+    every run (None: keep it)."""
     from ..runtime_build import build_for_config, require_fresh
     from ..symbolic.model import load_symbolic_model
     from .progress import ProgressBar
@@ -160,12 +166,14 @@ def sweep(scenario: Path, out: Path, lambdas, processes: int | None = None, step
     sc = load_scenario(scenario, fk=sym.fk, n_steps=steps)
     if posture_weight is not None:
         sc = replace(sc, posture_weight=float(posture_weight))
+    if limit_weight is not None:
+        sc = replace(sc, limit_weight=float(limit_weight))
     lib = build_for_config(cfg.file)
     pts = run_sweep(sc, lib, lambdas, processes, ProgressBar(len(lambdas), "sweep", enabled=progress))
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     title = sc.title or sc.name
     write_csv(pts, out / "sweep.csv")
-    write_table(pts, out / "sweep.md", title, sc.posture_weight)
-    plot(pts, out / "sweep.png", title, sc.posture_weight)
+    write_table(pts, out / "sweep.md", title, sc.posture_weight, sc.limit_weight)
+    plot(pts, out / "sweep.png", title, sc.posture_weight, sc.limit_weight)
     return pts

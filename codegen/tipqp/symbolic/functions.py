@@ -18,9 +18,11 @@ def build_functions(rigid_body_functions: dict, info: dict, cfg: PlannerConfig) 
     P, qlin, A, l, u = Q.qp_data(rb, s)
     qp = ca.Function(
         pre + "qp",
-        [s.q, s.qd_prev, s.g_C, s.load, s.task_vel, s.lam, s.tpc_on, s.csp, s.posture, s.posture_weight],
+        [s.q, s.qd_prev, s.g_C, s.load, s.task_vel, s.lam, s.tpc_on, s.csp, s.posture, s.posture_weight,
+         s.limit_weight],
         [P, qlin, A, l, u],
-        ["q", "qd_prev", "g_C", "load", "task_vel", "lambda", "tpc_on", "csp", "posture", "posture_weight"],
+        ["q", "qd_prev", "g_C", "load", "task_vel", "lambda", "tpc_on", "csp", "posture", "posture_weight",
+         "limit_weight"],
         ["P", "qlin", "A", "l", "u"],
         OPTS,
     )

@@ -29,6 +29,7 @@ class Symbols:
     tpc_on: ca.SX
     posture: ca.SX
     posture_weight: ca.SX
+    limit_weight: ca.SX
 
 
 def make_symbols(cfg: PlannerConfig) -> Symbols:
@@ -38,6 +39,7 @@ def make_symbols(cfg: PlannerConfig) -> Symbols:
         g_C=ca.SX.sym("g_C", 3), load=ca.SX.sym("load", len(cfg.loads)), csp=ca.SX.sym("csp", 3 * cfg.ns),
         task_vel=ca.SX.sym("task_vel", cfg.ntask), lam=ca.SX.sym("lambda", 1), tpc_on=ca.SX.sym("tpc_on", 1),
         posture=ca.SX.sym("posture", nq), posture_weight=ca.SX.sym("posture_weight", 1),
+        limit_weight=ca.SX.sym("limit_weight", 1),
     )
 
 
@@ -204,20 +206,47 @@ def posture_scales(cfg: PlannerConfig) -> np.ndarray:
     return c
 
 
+# Largest |dH/dq_j| the limit weighting uses: at a limit the gradient is infinite, and an
+# unbounded weight would wreck the QP's conditioning (a joint on its limit is held by the
+# rate bounds anyway).
+LIMIT_GRADIENT_CAP = 1e3
+
+
+def limit_weights(cfg: PlannerConfig, q, qd_prev):
+    """Chan and Dubey's weighted least-norm factors |dH/dq_j| for joints moving towards a limit.
+
+    H(q) = sum_j (hi - lo)^2 / (4 (hi - q)(q - lo)) is 1 at mid-range and infinite at either
+    limit; a joint whose previous rate points up the gradient gets the extra cost factor
+    min(|dH/dq_j|, LIMIT_GRADIENT_CAP), one moving away (or at rest) none, so the weighting
+    slows motion into a limit without holding a joint that leaves it. Joints without two finite
+    limits (wheels, a planar base's rates) get 0.
+    """
+    out = []
+    for j in range(cfg.nq):
+        lo, hi = cfg.q_lo[j], cfg.q_hi[j]
+        if not (np.isfinite(lo) and np.isfinite(hi) and hi > lo):
+            out.append(ca.SX(0))
+            continue
+        a, b = ca.fmax(hi - q[j], 1e-12), ca.fmax(q[j] - lo, 1e-12)
+        grad = (hi - lo) ** 2 * (2 * q[j] - hi - lo) / (4 * a * a * b * b)
+        out.append(ca.if_else(qd_prev[j] * grad > 0, ca.fmin(ca.fabs(grad), LIMIT_GRADIENT_CAP), 0))
+    return ca.vertcat(*out)
+
+
 def qp_data(rb: RigidBody, s: Symbols):
     """Eqs. 39-41 in OSQP's form with u eliminated: min qd'W qd + lambda |A_T qd - B_T|^2
-    + mu sum_j c_j (q_j + dt qd_j - posture_j)^2 s.t. J qd = task_vel, A_T qd <= B_T (when
-    tpc_on), joint rate bounds.
+    + mu sum_j c_j (q_j + dt qd_j - posture_j)^2 + k sum_j W_j w_j qd_j^2 s.t. J qd = task_vel,
+    A_T qd <= B_T (when tpc_on), joint rate bounds.
 
     Substituting u = A_T qd - B_T is the same problem as (39)-(41), but the solver's
     tolerance then applies to A_T qd - B_T itself, so the safety rows hold to eps, not to
     eps plus an equality residual.
 
-    The posture term (mu = posture_weight, c_j = posture_scales) is not in the paper: with
-    mu = 0 the QP is exactly eqs. 39-41. lambda |u|^2 has no minimum inside the joint ranges
-    for most states, so over minutes it walks the arms onto their limits, where the task
-    equality loses its solutions (docs/model.md M13); the posture term gives the null-space
-    motion a resting point.
+    Neither the posture term (mu = posture_weight, c_j = posture_scales, docs/model.md M13)
+    nor the limit weighting (k = limit_weight, w_j = limit_weights, M14) is in the paper; with
+    mu = k = 0 the QP is exactly eqs. 39-41. lambda |u|^2 has no minimum inside the joint
+    ranges for most states, so over minutes it walks the arms onto their limits, where the task
+    equality loses its solutions; both terms keep the null-space motion off the limits.
     """
     cfg = rb.cfg
     A_T, B_T, _, _ = tpc_matrices(rb, s)
@@ -225,7 +254,8 @@ def qp_data(rb: RigidBody, s: Symbols):
     Wd = ca.diag(ca.DM(cfg.W))
     C = ca.diag(ca.DM(posture_scales(cfg)))
     dt = cfg.dt
-    H = 2 * (Wd + s.lam * ca.mtimes(A_T.T, A_T) + (s.posture_weight * dt * dt) * C)
+    Wlim = ca.diag(ca.DM(cfg.W) * limit_weights(cfg, s.q, s.qd_prev))
+    H = 2 * (Wd + s.lam * ca.mtimes(A_T.T, A_T) + (s.posture_weight * dt * dt) * C + s.limit_weight * Wlim)
     P = ca.triu(H)
     qlin = -2 * s.lam * ca.mtimes(A_T.T, B_T) + (2 * dt) * s.posture_weight * ca.mtimes(C, s.q - s.posture)
     lo_b, hi_b = joint_rate_bounds(cfg, s.q, s.qd_prev)

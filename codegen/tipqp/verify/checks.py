@@ -49,8 +49,8 @@ def rel_err(a, b) -> float:
 def function_inputs(name, state):
     q, qd_prev, qd, g, load, task, lam, csp = state
     if name == "qp":
-        # a posture inside the ranges and a weight that is 0 on the lambda = 0 corners
-        return [q, qd_prev, g, load, task, lam, 1.0, csp, np.roll(q, 1), 100.0 * lam]
+        # a posture inside the ranges; posture and limit weights 0 on the lambda = 0 corners
+        return [q, qd_prev, g, load, task, lam, 1.0, csp, np.roll(q, 1), 100.0 * lam, 10.0 * lam]
     if name == "monitor":
         return [q, qd_prev, qd, g, load, csp]
     return [q]

@@ -55,7 +55,7 @@ def check_qp_solutions(sc, sym, osqp_settings, log, cols, tol=1e-6) -> list[Chec
         q, x, pose = row[q_i], row[qd_i], row[pose_i]
         task = ref.task_twist(q, pose, sc.ee_ref_p[k + 1], sc.ee_ref_R[k + 1], sc.task_gain)
         P, qlin, A, l, u = sym.functions["qp"](q, qd_prev, sc.g_C, sc.load[k], task, sc.lam[k], float(sc.tpc_on), csp,
-                                               sc.posture_target, sc.posture_weight)
+                                               sc.posture_target, sc.posture_weight, sc.limit_weight)
         Pu = casadi_to_csc(P)
         Pf = (Pu + sp.triu(Pu, 1).T).toarray()
         A = casadi_to_csc(A).toarray()

@@ -31,7 +31,7 @@ typedef enum tipqp_status {
   TIPQP_ERR_QP_OTHER = 10,            /* any other OSQP failure (update error, non-convex, ...) */
   TIPQP_ERR_INPUT_RANGE = 11,         /* finite input out of its range (task_gain not in (0,1], tpc_on not 0/1,
                                          lambda < 0, margin_threshold < 0, task_relax_weight < 0, posture_weight < 0,
-                                         a brake entry < 0) */
+                                         limit_weight < 0, a brake entry < 0) */
   TIPQP_WARN_MARGIN_LOW = 12,         /* QP solved and its command is output, but with tpc_on the tip-over margin
                                          (out->margin = -max_j u_j) is below in->margin_threshold: the re-planning
                                          trigger for a supervisor. Not a fault: run() goes on. */
@@ -76,6 +76,8 @@ typedef struct tipqp_step_input {
   double posture_weight;   /* >= 0; cost + weight * sum_j ((q_j + dt qd_j - posture_j) / h_j)^2 over joints with a
                               finite range (h_j half the scaled range); keeps lambda from walking the arms onto their
                               limits (docs/model.md M13); 0 = the paper's cost */
+  double limit_weight;     /* >= 0; cost + weight * sum_j W_j w_j qd_j^2, w_j = min(|dH/dq_j|, 1e3) for a joint whose
+                              qd_prev points towards its nearer limit (weighted least norm, docs/model.md M14); 0 = off */
 } tipqp_step_input;
 
 /* Results of one step; every array must be caller-provided (sizes in brackets). */
@@ -116,6 +118,7 @@ typedef struct tipqp_scenario {
   double task_relax_weight; /* for every step (see tipqp_step_input) */
   const double *posture;   /* [TIPQP_NQ] for every step; NULL = q0 (see tipqp_step_input) */
   double posture_weight;   /* for every step (see tipqp_step_input) */
+  double limit_weight;     /* for every step (see tipqp_step_input) */
 } tipqp_scenario;
 
 /* Text of a status code; allocates nothing; never NULL ("unknown status" for bad codes). */
