@@ -44,9 +44,33 @@ def _rates(ax, t, log, cols, suffixes, title, unit="rad/s"):
     ax.legend(fontsize=7, ncol=2, loc="best")
 
 
+def joint_limits(cfg) -> dict[str, tuple[float, float]]:
+    """suffix -> (lower, upper) scaled range (eq. 31) of every joint with two finite limits."""
+    return {s: (float(lo), float(hi)) for s, lo, hi in zip(cfg.suffixes, cfg.q_lo, cfg.q_hi)
+            if np.isfinite(lo) and np.isfinite(hi) and hi > lo}
+
+
+def range_fractions(log: np.ndarray, cols: list[str], limits: dict) -> dict[str, np.ndarray]:
+    """Each joint's angle as a fraction of its scaled range: 0 at the lower limit, 1 at the upper."""
+    return {s: (log[:, cols.index(f"q_{s}")] - lo) / (hi - lo) for s, (lo, hi) in limits.items()}
+
+
+def _ranges(ax, t, fractions: dict):
+    for s, v in fractions.items():
+        ax.plot(t, v, lw=1.2, label=s)
+    for y in (0.0, 1.0):
+        ax.axhline(y, color="tab:red", ls="--", lw=1)
+    ax.set_title("(c) joint angles within their scaled ranges (0: lower limit, 1: upper)", loc="left", fontsize=10)
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("fraction of range")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, ncol=2, loc="best")
+
+
 def draw_figure(log: np.ndarray, cols: list[str], csp: np.ndarray, out: Path, title: str = "",
-                skeleton=None, suffixes=None, groups=None) -> None:
-    """groups: joint_groups(cfg); by default the OMMS's wheels, left and right arm."""
+                skeleton=None, suffixes=None, groups=None, limits=None) -> None:
+    """groups: joint_groups(cfg); by default the OMMS's wheels, left and right arm. limits:
+    joint_limits(cfg); a robot with one arm then shows its joints' range use in panel (c)."""
     t = log[:, cols.index("t")]
     fig = plt.figure(figsize=(20, 9.5) if skeleton is not None else (15, 8.5), constrained_layout=True)
     if skeleton is not None:
@@ -64,9 +88,13 @@ def draw_figure(log: np.ndarray, cols: list[str], csp: np.ndarray, out: Path, ti
         groups = [("wheel rotation rates", pick("w")), ("left arm joint rates", pick("l")), ("right arm joint rates", pick("r"))]
     for ax, label, (name, sfx) in zip((a, b, c), "abc", groups):
         _rates(ax, t, log, cols, sfx, f"({label}) {name}")
-    # A robot with fewer than two arms leaves panel (c) free; more than two share panel (c).
+    # A robot with fewer than two arms uses panel (c) for how close its joints come to their
+    # limits (what ends a run when the task cannot be held); more than two arms share panel (c).
     if len(groups) < 3:
-        c.set_axis_off()
+        if limits:
+            _ranges(c, t, range_fractions(log, cols, limits))
+        else:
+            c.set_axis_off()
     elif len(groups) > 3:
         for name, sfx in groups[3:]:
             _rates(c, t, log, cols, sfx, c.get_title(loc="left") + f" + {name}")

@@ -11,7 +11,7 @@ import numpy as np
 from ..errors import TipqpError
 from ..runtime_build import require_fresh
 from ..symbolic.model import load_symbolic_model
-from .figure import draw_figure, joint_groups, write_csv
+from .figure import draw_figure, joint_groups, joint_limits, write_csv
 from .progress import ProgressBar, run_scenario_with_progress
 from .reference_planner import ReferencePlanner
 from .scenario import Scenario, load_scenario
@@ -94,7 +94,7 @@ def run_scenario(path: Path, out: Path, force: bool = False, steps: int | None =
     out.mkdir(parents=True)
     write_csv(log, cols, out / "log.csv")
     draw_figure(log, cols, sc.csp, out / "figure.png", sc.title or sc.name, skeleton=Skeleton(sym), suffixes=sc.cfg.suffixes,
-                groups=joint_groups(sc.cfg))
+                groups=joint_groups(sc.cfg), limits=joint_limits(sc.cfg))
     summary = summarize(sc, status, log, cols)
     (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     return summary
