@@ -9,7 +9,6 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from tipqp.errors import TipqpError
 from tipqp.generate.manifest import read_manifest
 from tipqp.paths import repo_root
 from tipqp.runtime.binding import STATUS_NAMES, Planner
@@ -18,6 +17,8 @@ from tipqp.scenario.claims import margin
 from tipqp.scenario.reference_planner import ReferencePlanner
 from tipqp.scenario.scenario import load_scenario
 from tipqp.symbolic.quantities import LIMIT_GRADIENT_CAP
+
+from scenario_files import assert_refused, fig7_plus
 
 SCEN = repo_root() / "scenarios"
 STATUS = {n: i for i, n in enumerate(STATUS_NAMES)}
@@ -156,12 +157,7 @@ def test_step_checks_the_limit_weight(omms_sym, omms_runtime_lib):
     ("[limit_avoidance]\nweight = 1.0\ncap = 10.0\n", "limit_avoidance.cap", "unknown"),
 ])
 def test_scenario_limit_table_is_validated(table, field, expected, tmp_path, omms_sym):
-    text = (SCEN / "fig7.toml").read_text().replace('model = "omms/planner.toml"', f'model = "{SCEN / "omms" / "planner.toml"}"')
-    path = tmp_path / "s.toml"
-    path.write_text(text + "\n" + table)
-    with pytest.raises(TipqpError) as e:
-        load_scenario(path, fk=omms_sym.fk)
-    assert field in str(e.value) and expected in str(e.value), str(e.value)
+    assert_refused(fig7_plus(tmp_path, table), omms_sym, field, expected)
 
 
 def test_sweep_cli_rejects_a_bad_limit_weight(capsys):

@@ -12,7 +12,6 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from tipqp.errors import TipqpError
 from tipqp.paths import repo_root
 from tipqp.runtime.binding import STATUS_NAMES, Planner
 from tipqp.runtime.scenario_dump import write_scenario_dump
@@ -22,6 +21,8 @@ from tipqp.scenario.scenario import load_scenario
 from tipqp.generate.manifest import read_manifest
 from tipqp.runtime_build import generated_dir
 from tipqp.symbolic.quantities import posture_scales
+
+from scenario_files import assert_refused, fig7_plus
 
 ROOT = repo_root()
 SCEN = ROOT / "scenarios"
@@ -205,21 +206,13 @@ def test_step_checks_the_posture_inputs(omms_sym, omms_runtime_lib):
     ("[posture]\nweight = 1.0\ngain = 2.0\n", "posture.gain", "unknown"),
 ])
 def test_scenario_posture_table_is_validated(table, field, expected, tmp_path, omms_sym):
-    text = (SCEN / "fig7.toml").read_text().replace('model = "omms/planner.toml"', f'model = "{SCEN / "omms" / "planner.toml"}"')
-    p = tmp_path / "s.toml"
-    p.write_text(text + "\n" + table)
-    with pytest.raises(TipqpError) as e:
-        load_scenario(p, fk=omms_sym.fk)
-    assert field in str(e.value) and expected in str(e.value), str(e.value)
+    assert_refused(fig7_plus(tmp_path, table), omms_sym, field, expected)
 
 
 def test_scenario_posture_target_is_read_in_degrees(tmp_path, omms_sym):
-    text = (SCEN / "fig7.toml").read_text().replace('model = "omms/planner.toml"', f'model = "{SCEN / "omms" / "planner.toml"}"')
     target = [0.0] * 17
     target[3] = 10.0
-    p = tmp_path / "s.toml"
-    p.write_text(text + f"\n[posture]\nweight = 5.0\ntarget_deg = {target}\n")
-    sc = load_scenario(p, fk=omms_sym.fk)
+    sc = load_scenario(fig7_plus(tmp_path, f"[posture]\nweight = 5.0\ntarget_deg = {target}\n"), fk=omms_sym.fk)
     assert sc.posture_weight == 5.0
     np.testing.assert_allclose(sc.posture_target, np.radians(target), rtol=0, atol=0)
 
