@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import fcntl
 import os
 import shutil
 import subprocess
@@ -34,9 +35,13 @@ def build_runtime(generated_dir, build_dir, robot: str, sanitize: bool = False) 
     configure = ["cmake", "-S", str(source), "-B", str(build_dir),
                  f"-DTIPQP_GENERATED_DIR={generated_dir}", f"-DTIPQP_ROBOT={robot}",
                  f"-DTIPQP_SANITIZE={'ON' if sanitize else 'OFF'}"]
-    _run(configure, "cmake configure", generated_dir)
     jobs = str(max(1, min(os.cpu_count() or 1, 8)))
-    _run(["cmake", "--build", str(build_dir), "-j", jobs], "compiling the runtime", generated_dir)
+    build_dir.mkdir(parents=True, exist_ok=True)
+    # Concurrent `tipqp run`s share this build folder: one configures and builds, the others wait.
+    with open(build_dir / ".lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        _run(configure, "cmake configure", generated_dir)
+        _run(["cmake", "--build", str(build_dir), "-j", jobs], "compiling the runtime", generated_dir)
     lib = build_dir / f"libtipqp_{robot}.so"
     if not lib.is_file():
         raise TipqpError(build_dir, expected=f"libtipqp_{robot}.so after the build", found="no library")
