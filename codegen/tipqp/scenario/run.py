@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import shutil
 from pathlib import Path
 
 import numpy as np
@@ -12,6 +11,7 @@ from ..errors import TipqpError
 from ..runtime_build import require_fresh
 from ..symbolic.model import load_symbolic_model
 from .figure import draw_figure, joint_groups, joint_limits, write_csv
+from .output_dir import check_output, fresh_output
 from .progress import ProgressBar, run_scenario_with_progress
 from .reference_planner import ReferencePlanner
 from .scenario import Scenario, load_scenario
@@ -72,12 +72,31 @@ def summarize(sc: Scenario, status, log: np.ndarray, cols: list[str]) -> dict:
     }
 
 
+def check_labels(cfg) -> None:
+    """The joint suffixes label the figure's legends: refuse one matplotlib cannot typeset
+    before anything is computed or written (it would fail after log.csv)."""
+    from matplotlib.cbook import is_math_text
+    from matplotlib.font_manager import FontProperties
+    from matplotlib.mathtext import MathTextParser
+
+    parser = MathTextParser("path")
+    for i, s in enumerate(cfg.suffixes):
+        if not is_math_text(s):
+            continue
+        try:
+            parser.parse(s, 72, FontProperties())
+        except ValueError:
+            raise TipqpError(cfg.file, f"joints.suffixes[{i}]",
+                             "a suffix usable as a figure label (matplotlib mathtext between $ signs must parse)",
+                             repr(s)) from None
+
+
 def run_scenario(path: Path, out: Path, force: bool = False, steps: int | None = None, planner: str = "compiled",
                  no_timing: bool = False, progress: bool | None = None) -> dict:
-    out = Path(out)
-    if out.exists() and not force:
-        raise TipqpError(out, None, "an output folder that does not exist yet", "an existing folder", hint="pass --force to overwrite it")
+    # Checked first: a refused --out must cost nothing and touch nothing.
+    target = check_output(out, force)
     cfg = load_scenario_config(path)
+    check_labels(cfg)
     man = require_fresh(cfg)
     sym = load_symbolic_model(cfg)
     sc = load_scenario(path, fk=sym.fk, n_steps=steps)
@@ -89,12 +108,10 @@ def run_scenario(path: Path, out: Path, force: bool = False, steps: int | None =
         status, log, cols = run_reference(sc, sym, man)
         if no_timing:
             log[:, cols.index("step_us")] = 0.0
-    if out.exists():
-        shutil.rmtree(out)
-    out.mkdir(parents=True)
-    write_csv(log, cols, out / "log.csv")
-    draw_figure(log, cols, sc.csp, out / "figure.png", sc.title or sc.name, skeleton=Skeleton(sym), suffixes=sc.cfg.suffixes,
-                groups=joint_groups(sc.cfg), limits=joint_limits(sc.cfg))
     summary = summarize(sc, status, log, cols)
-    (out / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    with fresh_output(out, target, force) as tmp:
+        write_csv(log, cols, tmp / "log.csv")
+        draw_figure(log, cols, sc.csp, tmp / "figure.png", sc.title or sc.name, skeleton=Skeleton(sym),
+                    suffixes=sc.cfg.suffixes, groups=joint_groups(sc.cfg), limits=joint_limits(sc.cfg))
+        (tmp / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     return summary
