@@ -24,9 +24,15 @@ set(CMAKE_C_EXTENSIONS OFF)
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 set(CMAKE_LIBRARY_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}")
 
-# every top-level .c of the generated folder is CasADi output or its struct table
-file(GLOB CASADI_SOURCES CONFIGURE_DEPENDS "${GEN}/*.c")
-file(GLOB OSQP_SOURCES CONFIGURE_DEPENDS "${OSQP_DIR}/src/*.c" "${OSQP_DIR}/*workspace.c")
+# The sources are listed by the caller (tipqp build reads them from the manifest), never
+# globbed: a file dropped into the generated folder must not be compiled into the library.
+set(TIPQP_CASADI_SOURCES "" CACHE STRING "generated CasADi C files (;-list of absolute paths)")
+set(TIPQP_OSQP_SOURCES "" CACHE STRING "OSQP C files of the generated folder (;-list of absolute paths)")
+if(NOT TIPQP_CASADI_SOURCES OR NOT TIPQP_OSQP_SOURCES)
+  message(FATAL_ERROR "pass -DTIPQP_CASADI_SOURCES=... and -DTIPQP_OSQP_SOURCES=... (tipqp build does)")
+endif()
+set(CASADI_SOURCES ${TIPQP_CASADI_SOURCES})
+set(OSQP_SOURCES ${TIPQP_OSQP_SOURCES})
 set(RUNTIME_SOURCES
   src/memory.c src/step.c src/run.c src/osqp_glue.c src/casadi_sparsity.c src/geometry.c
   src/fallback.c src/status.c)

@@ -60,11 +60,12 @@ def test_omni_any_layout_rolls_without_slip(tmp_path, n_wheels):
     d = 0.3
     axes = np.stack([np.cos(ang), np.sin(ang), 0 * ang], axis=1)
     urdf = _wheeled_urdf(tmp_path / "o.urdf", d * axes, axes)
-    P = bk.omni_wheel_P(ang, R, d)
-    A = bk.roller_wheel_rows(axes, np.hstack([d * axes[:, :2], np.full((n_wheels, 1), -R)]), R, np.full(n_wheels, np.pi / 2))
+    # the generator takes degrees (exact sines, tipqp.model.exact)
+    P = bk.omni_wheel_P(np.degrees(ang), R, d)
+    A = bk.roller_wheel_rows(axes, np.hstack([d * axes[:, :2], np.full((n_wheels, 1), -R)]), R, np.full(n_wheels, 90.0))
     if n_wheels == 3:
         np.testing.assert_allclose(bk.roller_wheel_P(axes, np.hstack([d * axes[:, :2], np.full((3, 1), -R)]), R,
-                                                     np.full(3, np.pi / 2)), P, atol=1e-15)
+                                                     np.full(3, 90.0)), P, atol=1e-15)
     for _ in range(20):
         # A realisable wheel-rate vector: the rates produced by some base twist.
         qd = A @ rng.normal(size=3)
@@ -80,7 +81,7 @@ def test_mecanum_rolls_without_slip_along_rollers(tmp_path):
     alpha = np.radians([45.0, -45.0, -45.0, 45.0])
     axes = np.tile([0.0, 1.0, 0.0], (4, 1))
     urdf = _wheeled_urdf(tmp_path / "m.urdf", centres, axes)
-    P = bk.mecanum_P(centres, R, alpha)
+    P = bk.mecanum_P(centres, R, np.degrees(alpha))
     assert P.shape == (6, 4) and np.linalg.matrix_rank(P) == 3
     # Roller axis in the ground plane: spin axis (+y) turned by alpha towards the rolling direction (-x).
     s = np.stack([-np.sin(alpha), np.cos(alpha), 0 * alpha], axis=1)

@@ -9,6 +9,7 @@ import subprocess
 from pathlib import Path
 
 from tipqp.errors import TipqpError
+from tipqp.generate.manifest import read_manifest
 from tipqp.paths import repo_root
 
 _TAIL_LINES = 40  # enough compiler/cmake output to see the first error
@@ -22,6 +23,32 @@ def _run(cmd: list[str], what: str, where: Path) -> None:
                          hint="command: " + " ".join(cmd))
 
 
+def generated_sources(generated_dir: Path, robot: str) -> tuple[list[str], list[str]]:
+    """(CasADi-side, OSQP-side) C files to compile, as absolute paths.
+
+    Taken from the manifest's file list, never from a directory listing: a .c file dropped into
+    generated/<robot>/ must not be linked into the library (and run its constructors). A folder
+    without a manifest (the toy model of the tests) names its files by the generator's rule.
+    """
+    man = read_manifest(generated_dir / "manifest.json")
+    if man and isinstance(man.get("files"), dict):
+        files = sorted(man["files"])
+    else:
+        files = [f"tipqp_{robot}_casadi.c", "functions.c", f"osqp/tipqp_{robot}_workspace.c"]
+        files += sorted(f"osqp/src/{p.name}" for p in (generated_dir / "osqp" / "src").glob("*.c"))
+    casadi = [f for f in files if "/" not in f and f.endswith(".c")]
+    osqp = [f for f in files if f.startswith("osqp/src/") and f.endswith(".c")]
+    osqp += [f for f in files if f.startswith("osqp/") and f.count("/") == 1 and f.endswith("workspace.c")]
+    out = ([str(generated_dir / f) for f in casadi], [str(generated_dir / f) for f in osqp])
+    # CMake splits list arguments at ';'
+    bad = [f for f in out[0] + out[1] if ";" in f]
+    if bad:
+        raise TipqpError(generated_dir, None, "a path without ';' (CMake's list separator)", bad[0])
+    if not out[0] or not out[1]:
+        raise TipqpError(generated_dir, "files", "generated CasADi and OSQP C sources", f"{len(out[0])} CasADi, {len(out[1])} OSQP files")
+    return out
+
+
 def build_runtime(generated_dir, build_dir, robot: str, sanitize: bool = False) -> Path:
     """Configure and build; returns the path of libtipqp_<robot>.so. Raises TipqpError on failure."""
     generated_dir = Path(generated_dir).resolve()
@@ -32,9 +59,12 @@ def build_runtime(generated_dir, build_dir, robot: str, sanitize: bool = False) 
         raise TipqpError(generated_dir, expected="a generated folder with robot.h",
                          found="no robot.h", hint="run `tipqp generate` first")
     source = repo_root() / "runtime"
+    casadi_sources, osqp_sources = generated_sources(generated_dir, robot)
     configure = ["cmake", "-S", str(source), "-B", str(build_dir),
                  f"-DTIPQP_GENERATED_DIR={generated_dir}", f"-DTIPQP_ROBOT={robot}",
-                 f"-DTIPQP_SANITIZE={'ON' if sanitize else 'OFF'}"]
+                 f"-DTIPQP_SANITIZE={'ON' if sanitize else 'OFF'}",
+                 "-DTIPQP_CASADI_SOURCES=" + ";".join(casadi_sources),
+                 "-DTIPQP_OSQP_SOURCES=" + ";".join(osqp_sources)]
     jobs = str(max(1, min(os.cpu_count() or 1, 8)))
     build_dir.mkdir(parents=True, exist_ok=True)
     # Concurrent `tipqp run`s share this build folder: one configures and builds, the others wait.

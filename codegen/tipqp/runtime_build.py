@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 from .errors import TipqpError
-from .generate.manifest import input_record, read_manifest
+from .generate.freshness import MISSING, MODIFIED, STALE, TOOLS, check_generated, describe
 from .model.planner_config import PlannerConfig, load_planner_config
 from .paths import build_dir, repo_root
 
@@ -15,19 +16,24 @@ def generated_dir(cfg: PlannerConfig) -> Path:
 
 
 def require_fresh(cfg: PlannerConfig) -> dict:
-    """The manifest of generated/<robot>/, after checking it was made from the current model files."""
+    """The manifest of generated/<robot>/, after checking it was made from the current model files
+    and that no file was changed or added since. Other tool versions only warn (one line)."""
     gdir = generated_dir(cfg)
-    man = read_manifest(gdir / "manifest.json")
+    f = check_generated(cfg, gdir)
     regen = f"tipqp generate --config {cfg.file}"
-    if man is None:
+    if f.state == MISSING:
         raise TipqpError(gdir / "manifest.json", None, "generated code for this robot", "none", hint=f"run `{regen}`")
-    want = input_record(cfg)["input_hash"]
-    if man.get("input_hash") != want:
-        raise TipqpError(
-            gdir / "manifest.json", "input_hash", f"{want[:16]} (hash of the current URDF, config, generator and tools)",
-            str(man.get("input_hash", ""))[:16] + " (stale generated code)", hint=f"run `{regen}`",
-        )
-    return man
+    if f.state == MODIFIED:
+        raise TipqpError(gdir, "files", "exactly the files and sha256 sums of manifest.json", describe(f),
+                         hint=f"regenerate with `{regen} --force` (or restore the files)")
+    if f.state == STALE:
+        raise TipqpError(gdir / "manifest.json", "input_hash", "code generated from the current URDF, config and generator",
+                         describe(f), hint=f"run `{regen}`")
+    if f.state == TOOLS:
+        print(f"tipqp: warning: {gdir}: {describe(f)}; using the generated code as it is "
+              f"(`{regen} --force` regenerates with the installed tools; `bash .ci/setup` installs the pinned ones)",
+              file=sys.stderr)
+    return f.manifest
 
 
 def runtime_build_dir(cfg: PlannerConfig, sanitize: bool = False) -> Path:

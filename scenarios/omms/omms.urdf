@@ -153,7 +153,7 @@
   </joint>
   <link name="left_link_7">
     <inertial>
-      <origin xyz="0.09769712372542172 0.0005032857274593211 0.11446414628171109" rpy="0.0 0.0 0.0"/>
+      <origin xyz="0.09769712372542172 0.0005032857274593072 0.11446414628171109" rpy="0.0 0.0 0.0"/>
       <mass value="0.768"/>
       <inertia ixx="0.0013" ixy="0.0" ixz="0.0" iyy="0.0013" iyz="0.0" izz="0.0019"/>
     </inertial>
@@ -168,7 +168,7 @@
   <joint name="left_load_joint" type="fixed">
     <parent link="left_link_7"/>
     <child link="left_load"/>
-    <origin xyz="0.09769712372542172 0.0005032857274593211 0.11446414628171109" rpy="0.0 0.0 0.0"/>
+    <origin xyz="0.09769712372542172 0.0005032857274593072 0.11446414628171109" rpy="0.0 0.0 0.0"/>
   </joint>
   <link name="left_load"/>
   <!-- Right arm: base frame R at g_cr(0); joint frames keep R's orientation at zero angles (M4). -->
@@ -271,7 +271,7 @@
   </joint>
   <link name="right_link_7">
     <inertial>
-      <origin xyz="0.09769712372542172 -0.0005032857274593211 0.11446414628171109" rpy="0.0 0.0 0.0"/>
+      <origin xyz="0.09769712372542172 -0.0005032857274593072 0.11446414628171109" rpy="0.0 0.0 0.0"/>
       <mass value="0.768"/>
       <inertia ixx="0.0013" ixy="0.0" ixz="0.0" iyy="0.0013" iyz="0.0" izz="0.0019"/>
     </inertial>
@@ -286,7 +286,7 @@
   <joint name="right_load_joint" type="fixed">
     <parent link="right_link_7"/>
     <child link="right_load"/>
-    <origin xyz="0.09769712372542172 -0.0005032857274593211 0.11446414628171109" rpy="0.0 0.0 0.0"/>
+    <origin xyz="0.09769712372542172 -0.0005032857274593072 0.11446414628171109" rpy="0.0 0.0 0.0"/>
   </joint>
   <link name="right_load"/>
 </robot>

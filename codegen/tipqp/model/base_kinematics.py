@@ -17,57 +17,78 @@ on the twists the wheels can produce, never typed in.
 
 from __future__ import annotations
 
+import math
+from fractions import Fraction
+
 import numpy as np
+
+from . import exact
 
 E_Z = np.array([0.0, 0.0, 1.0])
 
+# Every number below reaches generated code, so it is computed exactly (model/exact.py) and
+# rounded once: no BLAS kernel, SIMD path or libm variant can change a bit of P.
 
-def _planar_to_twist(planar: np.ndarray) -> np.ndarray:
+
+def _planar_to_twist(planar) -> np.ndarray:
     """(3 x n) rows vx, vy, wz -> (6 x n) body twist rows, linear first."""
+    planar = np.asarray(planar, dtype=float).reshape(3, -1)
     P = np.zeros((6, planar.shape[1]))
     P[0], P[1], P[5] = planar[0], planar[1], planar[2]
     return P
 
 
-def omni_wheel_P(angles_rad, wheel_radius: float, contact_radius: float) -> np.ndarray:
-    """P (6 x n) for omni wheels whose spin axes point radially at the given angles.
+def _exact_pinv_to_twist(rows: exact.Matrix) -> np.ndarray:
+    return _planar_to_twist(exact.to_floats(exact.least_squares(rows)))
+
+
+def omni_wheel_P(angles_deg, wheel_radius: float, contact_radius: float) -> np.ndarray:
+    """P (6 x n) for omni wheels whose spin axes point radially at the given angles (degrees).
 
     A wheel spinning at qdot about its radial axis a = (cos, sin, 0), touching the ground at
     contact_radius * a, moves its contact point along t = (-sin, cos, 0) at r*qdot; rolling
     without slip along t gives r qdot_i = -(t_i . v + d w_z). The rollers leave the radial
     direction free, so the n x 3 map is inverted (least squares for n > 3).
     """
-    angles = np.asarray(angles_rad, dtype=float)
-    t = np.stack([-np.sin(angles), np.cos(angles)], axis=1)
-    wheel_from_base = -np.hstack([t, np.full((len(angles), 1), contact_radius)]) / wheel_radius
-    planar = np.linalg.pinv(wheel_from_base)  # rows vx, vy, wz
-    return _planar_to_twist(planar)
-
-
-def roller_wheel_rows(axes: np.ndarray, contacts: np.ndarray, radius: float, roller_angles_rad) -> np.ndarray:
-    """(n x 3) map [vx, vy, wz] -> qdot_w of wheels with free rollers (the no-slip row above)."""
+    r, d = Fraction(wheel_radius), Fraction(contact_radius)
     rows = []
-    for a, c, alpha in zip(axes, contacts, np.asarray(roller_angles_rad, dtype=float)):
-        t = np.cross(E_Z, a)
-        s = np.cos(alpha) * a + np.sin(alpha) * t
-        # s . (v + wz e_z x c) as a row over (vx, vy, wz)
-        row = np.array([s[0], s[1], s @ np.cross(E_Z, c)])
-        rows.append(-row / (radius * np.sin(alpha)))
-    return np.array(rows)
+    for ang in angles_deg:
+        s, c = exact.sin_cos_deg(ang)
+        rows.append([Fraction(s) / r, -Fraction(c) / r, -d / r])   # -(t_x, t_y, d) / r
+    return _exact_pinv_to_twist(rows)
 
 
-def roller_wheel_P(axes, contacts, radius: float, roller_angles_rad) -> np.ndarray:
-    """P (6 x n) of a holonomic base on omni/mecanum wheels (any layout, n >= 3)."""
-    return _planar_to_twist(np.linalg.pinv(roller_wheel_rows(np.asarray(axes, float), np.asarray(contacts, float),
-                                                             radius, roller_angles_rad)))
+def _roller_rows_exact(axes, contacts, radius: float, roller_angles_deg) -> exact.Matrix:
+    rows = []
+    r = Fraction(radius)
+    for a, c, alpha in zip(axes, contacts, roller_angles_deg):
+        ax, ay = Fraction(float(a[0])), Fraction(float(a[1]))
+        cx, cy = Fraction(float(c[0])), Fraction(float(c[1]))
+        sa, ca_ = (Fraction(v) for v in exact.sin_cos_deg(alpha))
+        tx, ty = -ay, ax                                   # t = e_z x a
+        sx, sy = ca_ * ax + sa * tx, ca_ * ay + sa * ty    # roller axis s = cos(alpha) a + sin(alpha) t
+        # s . (v + wz e_z x c) as a row over (vx, vy, wz); e_z x c = (-c_y, c_x, 0)
+        k = -1 / (r * sa)
+        rows.append([k * sx, k * sy, k * (sy * cx - sx * cy)])
+    return rows
 
 
-def mecanum_P(centres_xy, radius: float, roller_angles_rad) -> np.ndarray:
+def roller_wheel_rows(axes, contacts, radius: float, roller_angles_deg) -> np.ndarray:
+    """(n x 3) map [vx, vy, wz] -> qdot_w of wheels with free rollers (the no-slip row above)."""
+    return np.array(exact.to_floats(_roller_rows_exact(axes, contacts, radius, roller_angles_deg)))
+
+
+def roller_wheel_P(axes, contacts, radius: float, roller_angles_deg) -> np.ndarray:
+    """P (6 x n) of a holonomic base on omni/mecanum wheels (any layout, n >= 3; angles in degrees)."""
+    return _exact_pinv_to_twist(_roller_rows_exact(axes, contacts, radius, roller_angles_deg))
+
+
+def mecanum_P(centres_xy, radius: float, roller_angles_deg) -> np.ndarray:
     """Mecanum wheels with spin axes along +y of C and contacts right below the given centres."""
-    centres = np.asarray(centres_xy, dtype=float)
-    axes = np.tile([0.0, 1.0, 0.0], (len(centres), 1))
-    contacts = np.hstack([centres, np.full((len(centres), 1), -radius)])
-    return roller_wheel_P(axes, contacts, radius, roller_angles_rad)
+    centres = [[float(v) for v in c] for c in centres_xy]
+    axes = [[0.0, 1.0, 0.0]] * len(centres)
+    contacts = [[c[0], c[1], -float(radius)] for c in centres]
+    return roller_wheel_P(axes, contacts, radius, roller_angles_deg)
 
 
 def differential_P(track_width: float, radius: float, axle_x: float = 0.0) -> np.ndarray:
@@ -77,20 +98,16 @@ def differential_P(track_width: float, radius: float, axle_x: float = 0.0) -> np
     s = a_i give vy + wz x_i = 0: the base cannot slide sideways (nonholonomic); the rolling
     rows then fix (vx, wz) from the two rates.
     """
-    a = np.array([0.0, 1.0, 0.0])
-    t = np.cross(E_Z, a)
-    rows = []
-    for y in (track_width / 2.0, -track_width / 2.0):
-        c = np.array([axle_x, y, -radius])
-        # rolling: t.(v + wz e_z x c) + r qdot = 0 ; lateral: a.(v + wz e_z x c) = 0
-        rows.append([t[0], t[1], t @ np.cross(E_Z, c)])
-        rows.append([a[0], a[1], a @ np.cross(E_Z, c)])
-    G = np.array(rows)                     # 4 x 3, rows (roll L, lat L, roll R, lat R)
-    B = np.zeros((4, 2))
-    B[0, 0] = -radius
-    B[2, 1] = -radius                      # G [vx vy wz] = B qdot_w
-    planar = np.linalg.lstsq(G, B, rcond=None)[0]
-    return _planar_to_twist(planar)
+    x, r = Fraction(axle_x), Fraction(radius)
+    rows, B = [], []
+    for k, y in enumerate((Fraction(track_width) / 2, -Fraction(track_width) / 2)):
+        # contact c = (x, y, -r); t = e_z x a = (-1, 0, 0); e_z x c = (-y, x, 0)
+        rows.append([Fraction(-1), Fraction(0), y])   # rolling: t.(v + wz e_z x c) + r qdot = 0
+        rows.append([Fraction(0), Fraction(1), x])    # lateral: a.(v + wz e_z x c) = 0
+        B.append([-r if k == 0 else Fraction(0), Fraction(0) if k == 0 else -r])
+        B.append([Fraction(0), Fraction(0)])
+    # G [vx vy wz] = B qdot_w: 4 x 3 with full column rank, consistent for every qdot_w
+    return _planar_to_twist(exact.to_floats(exact.least_squares(rows, B)))
 
 
 def planar_twist_P() -> np.ndarray:
@@ -108,9 +125,12 @@ def wheel_contact_points(base: dict) -> np.ndarray | None:
     kind = base["type"]
     r = base.get("wheel_radius")
     if kind == "omni":
-        ang = np.radians(base["wheel_angles_deg"])
-        d = base["contact_radius"]
-        return np.stack([d * np.cos(ang), d * np.sin(ang), np.full(len(ang), -r)], axis=1)
+        d = float(base["contact_radius"])
+        pts = []
+        for ang in base["wheel_angles_deg"]:
+            s, c = exact.sin_cos_deg(ang)
+            pts.append([d * c, d * s, -r])
+        return np.array(pts)
     if kind == "mecanum":
         c = np.asarray(base["wheel_positions"], dtype=float)
         return np.hstack([c, np.full((len(c), 1), -r)])
@@ -124,18 +144,22 @@ def shrink_polygon(points, normal, margin: float, file, name: str) -> np.ndarray
     """Convex hull of points on the support plane, each edge moved inwards by margin (m).
 
     The vertices come back counter-clockwise about normal (the CSP convention, docs/model.md
-    M9), at the intersections of consecutive shifted edge lines.
+    M9), at the intersections of consecutive shifted edge lines. The vertices reach generated
+    code (OSQP's nominal data), so the arithmetic is Python floats in a fixed order.
     """
     from ..errors import TipqpError
 
-    pts = np.asarray(points, dtype=float)
-    n = np.asarray(normal, dtype=float) / np.linalg.norm(normal)
+    pts = [[float(v) for v in p] for p in points]
+    nlen = exact.norm3(normal)
+    n = [float(c) / nlen for c in normal]
     # In-plane basis (u, w) with u x w = n, so counter-clockwise in 2-D is counter-clockwise about n.
-    u = np.cross(n, [1.0, 0.0, 0.0]) if abs(n[0]) < 0.9 else np.cross(n, [0.0, 1.0, 0.0])
-    u /= np.linalg.norm(u)
-    w = np.cross(n, u)
+    u = exact.cross3(n, [1.0, 0.0, 0.0]) if abs(n[0]) < 0.9 else exact.cross3(n, [0.0, 1.0, 0.0])
+    ulen = exact.norm3(u)
+    u = [c / ulen for c in u]
+    w = exact.cross3(n, u)
     origin = pts[0]
-    xy = np.stack([(pts - origin) @ u, (pts - origin) @ w], axis=1)
+    rel = [[p[k] - origin[k] for k in range(3)] for p in pts]
+    xy = [(exact.dot(r, u), exact.dot(r, w)) for r in rel]
     hull = _hull_ccw(xy)
     if len(hull) < 3:
         raise TipqpError(file, name, "contact points spanning an area (add support.extra_contacts, e.g. casters)", f"{len(hull)} hull vertices")
@@ -143,28 +167,31 @@ def shrink_polygon(points, normal, margin: float, file, name: str) -> np.ndarray
     lines = []
     for i in range(k):
         a, b = hull[i], hull[(i + 1) % k]
-        d = (b - a) / np.linalg.norm(b - a)
-        inward = np.array([-d[1], d[0]])      # left of a counter-clockwise edge
-        lines.append((a + margin * inward, d))
+        ex, ey = b[0] - a[0], b[1] - a[1]
+        length = math.sqrt(ex * ex + ey * ey)
+        dx, dy = ex / length, ey / length
+        # left of a counter-clockwise edge is inwards: (-dy, dx)
+        lines.append(((a[0] - margin * dy, a[1] + margin * dx), (dx, dy)))
     out = []
     for i in range(k):
         (p1, d1), (p2, d2) = lines[i - 1], lines[i]
-        # p1 + s d1 = p2 + t d2
-        s_t = np.linalg.solve(np.array([d1, -d2]).T, p2 - p1)
-        out.append(p1 + s_t[0] * d1)
-    out = np.array(out)
+        # p1 + s d1 = p2 + t d2, solved by Cramer's rule for s
+        det = d1[0] * (-d2[1]) - (-d2[0]) * d1[1]
+        rx, ry = p2[0] - p1[0], p2[1] - p1[1]
+        s_ = (rx * (-d2[1]) - (-d2[0]) * ry) / det
+        out.append((p1[0] + s_ * d1[0], p1[1] + s_ * d1[1]))
     # A margin too large for the polygon turns edges inside out.
     for i in range(k):
-        e_old = hull[(i + 1) % k] - hull[i]
-        e_new = out[(i + 1) % k] - out[i]
-        if e_old @ e_new <= 0:
+        e_old = (hull[(i + 1) % k][0] - hull[i][0], hull[(i + 1) % k][1] - hull[i][1])
+        e_new = (out[(i + 1) % k][0] - out[i][0], out[(i + 1) % k][1] - out[i][1])
+        if e_old[0] * e_new[0] + e_old[1] * e_new[1] <= 0:
             raise TipqpError(file, name, "a margin smaller than the support polygon's inradius", margin)
-    return origin + np.outer(out[:, 0], u) + np.outer(out[:, 1], w)
+    return np.array([[origin[c] + x * u[c] + y * w[c] for c in range(3)] for x, y in out])
 
 
-def _hull_ccw(xy: np.ndarray) -> np.ndarray:
+def _hull_ccw(xy) -> list[tuple[float, float]]:
     """Andrew's monotone chain: strictly convex hull, counter-clockwise."""
-    pts = sorted(map(tuple, np.round(xy, 15)))
+    pts = sorted((round(x, 15), round(y, 15)) for x, y in xy)
     pts = list(dict.fromkeys(pts))
 
     def cross(o, a, b):
@@ -179,4 +206,4 @@ def _hull_ccw(xy: np.ndarray) -> np.ndarray:
         while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 1e-12:
             upper.pop()
         upper.append(p)
-    return np.array(lower[:-1] + upper[:-1])
+    return lower[:-1] + upper[:-1]

@@ -16,6 +16,12 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from . import exact
+
+# Results feed the committed OMMS URDF (model/urdf_from_poe.py), so products, norms and
+# sines use model/exact.py's fixed-order arithmetic, never a CPU-chosen BLAS or SIMD kernel.
+_mm = exact.matmul_float
+
 __all__ = [
     "hat",
     "vee",
@@ -85,7 +91,7 @@ def inverse(g: np.ndarray) -> np.ndarray:
     g = np.asarray(g, dtype=float)
     R = g[:3, :3]
     p = g[:3, 3]
-    return transform(R.T, -R.T @ p)
+    return transform(R.T, -_mm(R.T, p))
 
 
 def exp_twist(xi: Sequence[float], theta: float) -> np.ndarray:
@@ -97,15 +103,16 @@ def exp_twist(xi: Sequence[float], theta: float) -> np.ndarray:
     xi = np.asarray(xi, dtype=float).reshape(6)
     v = xi[:3]
     w = xi[3:]
-    nw = float(np.linalg.norm(w))
+    nw = exact.norm3(w)
     if nw == 0.0:
         return transform(None, v * theta)
     w = w / nw
     v = v / nw
     th = theta * nw
     W = hat(w)
-    R = np.eye(3) + np.sin(th) * W + (1.0 - np.cos(th)) * (W @ W)
-    p = (np.eye(3) - R) @ np.cross(w, v) + w * (w @ v) * th
+    s_th, c_th = exact.sin_cos(th)
+    R = np.eye(3) + s_th * W + (1.0 - c_th) * _mm(W, W)
+    p = _mm(np.eye(3) - R, np.cross(w, v)) + w * exact.dot(w, v) * th
     return transform(R, p)
 
 
@@ -116,7 +123,7 @@ def Ad(g: np.ndarray) -> np.ndarray:
     p = g[:3, 3]
     A = np.zeros((6, 6))
     A[:3, :3] = R
-    A[:3, 3:] = hat(p) @ R
+    A[:3, 3:] = _mm(hat(p), R)
     A[3:, 3:] = R
     return A
 
@@ -143,54 +150,54 @@ def axis_point(xi: Sequence[float]) -> np.ndarray:
     xi = np.asarray(xi, dtype=float).reshape(6)
     v = xi[:3]
     w = xi[3:]
-    return np.cross(w, v) / float(w @ w)
+    return np.cross(w, v) / exact.dot(w, w)
 
 
 def closest_point_on_axis(xi: Sequence[float], x: Sequence[float]) -> np.ndarray:
     """Point of the axis of the revolute twist ``xi`` that is closest to the point ``x``."""
     xi = np.asarray(xi, dtype=float).reshape(6)
-    w = xi[3:] / float(np.linalg.norm(xi[3:]))
+    w = xi[3:] / exact.norm3(xi[3:])
     p0 = axis_point(xi)
     x = np.asarray(x, dtype=float).reshape(3)
-    return p0 + w * float(w @ (x - p0))
+    return p0 + w * exact.dot(w, x - p0)
 
 
 def axes_closest_points(xi1: Sequence[float], xi2: Sequence[float]) -> tuple[np.ndarray, np.ndarray]:
     """Mutually closest points of two revolute axes (raises ValueError if they are parallel)."""
     xi1 = np.asarray(xi1, dtype=float).reshape(6)
     xi2 = np.asarray(xi2, dtype=float).reshape(6)
-    w1 = xi1[3:] / float(np.linalg.norm(xi1[3:]))
-    w2 = xi2[3:] / float(np.linalg.norm(xi2[3:]))
+    w1 = xi1[3:] / exact.norm3(xi1[3:])
+    w2 = xi2[3:] / exact.norm3(xi2[3:])
     p1 = axis_point(xi1)
     p2 = axis_point(xi2)
-    b = float(w1 @ w2)
+    b = exact.dot(w1, w2)
     den = 1.0 - b * b
     if den < 1e-12:
         raise ValueError("axes are parallel: no unique pair of closest points")
     d = p2 - p1
-    s = (float(w1 @ d) - b * float(w2 @ d)) / den
-    t = (b * float(w1 @ d) - float(w2 @ d)) / den
+    s = (exact.dot(w1, d) - b * exact.dot(w2, d)) / den
+    t = (b * exact.dot(w1, d) - exact.dot(w2, d)) / den
     return p1 + s * w1, p2 + t * w2
 
 
 def rot_x(a: float) -> np.ndarray:
-    c, s = np.cos(a), np.sin(a)
+    s, c = exact.sin_cos(a)
     return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
 
 
 def rot_y(a: float) -> np.ndarray:
-    c, s = np.cos(a), np.sin(a)
+    s, c = exact.sin_cos(a)
     return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
 
 
 def rot_z(a: float) -> np.ndarray:
-    c, s = np.cos(a), np.sin(a)
+    s, c = exact.sin_cos(a)
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
 def rpy_to_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:
     """URDF convention: ``R = Rz(yaw) @ Ry(pitch) @ Rx(roll)``."""
-    return rot_z(yaw) @ rot_y(pitch) @ rot_x(roll)
+    return _mm(_mm(rot_z(yaw), rot_y(pitch)), rot_x(roll))
 
 
 def fk_poe(g_base: np.ndarray, twists: Sequence[Sequence[float]], q: Sequence[float],
@@ -203,9 +210,9 @@ def fk_poe(g_base: np.ndarray, twists: Sequence[Sequence[float]], q: Sequence[fl
     """
     g = np.array(g_base, dtype=float)
     for xi, qi in zip(twists, q):
-        g = g @ exp_twist(xi, float(qi))
+        g = _mm(g, exp_twist(xi, float(qi)))
     if g0 is not None:
-        g = g @ np.asarray(g0, dtype=float)
+        g = _mm(g, g0)
     return g
 
 
@@ -218,6 +225,6 @@ def fk_poe_chain(g_base: np.ndarray, twists: Sequence[Sequence[float]], q: Seque
     out = []
     g = np.array(g_base, dtype=float)
     for xi, qi, g0 in zip(twists, q, g0s):
-        g = g @ exp_twist(xi, float(qi))
-        out.append(g @ np.asarray(g0, dtype=float))
+        g = _mm(g, exp_twist(xi, float(qi)))
+        out.append(_mm(g, g0))
     return out

@@ -32,7 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import poe
+from . import exact, poe
 
 from ..errors import TipqpError
 
@@ -337,7 +337,7 @@ def _arm_geometry(r: _Reader, arm: Arm, link_com: list[str]):
         com[i] = points[rule]
     # M6: link 7's mass centre from section 5: c7_local = g_{C,link7}(q0)^-1 p_target.
     g_c_j = poe.fk_poe(arm.g_c0, xs, arm.q0, poe.transform(None, origins[6]))
-    p_local = poe.inverse(g_c_j) @ np.append(arm.link7_com_C, 1.0)
+    p_local = exact.matmul_float(poe.inverse(g_c_j), np.append(arm.link7_com_C, 1.0))
     c7_local = p_local[:3]
     com[6] = origins[6] + c7_local
     arm.origins = origins
@@ -473,7 +473,8 @@ def build_urdf(t: Table1, source_name: str = "table1.toml") -> str:
     L.append("  <!-- Wheels: z of each wheel frame along its radial axis, centre at contact_radius (M3). -->")
     for i in range(3):
         th = float(t.wheel_angles[i])
-        centre = (t.contact_radius * math.cos(th), t.contact_radius * math.sin(th), 0.0)
+        s_th, c_th = exact.sin_cos(th)   # written into the URDF: no libm/SIMD variant may change it
+        centre = (t.contact_radius * c_th, t.contact_radius * s_th, 0.0)
         L += _joint(f"wheel_{i + 1}_joint", "continuous", "trunk", f"wheel_{i + 1}", centre,
                     (0.0, math.pi / 2.0, th), axis=(0.0, 0.0, 1.0),
                     limit=f'<limit effort="{_f(EFFORT)}" velocity="{_f(t.wheel_qd_limit)}"/>')

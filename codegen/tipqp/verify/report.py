@@ -7,7 +7,8 @@ import sys
 from pathlib import Path
 
 from ..errors import TipqpError
-from ..generate.manifest import input_record, read_manifest
+from ..generate.freshness import FRESH, MISSING, MODIFIED, STALE, TOOLS, check_generated, describe, file_problems
+from ..generate.manifest import read_manifest
 from ..model.planner_config import load_planner_config
 from ..paths import build_dir, repo_root
 from ..runtime_build import generated_dir
@@ -36,24 +37,29 @@ def config_of_model(model_dir: Path) -> Path:
 
 
 def freshness(cfg, gdir: Path) -> checks.CheckResult:
-    man = read_manifest(gdir / "manifest.json") or {}
-    want = input_record(cfg)["input_hash"]
-    ok = man.get("input_hash") == want
+    """The manifest's input hash vs the model files now (other tool versions only: holds, noted)."""
+    f = check_generated(cfg, gdir)
+    ok = f.state in (FRESH, TOOLS, MODIFIED)   # MODIFIED is file_integrity's row
     regen = f"tipqp generate --config {cfg.file}" + ("" if gdir.parent == repo_root() / "generated" else f" --out {gdir.parent}")
-    detail = "manifest hash matches the model files" if ok else (
-        f"STALE: manifest {str(man.get('input_hash', 'missing'))[:16]} != model files {want[:16]}; run `{regen}`")
+    if f.state in (MISSING, STALE):
+        detail = f"STALE: {describe(f)}; run `{regen}`"
+    elif f.state == TOOLS:
+        detail = f"model files match; {describe(f)}"
+    else:
+        detail = "manifest hash matches the model files"
     return checks.CheckResult(f"freshness: manifest hash of {gdir} vs model files", 1, 0.0 if ok else 1.0, 0.0, detail)
 
 
 def file_integrity(gdir: Path, man: dict) -> checks.CheckResult:
-    """Every generated file still has the sha256 the manifest recorded (an edited file is named)."""
-    from ..generate.manifest import sha256_file
-
+    """Every generated file still has the sha256 the manifest recorded, and no file was added."""
+    modified, extra = file_problems(gdir, man)
     files = man.get("files", {})
-    bad = [rel for rel, digest in sorted(files.items()) if not (gdir / rel).is_file() or sha256_file(gdir / rel) != digest]
+    bad = modified + extra
     detail = f"{len(files)} files as generated" if not bad else (
-        f"MODIFIED since generation: {', '.join(bad[:3])}{' ...' if len(bad) > 3 else ''}; regenerate with `tipqp generate --force`")
-    return checks.CheckResult("freshness: generated files vs their manifest sha256 (files modified)", len(files),
+        (f"MODIFIED since generation: {', '.join(modified[:3])}{' ...' if len(modified) > 3 else ''}; " if modified else "")
+        + (f"NOT GENERATED: {', '.join(extra[:3])}{' ...' if len(extra) > 3 else ''}; " if extra else "")
+        + "regenerate with `tipqp generate --force`")
+    return checks.CheckResult("freshness: generated files vs their manifest sha256 (files modified or added)", len(files),
                               float(len(bad)), 0.0, detail)
 
 
