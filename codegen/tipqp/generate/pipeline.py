@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import filecmp
 import os
+import re
 import shutil
 import tempfile
 from dataclasses import dataclass
@@ -11,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..folder_swap import remove_stale, swap_in
 from ..model.planner_config import PlannerConfig, load_planner_config
 from ..paths import repo_root
 from ..symbolic.exporter import export_rigid_body
@@ -83,10 +85,12 @@ def generate(config: Path, out_root: Path | None = None, force: bool = False) ->
     out_root = Path(out_root) if out_root else repo_root() / "generated"
     outdir = out_root / cfg.robot
     record = input_record(cfg)
+    _remove_stale(out_root, cfg.robot)
     if not force and is_fresh(outdir, record):
         return GenerateResult(cfg.robot, outdir, record["input_hash"], False)
     out_root.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{cfg.robot}.tmp-", dir=out_root))
+    # The pid in the name lets a later generate tell a dead owner's leftovers from a live one's.
+    tmp = Path(tempfile.mkdtemp(prefix=f".{cfg.robot}.tmp-{os.getpid()}-", dir=out_root))
     try:
         generate_into(cfg, record, tmp)
         _swap_in(tmp, outdir)
@@ -99,15 +103,22 @@ def generate(config: Path, out_root: Path | None = None, force: bool = False) ->
 
 
 def _swap_in(new: Path, target: Path) -> None:
-    """Replace target by new with renames only, so an interruption leaves one complete copy."""
+    """Replace target by new in one renameat2(RENAME_EXCHANGE), so no moment exists without a
+    complete copy. Where the kernel or filesystem lacks it, two renames with the previous copy
+    at .<robot>.old-<pid>-*: a kill between them leaves no target, and the next generate puts
+    that copy back (_remove_stale)."""
     os.chmod(new, 0o755)
-    old = None
-    if target.exists():
-        old = target.with_name(f".{target.name}.old-{os.getpid()}")
-        os.rename(target, old)
-    os.rename(new, target)
-    if old is not None:
-        shutil.rmtree(old, ignore_errors=True)
+    swap_in(new, target, target.with_name(f".{target.name}.old-{os.getpid()}-{new.name[-8:]}"))
+
+
+STALE_AGE_S = 3600.0
+
+
+def _remove_stale(out_root: Path, robot: str) -> None:
+    """Temp, old and .export folders of a generate that was killed (dead pid) or, for names
+    without a pid (older tipqp) or a pid that may have been reused, older than an hour."""
+    pattern = re.compile(rf"^\.{re.escape(robot)}\.(?P<kind>tmp|old)-(?:(?P<pid>\d+)(?=-|$))?")
+    remove_stale(out_root, pattern, out_root / robot, max_age_s=STALE_AGE_S)
 
 
 def check(config: Path) -> list[str]:
