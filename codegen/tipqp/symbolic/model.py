@@ -2,12 +2,17 @@
 
 from __future__ import annotations
 
+import os
+import re
+import tempfile
 from dataclasses import dataclass
+from pathlib import Path
 
 import casadi as ca
 import numpy as np
 
 from ..model.planner_config import PlannerConfig
+from ..folder_swap import remove_stale
 from ..paths import build_dir
 from .exporter import export_rigid_body
 from .functions import build_functions
@@ -28,8 +33,16 @@ class SymbolicModel:
 
 
 def load_symbolic_model(cfg: PlannerConfig, export_dir=None) -> SymbolicModel:
-    """export_dir receives the exporter's serialized functions (default .build/export/<robot>)."""
-    rb = export_rigid_body(cfg.urdf, cfg.frames, export_dir or build_dir() / "export" / cfg.robot, locked=cfg.locked)
+    """export_dir receives the exporter's serialized functions; by default a scratch folder of
+    this process under .build/ (removed once they are loaded), so concurrent runs share nothing."""
+    if export_dir is not None:
+        rb = export_rigid_body(cfg.urdf, cfg.frames, export_dir, locked=cfg.locked)
+    else:
+        build_dir().mkdir(parents=True, exist_ok=True)
+        # a killed run cannot remove its scratch; the next one does
+        remove_stale(build_dir(), re.compile(rf"^export-{re.escape(cfg.robot)}-(?P<pid>\d+)-"))
+        with tempfile.TemporaryDirectory(prefix=f"export-{cfg.robot}-{os.getpid()}-", dir=build_dir()) as scratch:
+            rb = export_rigid_body(cfg.urdf, cfg.frames, Path(scratch), locked=cfg.locked)
     info = rb.pop("model_info")
     return SymbolicModel(cfg, rb, info, build_functions(rb, info, cfg))
 
