@@ -1,13 +1,9 @@
-"""Make the `tipqp` package importable from the checkout (codegen/tipqp) without an install."""
+"""Shared fixtures. The suite runs against the editable install made by `bash .ci/setup`
+(`tipqp` and `tipqp.runtime` come from two folders, so there is no import without it); the helper
+modules beside the tests (second_robot, toy_generated) are importable through pytest's `pythonpath`
+(pyproject.toml)."""
 
-import sys
-from pathlib import Path
-
-_CODEGEN = Path(__file__).resolve().parents[1] / "codegen"
-if str(_CODEGEN) not in sys.path:
-    sys.path.insert(0, str(_CODEGEN))
-
-import pytest  # noqa: E402
+import pytest
 
 
 @pytest.fixture(scope="session")

@@ -33,6 +33,7 @@ def test_end_effectors_track_within_a_millimetre(fig7_log):
     assert log[:, c["ee_pos_err_l"]].max() < 1e-3
     assert log[:, c["ee_pos_err_r"]].max() < 1e-3
     assert log[:, c["ee_rot_err_l"]].max() < 1e-3
+    assert log[:, c["ee_rot_err_r"]].max() < 1e-3
 
 
 def test_task_is_reached(fig7_log, omms_sym):

@@ -17,7 +17,6 @@ import scipy.linalg
 import scipy.sparse as sp
 from scipy.spatial.transform import Rotation
 
-sys.path.insert(0, str(Path(__file__).parent))
 import toy_generated as toy  # noqa: E402
 
 from tipqp.build import build_runtime  # noqa: E402

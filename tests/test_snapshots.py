@@ -3,10 +3,7 @@ wheel spokes and the end-effector points are checked against Pinocchio's numeric
 
 from __future__ import annotations
 
-import sys
-from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import numpy as np
 import pinocchio as pin

@@ -3,9 +3,7 @@ four omni wheels, one 5-joint arm, a position task, one load — generated and b
 
 import json
 import sys
-from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import pytest
 
