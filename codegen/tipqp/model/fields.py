@@ -102,9 +102,20 @@ class Table:
             raise TipqpError(self.file, self._name(unknown[0]), "a known key", "an unknown key")
 
 
+def describe(value) -> str:
+    """A found value with its TOML type, so the string "0.025" does not read as the number 0.025."""
+    if isinstance(value, str):
+        return f"the string {value!r}"
+    if isinstance(value, bool):
+        return f"the boolean {str(value).lower()}"
+    if isinstance(value, (list, dict)):
+        return f"{'an array' if isinstance(value, list) else 'a table'} {value!r}"
+    return repr(value)
+
+
 def check_number(value, file, name, *, lo=None, hi=None, lo_open=False, hi_open=False) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise TipqpError(file, name, "a number", value)
+        raise TipqpError(file, name, "a number", describe(value))
     value = float(value)
     if not math.isfinite(value):
         raise TipqpError(file, name, "a finite number", value)
