@@ -95,6 +95,14 @@ def _vec(x, n, name) -> np.ndarray:
     return a
 
 
+def _flag(x, name) -> int:
+    """A C int flag from a bool or 0/1: ctypes keeps only the low 32 bits, so 2**40 would reach
+    C as 0 (TPC silently off) instead of being refused."""
+    if isinstance(x, (bool, np.bool_)) or (isinstance(x, (int, np.integer)) and x in (0, 1)):
+        return int(x)
+    raise ValueError(f"{name}: expected a bool or 0/1, found {x!r}")
+
+
 def _ptr(a: np.ndarray | None):
     return a.ctypes.data_as(_dp) if a is not None and a.size else None
 
@@ -177,7 +185,7 @@ class Planner:
                _vec(ee_ref_p, 3 * d.nee, "ee_ref_p"), _vec(ee_ref_R, 9 * d.nee, "ee_ref_R")]
         brake = None if brake is None else _vec(brake, d.nq, "brake")
         posture = None if posture is None else _vec(posture, d.nq, "posture")
-        sin = _StepInput(*[_ptr(a) for a in ins], float(lam), int(tpc_on), float(task_gain),
+        sin = _StepInput(*[_ptr(a) for a in ins], float(lam), _flag(tpc_on, "tpc_on"), float(task_gain),
                          float(margin_threshold), _ptr(brake), float(task_relax_weight), _ptr(posture),
                          float(posture_weight), float(limit_weight))
         outs = {k: np.zeros(n) for k, n in (("qd", d.nq), ("u", d.ns), ("zmp", 3), ("F_S", 6),
@@ -208,7 +216,7 @@ class Planner:
                 "posture": None if posture is None else _vec(posture, d.nq, "posture")}
         sc = _Scenario(n, _ptr(arrs["q0"]), _ptr(arrs["qd0"]), (C.c_double * 3)(*_vec(base0, 3, "base0")),
                        (C.c_double * 3)(*_vec(g_C, 3, "g_C")), _ptr(arrs["csp"]), _ptr(lam), _ptr(arrs["load"]),
-                       _ptr(arrs["ee_ref_p"]), _ptr(arrs["ee_ref_R"]), int(tpc_on), float(task_gain),
+                       _ptr(arrs["ee_ref_p"]), _ptr(arrs["ee_ref_R"]), _flag(tpc_on, "tpc_on"), float(task_gain),
                        float(margin_threshold), _ptr(arrs["brake"]), int(bool(continue_on_fault)),
                        int(bool(no_timing)), float(task_relax_weight), _ptr(arrs["posture"]),
                        float(posture_weight), float(limit_weight))

@@ -88,7 +88,8 @@ tipqp_status TIPQP_API(run)(tipqp_planner *p, const tipqp_scenario *sc, double *
       if (result == TIPQP_OK) result = st;
     } else if (st != TIPQP_OK) {
       if (!sc->continue_on_fault) return st;
-      if (result == TIPQP_OK || result == TIPQP_WARN_MARGIN_LOW) result = st; /* the first fault wins */
+      /* the first fault wins over any warning (planner.h: run() returns the first fault's status) */
+      if (result == TIPQP_OK || result == TIPQP_WARN_MARGIN_LOW || result == TIPQP_WARN_TASK_RELAXED) result = st;
     }
     for (i = 0; i < TIPQP_NQ; i++) q[i] += TIPQP_DT * qd[i];
     TIPQP_API(priv_se2_step)(base, V_C[0], V_C[1], V_C[5], TIPQP_DT, next);

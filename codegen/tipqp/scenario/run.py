@@ -14,7 +14,7 @@ from .figure import draw_figure, joint_groups, joint_limits, write_csv
 from .output_dir import check_output, fresh_output
 from .progress import ProgressBar, run_scenario_with_progress
 from .reference_planner import ReferencePlanner
-from .scenario import Scenario, load_scenario
+from .scenario import Scenario, check_steps, load_scenario
 
 MARGIN_LOW = 12  # tipqp_status TIPQP_WARN_MARGIN_LOW (planner.h): a valid command, the re-planning trigger
 TASK_RELAXED = 13  # TIPQP_WARN_TASK_RELAXED: a valid, safe command that leaves the task (task.relax_weight)
@@ -95,6 +95,7 @@ def run_scenario(path: Path, out: Path, force: bool = False, steps: int | None =
                  no_timing: bool = False, progress: bool | None = None) -> dict:
     # Checked first: a refused --out must cost nothing and touch nothing.
     target = check_output(out, force)
+    check_steps(steps)
     cfg = load_scenario_config(path)
     check_labels(cfg)
     man = require_fresh(cfg)

@@ -13,6 +13,14 @@ from ..model.planner_config import PlannerConfig, load_planner_config
 from ..model.polygon import check_csp
 from .profiles import lambda_profile, quintic
 
+# A bound on the per-step arrays (about 0.7 GB of log for the OMMS at this size): a typo in
+# duration must not try to allocate hundreds of GiB.
+MAX_STEPS = 1_000_000
+# Beyond these the pose reaches the C runtime as a number whose sums lose every metre/radian.
+MAX_BASE_XY_M = 1e6
+MAX_BASE_YAW_RAD = 1e3
+MIN_GRAVITY_NORMAL = 1e-3  # m/s^2
+
 
 @dataclass
 class Scenario:
@@ -60,7 +68,17 @@ def load_scenario(path: Path, fk=None, n_steps: int | None = None) -> Scenario:
     continue_on_fault = sc.boolean("continue_on_fault", False)
     sc.finish()
     dt = cfg.dt
-    total = int(round(duration / dt))
+    check_steps(n_steps)
+    ratio = duration / dt  # may be inf for duration 1e300 and a tiny sample time
+    total = int(round(ratio)) if ratio <= MAX_STEPS else MAX_STEPS + 1
+    if total < 1:
+        raise TipqpError(path, "scenario.duration",
+                         f"a duration that holds at least one control step of {dt:g} s (control.sample_time in {cfg.file})",
+                         duration)
+    if total > MAX_STEPS:
+        raise TipqpError(path, "scenario.duration",
+                         f"at most {MAX_STEPS} control steps ({MAX_STEPS * dt:g} s at sample time {dt:g} s; "
+                         "longer runs are chunks of the soak driver)", duration)
     n = total if n_steps is None else min(n_steps, total)
 
     ini = top.table("initial")
@@ -68,6 +86,16 @@ def load_scenario(path: Path, fk=None, n_steps: int | None = None) -> Scenario:
     base0 = np.array(ini.vector("base_pose", 3, [0.0, 0.0, 0.0]))
     g_C = np.array(ini.vector("gravity", 3, [0.0, 0.0, -9.81]))
     ini.finish()
+    for i, (v, lim, unit) in enumerate(zip(base0, (MAX_BASE_XY_M, MAX_BASE_XY_M, MAX_BASE_YAW_RAD), ("m", "m", "rad"))):
+        if abs(v) > lim:
+            raise TipqpError(path, f"initial.base_pose[{i}]", f"a number within +-{lim:g} {unit}", float(v))
+    # Without gravity towards the support plane the support force has no normal part: no ZMP.
+    g_n = -float(g_C @ cfg.normal)
+    if not g_n >= MIN_GRAVITY_NORMAL:
+        raise TipqpError(path, "initial.gravity",
+                         f"gravity with a component of at least {MIN_GRAVITY_NORMAL:g} m/s^2 towards the support plane "
+                         f"(normal {list(map(float, cfg.normal))}; without it the ZMP is undefined)",
+                         [float(x) for x in g_C])
     _check_in_range(cfg, q0, path, "initial.q_deg")
 
     csp = cfg.csp
@@ -146,6 +174,12 @@ def load_scenario(path: Path, fk=None, n_steps: int | None = None) -> Scenario:
                     margin_threshold=margin_threshold, continue_on_fault=continue_on_fault,
                     task_relax_weight=relax, posture=posture, posture_weight=posture_weight,
                     limit_weight=limit_weight)
+
+
+def check_steps(n_steps) -> None:
+    """--steps: None (the whole scenario) or at least one step."""
+    if n_steps is not None and (isinstance(n_steps, bool) or not isinstance(n_steps, int) or n_steps < 1):
+        raise TipqpError(None, "--steps", "an integer >= 1", n_steps)
 
 
 def _check_in_range(cfg: PlannerConfig, q: np.ndarray, path: Path, field: str) -> None:
