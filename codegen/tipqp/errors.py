@@ -17,7 +17,7 @@ class TipqpError(Exception):
     def format(self) -> str:
         parts = []
         if self.file:
-            parts.append(self.file)
+            parts.append(self.file if self.file.isprintable() else repr(self.file))
         if self.field:
             parts.append(f"field '{self.field}'")
         head = ": ".join(parts) if parts else "tipqp"
@@ -25,9 +25,12 @@ class TipqpError(Exception):
         if self.expected is not None:
             msg += f": expected {self.expected}"
             if self.found is not None:
-                msg += f", found {self.found!r}" if not isinstance(self.found, str) else f", found {self.found}"
+                # A found string with a newline or other control character (a name read from a
+                # file) is quoted, so the message stays one line.
+                shown = self.found if isinstance(self.found, str) and self.found.isprintable() else repr(self.found)
+                msg += f", found {shown}"
         elif self.found is not None:
-            msg += f": {self.found}"
+            msg += f": {self.found}" if str(self.found).isprintable() else f": {self.found!r}"
         if self.hint:
             msg += f"\n  hint: {self.hint}"
         return msg

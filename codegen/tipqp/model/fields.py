@@ -74,10 +74,12 @@ class Table:
         value = self.raw(key, default)
         return check_number(value, self.file, self._name(key), lo=lo, hi=hi, lo_open=lo_open, hi_open=hi_open)
 
-    def integer(self, key: str, default=..., *, lo=None) -> int:
+    def integer(self, key: str, default=..., *, lo=None, hi=None) -> int:
         value = self.raw(key, default)
-        if isinstance(value, bool) or not isinstance(value, int) or (lo is not None and value < lo):
-            raise TipqpError(self.file, self._name(key), "an integer" + (f" >= {lo}" if lo is not None else ""), value)
+        if (isinstance(value, bool) or not isinstance(value, int) or (lo is not None and value < lo)
+                or (hi is not None and value > hi)):
+            bounds = [f">= {lo}"] * (lo is not None) + [f"<= {hi}"] * (hi is not None)
+            raise TipqpError(self.file, self._name(key), " ".join(["an integer"] + [" and ".join(bounds)] * bool(bounds)), value)
         return value
 
     def vector(self, key: str, length: int | None = None, default=..., **bounds) -> list[float]:

@@ -11,8 +11,10 @@ import numpy as np
 from ..errors import TipqpError
 from . import base_kinematics as bk
 from .fields import Table, check_number, load_toml
+from .names import check_robot_name, check_suffix, check_suffixes
 from .polygon import check_csp
-from .urdf_limits import read_urdf_joints
+from .urdf_inertials import check_urdf_inertials
+from .urdf_limits import read_urdf_joints, read_urdf_root
 from .validate_base import check_wheel_joints
 
 
@@ -80,17 +82,16 @@ def scaled_range(lo: float, hi: float, l: float, h: float) -> tuple[float, float
 
 
 def load_planner_config(path: Path) -> PlannerConfig:
-    path = Path(path).resolve()
+    path = _resolve(Path(path), None, "a planner.toml")
     top = Table(load_toml(path), path)
 
     robot = top.table("robot")
-    name = robot.string("name")
-    if not name.isidentifier() or not name.islower():
-        raise TipqpError(path, "robot.name", "a lower-case C identifier (it prefixes every C symbol)", name)
-    urdf = (path.parent / robot.string("urdf")).resolve()
+    name = check_robot_name(robot.string("name"), path)
+    urdf = _resolve(path.parent / robot.string("urdf"), (path, "robot.urdf"), "a URDF file")
     root_link = robot.string("root_link")
     robot.finish()
     urdf_joints, urdf_links = read_urdf_joints(urdf)
+    check_urdf_inertials(urdf, read_urdf_root(urdf))
     if root_link not in urdf_links:
         raise TipqpError(path, "robot.root_link", f"a link of {urdf.name}", root_link)
 
@@ -109,6 +110,7 @@ def load_planner_config(path: Path) -> PlannerConfig:
     nq = len(names)
     if len(suffixes) != nq:
         raise TipqpError(path, "joints.suffixes", f"{nq} suffixes (one per joint)", f"{len(suffixes)}")
+    check_suffixes(suffixes, path, "joints.suffixes")
     if len(set(names)) != nq:
         raise TipqpError(path, "joints.names", "distinct joint names", names)
     locked = _locked_joints(jt, urdf_joints, urdf, path)
@@ -177,15 +179,17 @@ def load_planner_config(path: Path) -> PlannerConfig:
         if frame not in urdf_links:
             raise TipqpError(path, f"{t.prefix}.frame", f"a link of {urdf.name}", frame)
         task = t.string("task", choices=list(TASK_DIMS))
-        ees.append(EndEffector(frame, t.string("suffix"), TASK_DIMS[task]))
+        ees.append(EndEffector(frame, check_suffix(t.string("suffix"), path, f"{t.prefix}.suffix"), TASK_DIMS[task]))
         t.finish()
+    _check_end_effectors(ees, path)
     loads = []
     for t in top.tables("load") if top.has("load") else []:
         frame = t.string("frame")
         if frame not in urdf_links:
             raise TipqpError(path, f"{t.prefix}.frame", f"a link of {urdf.name}", frame)
-        loads.append(LoadPoint(frame, t.string("suffix")))
+        loads.append(LoadPoint(frame, check_suffix(t.string("suffix"), path, f"{t.prefix}.suffix")))
         t.finish()
+    check_suffixes([ld.suffix for ld in loads], path, "load", ".suffix")
 
     solver = {}
     if top.has("solver"):
@@ -193,7 +197,7 @@ def load_planner_config(path: Path) -> PlannerConfig:
         solver = {
             "eps_abs": st.number("eps_abs", 1e-10, lo=0.0, lo_open=True),
             "eps_rel": st.number("eps_rel", 1e-10, lo=0.0),
-            "max_iter": st.integer("max_iter", 4000, lo=1),
+            "max_iter": st.integer("max_iter", 4000, lo=1, hi=MAX_ITER_MAX),
         }
         st.finish()
     top.finish()
@@ -207,7 +211,28 @@ def load_planner_config(path: Path) -> PlannerConfig:
 
 
 BASE_TYPES = ("omni", "mecanum", "differential", "planar", "fixed")
+# OSQP's max_iter is an OSQPInt, a 32-bit int in the generated code (no OSQP_USE_LONG), and a
+# control step that needs more than a million iterations has long missed its deadline.
+MAX_ITER_MAX = 1_000_000
 TASK_DIMS = {"pose": 6, "position": 3, "none": 0}
+
+
+def _resolve(p: Path, where, what: str) -> Path:
+    """Path.resolve, with a symlink loop or an unusable name as the user's mistake (one line)."""
+    try:
+        return p.resolve()
+    except (OSError, RuntimeError, ValueError) as exc:
+        file, field = where if where else (p, None)
+        raise TipqpError(file, field, what, f"{p}: {exc}") from None
+
+
+def _check_end_effectors(ees: list[EndEffector], path: Path) -> None:
+    # No end-effector means no task and no fk output: the generated C would hold empty arrays,
+    # which C99 refuses. A frame without a task is `task = "none"`.
+    if not ees:
+        raise TipqpError(path, "end_effector", 'at least one [[end_effector]] (task = "none" for a frame without a task)',
+                         "an empty array")
+    check_suffixes([e.suffix for e in ees], path, "end_effector", ".suffix")
 
 
 def _locked_joints(jt: Table, urdf_joints: dict, urdf: Path, path: Path) -> dict[str, float]:

@@ -19,14 +19,21 @@ class UrdfJoint:
     velocity: float
 
 
-def read_urdf_joints(path: Path) -> tuple[dict[str, UrdfJoint], set[str]]:
-    """Joints by name and the set of link names."""
+def read_urdf_root(path: Path) -> ET.Element:
+    """The parsed <robot> element; any reading or XML problem is one TipqpError line."""
     try:
         root = ET.parse(path).getroot()
-    except (OSError, ET.ParseError) as exc:
-        raise TipqpError(path, None, "a readable URDF (XML)", str(exc)) from None
+    except (OSError, ET.ParseError, ValueError, LookupError) as exc:
+        # ValueError/LookupError: an XML declaration naming an encoding Python does not know.
+        raise TipqpError(path, None, "a readable URDF (XML)", " ".join(str(exc).split())) from None
     if root.tag != "robot":
         raise TipqpError(path, "<robot>", "a <robot> root element", f"<{root.tag}>")
+    return root
+
+
+def read_urdf_joints(path: Path) -> tuple[dict[str, UrdfJoint], set[str]]:
+    """Joints by name and the set of link names."""
+    root = read_urdf_root(path)
     links = {link.get("name") for link in root.findall("link")}
     if None in links:
         raise TipqpError(path, "<link>", "a name attribute on every link", "a link without one")
