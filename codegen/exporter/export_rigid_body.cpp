@@ -1,4 +1,6 @@
-// tipqp_exporter URDF OUTDIR [--frames NAME1,NAME2,...] [--lock JOINT=VALUE,...]
+// tipqp_exporter URDF OUTDIR [--frames-file PATH] [--lock-file PATH]
+//
+// --frames-file: one frame (URDF link) name per line; --lock-file: one JOINT<TAB>VALUE per line.
 //
 // Runs Pinocchio's algorithms on casadi::SX and saves the resulting expression
 // graphs as serialized casadi Functions, plus model_info.json describing the
@@ -57,55 +59,91 @@ struct Args
 [[noreturn]] void usage_error(const std::string & msg)
 {
   throw std::invalid_argument(
-    msg + "\nusage: tipqp_exporter URDF OUTDIR [--frames NAME1,NAME2,...] [--lock JOINT=VALUE,...]");
+    msg + "\nusage: tipqp_exporter URDF OUTDIR [--frames-file PATH] [--lock-file PATH]");
 }
 
-std::vector<std::string> split_commas(const std::string & s)
+// Names arrive in files, never on the command line: a URDF name may hold ',' or '=' (or
+// anything but a tab or a newline), and a list syntax on argv would let it name other joints.
+// Every line ends with '\n' and is not empty; a truncated or hand-edited file is refused.
+std::vector<std::string> read_lines(const std::string & path, const char * what)
 {
-  std::vector<std::string> out;
-  std::stringstream ss(s);
-  std::string item;
-  while (std::getline(ss, item, ','))
-    if (!item.empty())
-      out.push_back(item);
+  std::ifstream f(path, std::ios::binary);
+  if (!f)
+    usage_error(std::string(what) + " '" + path + "' cannot be read");
+  std::ostringstream ss;
+  ss << f.rdbuf();
+  const std::string text = ss.str();
+  if (!text.empty() && text.back() != '\n')
+    usage_error(std::string(what) + " '" + path + "': the last line does not end with a newline");
+  std::vector<std::string> lines;
+  std::size_t start = 0;
+  while (start < text.size())
+  {
+    const std::size_t end = text.find('\n', start);
+    std::string line = text.substr(start, end - start);
+    if (line.empty() || line.find('\r') != std::string::npos || line.find('\0') != std::string::npos)
+      usage_error(std::string(what) + " '" + path + "' line " + std::to_string(lines.size() + 1)
+                  + ": empty, or holds a carriage return or NUL");
+    lines.push_back(std::move(line));
+    start = end + 1;
+  }
+  return lines;
+}
+
+// One "NAME<TAB>VALUE" per line; the value is an angle (rad) or a length (m), written by
+// Python's repr so that from_chars gives back the same double.
+std::vector<std::pair<std::string, double>> read_locks(const std::string & path)
+{
+  std::vector<std::pair<std::string, double>> out;
+  int n = 0;
+  for (const auto & line : read_lines(path, "--lock-file"))
+  {
+    const std::string where = "--lock-file '" + path + "' line " + std::to_string(++n);
+    const auto tab = line.find('\t');
+    if (tab == std::string::npos || tab == 0 || line.find('\t', tab + 1) != std::string::npos)
+      usage_error(where + ": expected JOINT<TAB>VALUE");
+    const std::string name = line.substr(0, tab), text = line.substr(tab + 1);
+    double value = 0.0;
+    const auto res = std::from_chars(text.data(), text.data() + text.size(), value);
+    if (text.empty() || res.ec != std::errc() || res.ptr != text.data() + text.size() || !std::isfinite(value))
+      usage_error(where + ": value '" + text + "' is not a finite number");
+    for (const auto & [seen, v] : out)
+      if (seen == name)
+        usage_error(where + ": joint '" + name + "' is locked twice");
+    out.emplace_back(name, value);
+  }
   return out;
 }
 
-// "name=value" -> (name, value); the value is an angle (rad) or a length (m).
-std::pair<std::string, double> parse_lock(const std::string & item)
+std::vector<std::string> read_frames(const std::string & path)
 {
-  const auto eq = item.find('=');
-  if (eq == std::string::npos || eq == 0 || eq + 1 == item.size())
-    usage_error("--lock entry '" + item + "' is not JOINT=VALUE");
-  const std::string text = item.substr(eq + 1);
-  double value = 0.0;
-  const auto res = std::from_chars(text.data(), text.data() + text.size(), value);
-  if (res.ec != std::errc() || res.ptr != text.data() + text.size() || !std::isfinite(value))
-    usage_error("--lock value '" + text + "' is not a finite number");
-  return {item.substr(0, eq), value};
+  auto lines = read_lines(path, "--frames-file");
+  for (const auto & line : lines)
+    if (line.find('\t') != std::string::npos)
+      usage_error("--frames-file '" + path + "': frame '" + line + "' holds a tab");
+  return lines;
 }
 
 Args parse_args(int argc, char ** argv)
 {
   Args args;
   std::vector<std::string> positional;
+  bool frames = false, locks = false;
   for (int i = 1; i < argc; ++i)
   {
     const std::string a = argv[i];
-    if (a == "--frames")
+    if (a == "--frames-file" || a == "--lock-file")
     {
       if (i + 1 >= argc)
-        usage_error("--frames needs a comma-separated list");
-      args.frames = split_commas(argv[++i]);
-    }
-    else if (a.rfind("--frames=", 0) == 0)
-      args.frames = split_commas(a.substr(9));
-    else if (a == "--lock")
-    {
-      if (i + 1 >= argc)
-        usage_error("--lock needs a comma-separated list of JOINT=VALUE");
-      for (const auto & item : split_commas(argv[++i]))
-        args.locks.push_back(parse_lock(item));
+        usage_error(a + " needs a file name");
+      bool & seen = a == "--frames-file" ? frames : locks;
+      if (seen)
+        usage_error(a + " given twice");
+      seen = true;
+      if (a == "--frames-file")
+        args.frames = read_frames(argv[++i]);
+      else
+        args.locks = read_locks(argv[++i]);
     }
     else if (a.rfind("--", 0) == 0)
       usage_error("unknown option " + a);

@@ -46,10 +46,23 @@ def cmd_generate(args) -> int:
                 print(f"{config}: generated code is identical to a fresh generation")
         return status
     for config in configs:
-        res = generate(config, Path(args.out) if args.out else None, force=args.force)
+        res = _generate_one(generate, config, Path(args.out) if args.out else None, args.force)
         what = "generated" if res.regenerated else "up to date (input hash unchanged), nothing written"
         print(f"{res.robot}: {what}: {res.outdir} [{res.input_hash[:16]}]")
     return 0
+
+
+def _generate_one(generate, config: Path, out: Path | None, force: bool):
+    """generate(), with a full disk or a file-size limit (ulimit -f) as one line, not a traceback.
+
+    generate() writes into a temporary folder and swaps it in only at the end, so the previous
+    generated code is intact when this fails."""
+    try:
+        return generate(config, out, force=force)
+    except OSError as exc:
+        where = exc.filename or out or repo_root() / "generated"
+        raise TipqpError(where, None, "room to write the generated code (disk space, `ulimit -f`, permissions)",
+                         exc.strerror or str(exc), hint="the previous generated code was left as it was") from None
 
 
 def cmd_build_exporter(args) -> int:

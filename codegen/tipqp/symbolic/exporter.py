@@ -12,9 +12,12 @@ import hashlib
 import importlib.metadata
 import importlib.util
 import json
+import os
 import shutil
+import signal
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 import casadi as ca
@@ -100,18 +103,59 @@ def export_rigid_body(urdf: Path, frames: list[str], outdir: Path, *, build_dir:
     locked: URDF joints held at a value (Pinocchio's reduced model; their bodies merge into
     the parent). Written to outdir: <name>.casadi for each function and model_info.json.
     """
-    bad = [f for f in frames if not f or "," in f]
-    if bad:
-        raise ExporterError(urdf, "frames", "non-empty link names without commas", bad)
+    for kind, names in (("frames", frames), ("joints.locked", list(locked or {}))):
+        bad = [n for n in names if not n or any(c in n for c in "\t\n\r\0")]
+        if bad:
+            raise ExporterError(urdf, kind, "non-empty names without tabs, newlines or NUL", bad[0])
     binary = exporter_binary(build_dir)
     outdir = Path(outdir)
-    cmd = [str(binary), str(urdf), str(outdir), "--frames", ",".join(frames)]
-    if locked:
-        # repr() round-trips the double exactly; sorted for a deterministic command line.
-        cmd += ["--lock", ",".join(f"{name}={float(v)!r}" for name, v in sorted(locked.items()))]
-    proc = subprocess.run(cmd, capture_output=True, text=True)
+    with tempfile.TemporaryDirectory(prefix="tipqp-exporter-args-") as tmp:
+        # Names go to the exporter as data, never as argv syntax: a joint named
+        # "a=0.3,b" must lock exactly that joint (issue 12).
+        frames_file = Path(tmp) / "frames.txt"
+        frames_file.write_text("".join(f"{f}\n" for f in frames), encoding="utf-8")
+        cmd = [str(binary), str(urdf), str(outdir), "--frames-file", str(frames_file)]
+        if locked:
+            lock_file = Path(tmp) / "locked.tsv"
+            # repr() round-trips the double exactly; sorted for a deterministic file.
+            lock_file.write_text("".join(f"{name}\t{float(v)!r}\n" for name, v in sorted(locked.items())),
+                                 encoding="utf-8")
+            cmd += ["--lock-file", str(lock_file)]
+        proc = subprocess.run(cmd, capture_output=True, text=True, errors="replace")
+    if proc.returncode < 0:
+        sig = signal.Signals(-proc.returncode).name if -proc.returncode in signal.valid_signals() else str(-proc.returncode)
+        why = {"SIGXFSZ": " (file size limit, ulimit -f)", "SIGKILL": " (out of memory?)"}.get(sig, "")
+        raise ExporterError(urdf, found=f"exporter killed by {sig}{why}", hint=_save_output(proc))
     if proc.returncode != 0:
-        raise ExporterError(urdf, found=f"exporter failed (exit {proc.returncode}): {proc.stderr.strip()}")
+        raise ExporterError(urdf, found=f"exporter failed (exit {proc.returncode}): {_first_error_line(proc.stderr)}",
+                            hint=_save_output(proc))
     result: dict = {name: ca.Function.load(str(outdir / f"{name}.casadi")) for name in FUNCTIONS}
     result["model_info"] = json.loads((outdir / "model_info.json").read_text())
     return result
+
+
+def _first_error_line(stderr: str) -> str:
+    """The exporter's own error line; urdfdom and Pinocchio print warnings before it."""
+    lines = [ln.strip() for ln in stderr.splitlines() if ln.strip()]
+    ours = [ln for ln in lines if ln.startswith("tipqp_exporter: error:")]
+    line = ours[0] if ours else (lines[-1] if lines else "no output")
+    return line.removeprefix("tipqp_exporter: error: ")
+
+
+def log_dir() -> Path:
+    """Where full tool output is kept when only one line of it reaches the user:
+    $TIPQP_LOG_DIR if set, else .build/logs."""
+    env = os.environ.get("TIPQP_LOG_DIR")
+    return Path(env) if env else _project_build_dir() / "logs"
+
+
+def _save_output(proc: subprocess.CompletedProcess) -> str:
+    try:
+        d = log_dir()
+        d.mkdir(parents=True, exist_ok=True)
+        fd, name = tempfile.mkstemp(prefix="exporter-", suffix=".log", dir=d)
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            f.write("$ " + " ".join(proc.args) + "\n" + proc.stdout + proc.stderr)
+    except OSError as exc:
+        return f"the full exporter output could not be saved ({exc.strerror or exc})"
+    return f"full exporter output in {name}"
