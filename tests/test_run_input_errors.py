@@ -128,14 +128,16 @@ def test_a_bad_suffix_through_the_cli_writes_nothing(tmp_path):
     assert not (tmp_path / "out").exists()
 
 
-def test_tpc_on_must_be_a_bool_or_0_or_1(omms_runtime_lib, omms_sym):
+def test_tpc_on_is_never_truncated(omms_runtime_lib, omms_sym):
     sc = load_scenario(FIG7, fk=omms_sym.fk, n_steps=3)
     p = Planner(omms_runtime_lib)
     args = dict(q=sc.q0, qd_prev=np.zeros(sc.cfg.nq), base_pose=sc.base0, g_C=sc.g_C, load=sc.load[0],
                 csp=sc.csp, ee_ref_p=sc.ee_ref_p[1], ee_ref_R=sc.ee_ref_R[1].transpose(0, 2, 1))
-    for bad in (2 ** 40, 2, -1, 0.5, "1"):
+    for bad in (2 ** 40, 2 ** 32, -2 ** 31 - 1, 0.5, "1"):
         with pytest.raises(ValueError, match="tpc_on"):
             p.step(**args, tpc_on=bad)
+    for out_of_range in (2, -1, 2 ** 31 - 1):  # fits a C int: step() itself refuses it
+        assert p.step(**args, tpc_on=out_of_range).status == STATUS["INPUT_RANGE"]
     assert p.step(**args, tpc_on=True).status == STATUS["OK"]
     assert p.step(**args, tpc_on=np.True_).status == STATUS["OK"]
     n = sc.n_steps

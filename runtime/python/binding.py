@@ -96,11 +96,17 @@ def _vec(x, n, name) -> np.ndarray:
 
 
 def _flag(x, name) -> int:
-    """A C int flag from a bool or 0/1: ctypes keeps only the low 32 bits, so 2**40 would reach
-    C as 0 (TPC silently off) instead of being refused."""
-    if isinstance(x, (bool, np.bool_)) or (isinstance(x, (int, np.integer)) and x in (0, 1)):
+    """A C int flag: ctypes keeps only the low 32 bits, so 2**40 would reach C as 0 (TPC silently
+    off). Integers that fit go through unchanged (step() refuses any but 0/1 as INPUT_RANGE);
+    anything else is refused here."""
+    if isinstance(x, (bool, np.bool_)):
+        return int(x)
+    if isinstance(x, (int, np.integer)) and _INT_MIN <= x <= _INT_MAX:
         return int(x)
     raise ValueError(f"{name}: expected a bool or 0/1, found {x!r}")
+
+
+_INT_MIN, _INT_MAX = -(2 ** (8 * C.sizeof(C.c_int) - 1)), 2 ** (8 * C.sizeof(C.c_int) - 1) - 1
 
 
 def _ptr(a: np.ndarray | None):
