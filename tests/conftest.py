@@ -74,3 +74,20 @@ def omms_sanitize_lib(omms_cfg, tmp_path_factory):
 
     require_fresh(omms_cfg)
     return build_runtime(generated_dir(omms_cfg), tmp_path_factory.mktemp("runtime_sanitize"), omms_cfg.robot, sanitize=True)
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _work_in_tmp(tmp_path_factory):
+    """Runtime builds, export scratch and tool logs of the CLI (and of subprocesses, which inherit
+    the environment) go under pytest's tmp folder; only the exporter binary is read from .build/."""
+    import os
+
+    saved = {k: os.environ.get(k) for k in ("TIPQP_LOG_DIR", "TIPQP_WORK_DIR")}
+    os.environ["TIPQP_LOG_DIR"] = str(tmp_path_factory.mktemp("tool_logs"))
+    os.environ["TIPQP_WORK_DIR"] = str(tmp_path_factory.mktemp("work"))
+    yield
+    for k, v in saved.items():
+        if v is None:
+            os.environ.pop(k, None)
+        else:
+            os.environ[k] = v

@@ -38,8 +38,8 @@ def cmd_generate(args) -> int:
             diffs = check(config)
             if diffs:
                 print(f"{config}: generated code differs from a fresh generation in:", file=sys.stderr)
-                for d in diffs:
-                    print(f"  {d}", file=sys.stderr)
+                for name, why in diffs:
+                    print(f"  {name}: {why}", file=sys.stderr)
                 print(f"run `tipqp generate --force --config {config}` and commit generated/", file=sys.stderr)
                 status = 1
             else:

@@ -17,3 +17,11 @@ def repo_root() -> Path:
 def build_dir() -> Path:
     """Build products (exporter binary, compiled runtimes): never committed."""
     return repo_root() / ".build"
+
+
+def work_dir() -> Path:
+    """Per-use products (runtime builds, export scratch, verify work): $TIPQP_WORK_DIR if set,
+    else build_dir(). The exporter binary stays in build_dir() (minutes to compile); the suite
+    points this at pytest's temporary folder so that tests write nothing into the checkout."""
+    env = os.environ.get("TIPQP_WORK_DIR")
+    return Path(env).resolve() if env else build_dir()

@@ -8,7 +8,7 @@ from pathlib import Path
 from .errors import TipqpError
 from .generate.freshness import MISSING, MODIFIED, STALE, TOOLS, check_generated, describe
 from .model.planner_config import PlannerConfig, load_planner_config
-from .paths import build_dir, repo_root
+from .paths import repo_root, work_dir
 
 
 def generated_dir(cfg: PlannerConfig) -> Path:
@@ -37,7 +37,7 @@ def require_fresh(cfg: PlannerConfig) -> dict:
 
 
 def runtime_build_dir(cfg: PlannerConfig, sanitize: bool = False) -> Path:
-    return build_dir() / (f"runtime-{cfg.robot}" + ("-sanitize" if sanitize else ""))
+    return work_dir() / (f"runtime-{cfg.robot}" + ("-sanitize" if sanitize else ""))
 
 
 def build_for_config(config: Path, sanitize: bool = False) -> Path:

@@ -3,7 +3,7 @@
 #define TIPQP_MECANUM6_ROBOT_H
 
 #define TIPQP_ROBOT_NAME "mecanum6"
-#define TIPQP_MANIFEST_HASH "84bed8fbc94f977dba7ce00799f463c20a62a8072e259dd55c8f2e1194c7b8c9"
+#define TIPQP_MANIFEST_HASH "205815e61aa54831759812c9032140d4dcc12dfc118dee58efe5cf4c7fdd8683"
 #define TIPQP_API(name) tipqp_mecanum6_##name
 #define TIPQP_NQ 10
 #define TIPQP_NWHEEL 4

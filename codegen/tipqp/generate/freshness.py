@@ -95,8 +95,10 @@ def describe(f: Freshness) -> str:
             parts.append("not written by tipqp generate: " + ", ".join(f.extra_files[:3]) + (" ..." if len(f.extra_files) > 3 else ""))
         return "; ".join(parts)
     if f.state == STALE:
-        what = ", ".join(_INPUT_WORDS[k] for k in f.changed_inputs) or "the inputs"
-        return f"stale: {what} changed since generation (manifest {str(f.manifest.get('input_hash', ''))[:16]}, now {f.record['input_hash'][:16]})"
+        hashes = f"manifest {str(f.manifest.get('input_hash', ''))[:16]} != model files {f.record['input_hash'][:16]}"
+        if f.changed_inputs:
+            return f"{hashes}: " + ", ".join(_INPUT_WORDS[k] for k in f.changed_inputs) + " changed since generation"
+        return f"{hashes}: the recorded input hash does not match its inputs"
     if f.state == TOOLS:
         return "generated with other tool versions: " + "; ".join(f.tool_changes)
     return "fresh"

@@ -18,6 +18,8 @@ from ..paths import repo_root
 from ..symbolic.exporter import export_rigid_body
 from ..symbolic.functions import build_functions
 from . import casadi_code
+from .diff_report import diagnose
+from .freshness import file_problems
 from .manifest import input_record, read_manifest, sha256_file, write_manifest
 from .osqp_code import casadi_to_csc, write_osqp
 
@@ -70,14 +72,12 @@ def generate_into(cfg: PlannerConfig, record: dict, outdir: Path) -> None:
 
 
 def is_fresh(outdir: Path, record: dict) -> bool:
+    """Generated from these inputs and untouched since (no file changed, gone or added)."""
     man = read_manifest(outdir / "manifest.json")
     if not man or man.get("input_hash") != record["input_hash"]:
         return False
-    for relpath, digest in man.get("files", {}).items():
-        f = outdir / relpath
-        if not f.is_file() or sha256_file(f) != digest:
-            return False
-    return True
+    modified, extra = file_problems(outdir, man)
+    return not modified and not extra
 
 
 def generate(config: Path, out_root: Path | None = None, force: bool = False) -> GenerateResult:
@@ -121,8 +121,8 @@ def _remove_stale(out_root: Path, robot: str) -> None:
     remove_stale(out_root, pattern, out_root / robot, max_age_s=STALE_AGE_S)
 
 
-def check(config: Path) -> list[str]:
-    """Regenerate into a temporary folder and list every file that differs from generated/."""
+def check(config: Path) -> list[tuple[str, str]]:
+    """Regenerate into a temporary folder; (file, diagnosis) for every file that differs from generated/."""
     cfg = load_planner_config(config)
     committed = repo_root() / "generated" / cfg.robot
     with tempfile.TemporaryDirectory() as d:
@@ -135,5 +135,5 @@ def check(config: Path) -> list[str]:
         for n in sorted(names):
             a, b = fresh / n, committed / n
             if not (a.is_file() and b.is_file() and filecmp.cmp(a, b, shallow=False)):
-                diffs.append(n)
+                diffs.append((n, diagnose(a, b)))
         return diffs

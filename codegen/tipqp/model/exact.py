@@ -46,7 +46,8 @@ def fractions(rows: Sequence[Sequence[float]]) -> Matrix:
 
 
 def to_floats(m: Matrix) -> list[list[float]]:
-    """Round each exact entry once to the nearest double (Fraction.__float__ rounds correctly)."""
+    """Round each exact entry once to the nearest double (Fraction.__float__ rounds correctly).
+    OverflowError when an entry is beyond the largest double (a degenerate geometry)."""
     return [[float(v) for v in row] for row in m]
 
 
@@ -86,9 +87,14 @@ def least_squares(a: Matrix, b: Matrix | None = None) -> Matrix:
 
 
 def norm3(v: Sequence[float]) -> float:
-    """Euclidean length of a 3-vector, summed in a fixed order."""
+    """Euclidean length of a 3-vector, summed in a fixed order; scaled by the largest entry so
+    that squares of huge or tiny entries neither overflow nor underflow."""
     x, y, z = (float(c) for c in v)
-    return math.sqrt(x * x + y * y + z * z)
+    m = max(abs(x), abs(y), abs(z))
+    if m == 0.0 or not math.isfinite(m):
+        return m
+    x, y, z = x / m, y / m, z / m
+    return m * math.sqrt(x * x + y * y + z * z)
 
 
 def cross3(a: Sequence[float], b: Sequence[float]) -> list[float]:

@@ -10,6 +10,7 @@ import numpy as np
 
 from ..errors import TipqpError
 from . import base_kinematics as bk
+from . import exact
 from .fields import Table, check_number, load_toml
 from .names import check_robot_name, check_suffix, check_suffixes
 from .polygon import check_csp
@@ -158,10 +159,11 @@ def load_planner_config(path: Path) -> PlannerConfig:
     cost.finish()
 
     sup = top.table("support")
-    normal = np.array(sup.vector("normal", 3))
-    if np.linalg.norm(normal) < 1e-9:
-        raise TipqpError(path, "support.normal", "a non-zero vector", normal.tolist())
-    normal = normal / np.linalg.norm(normal)
+    normal_raw = sup.vector("normal", 3)
+    # exact.norm3, not np.linalg.norm: the unit normal reaches generated code (docs/architecture.md)
+    if exact.norm3(normal_raw) < 1e-9:
+        raise TipqpError(path, "support.normal", "a non-zero vector", list(normal_raw))
+    normal = np.array([c / exact.norm3(normal_raw) for c in normal_raw])
     csp_raw = sup.raw("csp")
     if csp_raw == "wheels":
         csp = _csp_from_contacts(sup, base_info, normal, path)
@@ -271,7 +273,7 @@ def _parse_base(base: Table, btype: str, virtual: list, names: list, path: Path)
     if btype == "omni":
         info["wheel_angles_deg"] = base.vector("wheel_angles_deg", len(wheels))
         info["contact_radius"] = base.number("contact_radius", lo=0.0, lo_open=True)
-        P = bk.omni_wheel_P(np.radians(info["wheel_angles_deg"]), radius, info["contact_radius"])
+        P = _exact_P(bk.omni_wheel_P, path, "base.wheel_angles_deg", info["wheel_angles_deg"], radius, info["contact_radius"])
         bad_field = "base.wheel_angles_deg"
     elif btype == "mecanum":
         pos = base.raw("wheel_positions")
@@ -281,20 +283,34 @@ def _parse_base(base: Table, btype: str, virtual: list, names: list, path: Path)
         info["roller_angles_deg"] = base.vector("roller_angles_deg", len(wheels), lo=-89.0, hi=89.0)
         if any(abs(a) < 1.0 for a in info["roller_angles_deg"]):
             raise TipqpError(path, "base.roller_angles_deg", "roller angles away from 0 (rollers parallel to the spin axis)", info["roller_angles_deg"])
-        P = bk.mecanum_P(info["wheel_positions"], radius, np.radians(info["roller_angles_deg"]))
+        P = _exact_P(bk.mecanum_P, path, "base.roller_angles_deg", info["wheel_positions"], radius, info["roller_angles_deg"])
         bad_field = "base.roller_angles_deg"
     else:  # differential
         if len(wheels) != 2:
             raise TipqpError(path, "base.wheel_joints", "2 wheel joints [left, right]", wheels)
         info["track_width"] = base.number("track_width", lo=0.0, lo_open=True)
         info["axle_x"] = base.number("axle_x", 0.0)
-        P = bk.differential_P(info["track_width"], radius, info["axle_x"])
+        P = _exact_P(bk.differential_P, path, "base", info["track_width"], radius, info["axle_x"])
         bad_field = None
     base.finish()
     need = 2 if btype == "differential" else 3
     if np.linalg.matrix_rank(P, tol=1e-9) < need:
         raise TipqpError(path, bad_field or "base", "wheels that span planar motion (vx, vy, wz)", "a rank-deficient layout")
     return wheels, P, info
+
+
+def _exact_P(make, path: Path, field_name: str, *args) -> np.ndarray:
+    """P from the base geometry; an exactly singular wheel layout is the user's mistake."""
+    try:
+        P = make(*args)
+    except exact.SingularError:
+        raise TipqpError(path, field_name, "wheels that span planar motion (vx, vy, wz)", "a rank-deficient layout") from None
+    except OverflowError:
+        P = None
+    if P is None or not np.all(np.isfinite(P)):
+        raise TipqpError(path, "base", "a wheel geometry whose rate map P is finite (radii and distances of a real base)",
+                         "entries beyond the double range")
+    return P
 
 
 def _csp_from_contacts(sup: Table, base_info: dict, normal: np.ndarray, path: Path) -> np.ndarray:

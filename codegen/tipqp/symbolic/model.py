@@ -13,7 +13,7 @@ import numpy as np
 
 from ..model.planner_config import PlannerConfig
 from ..folder_swap import remove_stale
-from ..paths import build_dir
+from ..paths import work_dir
 from .exporter import export_rigid_body
 from .functions import build_functions
 
@@ -38,10 +38,10 @@ def load_symbolic_model(cfg: PlannerConfig, export_dir=None) -> SymbolicModel:
     if export_dir is not None:
         rb = export_rigid_body(cfg.urdf, cfg.frames, export_dir, locked=cfg.locked)
     else:
-        build_dir().mkdir(parents=True, exist_ok=True)
+        work_dir().mkdir(parents=True, exist_ok=True)
         # a killed run cannot remove its scratch; the next one does
-        remove_stale(build_dir(), re.compile(rf"^export-{re.escape(cfg.robot)}-(?P<pid>\d+)-"))
-        with tempfile.TemporaryDirectory(prefix=f"export-{cfg.robot}-{os.getpid()}-", dir=build_dir()) as scratch:
+        remove_stale(work_dir(), re.compile(rf"^export-{re.escape(cfg.robot)}-(?P<pid>\d+)-"))
+        with tempfile.TemporaryDirectory(prefix=f"export-{cfg.robot}-{os.getpid()}-", dir=work_dir()) as scratch:
             rb = export_rigid_body(cfg.urdf, cfg.frames, Path(scratch), locked=cfg.locked)
     info = rb.pop("model_info")
     return SymbolicModel(cfg, rb, info, build_functions(rb, info, cfg))

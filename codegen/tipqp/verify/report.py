@@ -10,7 +10,7 @@ from ..errors import TipqpError
 from ..generate.freshness import FRESH, MISSING, MODIFIED, STALE, TOOLS, check_generated, describe, file_problems
 from ..generate.manifest import read_manifest
 from ..model.planner_config import load_planner_config
-from ..paths import build_dir, repo_root
+from ..paths import repo_root, work_dir
 from ..runtime_build import generated_dir
 from ..symbolic.exporter import export_rigid_body
 from ..symbolic.model import load_symbolic_model
@@ -42,7 +42,7 @@ def freshness(cfg, gdir: Path) -> checks.CheckResult:
     ok = f.state in (FRESH, TOOLS, MODIFIED)   # MODIFIED is file_integrity's row
     regen = f"tipqp generate --config {cfg.file}" + ("" if gdir.parent == repo_root() / "generated" else f" --out {gdir.parent}")
     if f.state in (MISSING, STALE):
-        detail = f"STALE: {describe(f)}; run `{regen}`"
+        detail = f"STALE: {describe(f)}; run `{regen}`" if f.state == STALE else f"MISSING: {describe(f)}; run `{regen}`"
     elif f.state == TOOLS:
         detail = f"model files match; {describe(f)}"
     else:
@@ -70,7 +70,7 @@ def all_checks(cfg, samples: int, scenarios=(), gdir: Path | None = None, work: 
     from .discretisation import convergence_check, finite_difference_check
 
     gdir = Path(gdir) if gdir else generated_dir(cfg)
-    work = Path(work) if work else build_dir() / f"verify-{cfg.robot}"
+    work = Path(work) if work else work_dir() / f"verify-{cfg.robot}"
     results = [freshness(cfg, gdir)]
     if not results[0].holds:
         return results
