@@ -139,3 +139,15 @@ def test_hashed_tools_are_pinned_and_installed_at_their_pins():
         assert metadata.version(tool) == pins[tool], f"{tool} {metadata.version(tool)} installed, {pins[tool]} pinned"
     for name in ("numpy", "scipy", "matplotlib"):
         assert name in pins and name in direct
+
+
+def test_compiler_error_is_one_line_with_the_log_named(omms_copy, tmp_path):
+    c = omms_copy / "tipqp_omms_casadi.c"
+    c.write_text(c.read_text() + "\nint tipqp_broken = ;\n")
+    with pytest.raises(TipqpError) as exc:
+        build_runtime(omms_copy, tmp_path / "build", "omms")
+    lines = str(exc.value).splitlines()
+    assert len(lines) == 2, lines
+    assert "compiling the runtime failed" in lines[0] and "tipqp_omms_casadi.c" in lines[0] and "error" in lines[0]
+    log = lines[1].split("full output in ", 1)[1]
+    assert "tipqp_broken" in open(log).read()

@@ -4,23 +4,49 @@ from __future__ import annotations
 
 import fcntl
 import os
+import re
 import shutil
 import subprocess
+import tempfile
 from pathlib import Path
 
 from tipqp.errors import TipqpError
 from tipqp.generate.manifest import read_manifest
-from tipqp.paths import repo_root
+from tipqp.paths import log_dir, repo_root
 
-_TAIL_LINES = 40  # enough compiler/cmake output to see the first error
+# what a compiler or CMake error line looks like ("file.c:12:3: error: ...", "CMake Error at ...")
+# (a source file may be called error.c, so the word alone is not enough)
+_ERROR_LINES = (re.compile(r": (fatal )?error: "), re.compile(r"CMake Error"), re.compile(r"\*\*\* .*Error \d+"))
+
+
+def _first_error(output: str) -> str:
+    lines = [ln.strip() for ln in output.splitlines() if ln.strip()]
+    for pattern in _ERROR_LINES:
+        hits = [ln for ln in lines if pattern.search(ln)]
+        if hits:
+            return hits[0][:300]
+    return (lines[-1] if lines else "no output")[:300]
+
+
+def _save_log(cmd: list[str], output: str, what: str) -> str:
+    try:
+        d = log_dir()
+        d.mkdir(parents=True, exist_ok=True)
+        fd, name = tempfile.mkstemp(prefix=re.sub(r"[^a-z0-9]+", "-", what.lower()) + "-", suffix=".log", dir=d)
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            f.write("$ " + " ".join(cmd) + "\n" + output)
+    except OSError as exc:
+        return f"the full output could not be saved ({exc.strerror or exc})"
+    return f"full output in {name}"
 
 
 def _run(cmd: list[str], what: str, where: Path) -> None:
+    """Run a build tool; on failure one line (its first error) and the full output in a log file."""
     proc = subprocess.run(cmd, capture_output=True, text=True)
     if proc.returncode != 0:
-        tail = "\n".join((proc.stdout + proc.stderr).strip().splitlines()[-_TAIL_LINES:])
-        raise TipqpError(where, found=f"{what} failed (exit {proc.returncode}):\n{tail}",
-                         hint="command: " + " ".join(cmd))
+        output = proc.stdout + proc.stderr
+        raise TipqpError(where, found=f"{what} failed (exit {proc.returncode}): {_first_error(output)}",
+                         hint=_save_log(cmd, output, what))
 
 
 def generated_sources(generated_dir: Path, robot: str) -> tuple[list[str], list[str]]:

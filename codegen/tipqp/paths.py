@@ -25,3 +25,10 @@ def work_dir() -> Path:
     points this at pytest's temporary folder so that tests write nothing into the checkout."""
     env = os.environ.get("TIPQP_WORK_DIR")
     return Path(env).resolve() if env else build_dir()
+
+
+def log_dir() -> Path:
+    """Where a tool's full output is kept when only its first error line reaches the user:
+    $TIPQP_LOG_DIR if set, else .build/logs."""
+    env = os.environ.get("TIPQP_LOG_DIR")
+    return Path(env) if env else build_dir() / "logs"
