@@ -18,6 +18,8 @@ foreach(f robot.h functions.h functions.c osqp/osqp_configure.h osqp/tipqp_osqp_
   endif()
 endforeach()
 
+include("${CMAKE_CURRENT_SOURCE_DIR}/cmake/tipqp_version.cmake")
+
 set(CMAKE_C_STANDARD 99)
 set(CMAKE_C_STANDARD_REQUIRED ON)
 set(CMAKE_C_EXTENSIONS OFF)
@@ -57,11 +59,13 @@ add_library(${LIB} SHARED ${RUNTIME_SOURCES} $<TARGET_OBJECTS:tipqp_osqp> $<TARG
 target_include_directories(${LIB} PRIVATE include src "${GEN}")
 target_include_directories(${LIB} SYSTEM PRIVATE ${OSQP_INCLUDES})  # -Werror stays on our code
 target_compile_options(${LIB} PRIVATE -O2 ${STRICT} ${SAN})
+target_compile_definitions(${LIB} PRIVATE "TIPQP_VERSION=\"${TIPQP_VERSION_VALUE}\"")
 target_link_libraries(${LIB} PRIVATE m)
 
-# export exactly the public API of include/tipqp/planner.h; OSQP's osqp_* and CasADi's symbols
-# stay local so they cannot interpose with another OSQP in the same process (e.g. Python's osqp)
-set(EXPORTS memory_size init step run log_cols dims status_str)
+# export exactly the public API of include/tipqp/planner.h and tools.h (run, log_cols); OSQP's osqp_*
+# and CasADi's symbols stay local so they cannot interpose with another OSQP in the same process
+# (e.g. Python's osqp)
+set(EXPORTS memory_size init release step dims status_str version abi run log_cols)
 set(MAP "{\n  global:\n")
 foreach(s ${EXPORTS})
   string(APPEND MAP "    tipqp_${TIPQP_ROBOT}_${s};\n")

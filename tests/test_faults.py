@@ -7,6 +7,7 @@ import pytest
 
 from tipqp.errors import TipqpError
 from tipqp.paths import repo_root
+from tipqp.interface import is_solved
 from tipqp.runtime.binding import STATUS, Planner, StaleLibraryError
 from tipqp.scenario.run import run_compiled, run_scenario
 from tipqp.scenario.scenario import load_scenario
@@ -65,7 +66,7 @@ def test_each_fault_has_its_status_and_brakes_within_the_acceleration_limits(fau
     for qd_prev, want in ((ok.qd, STATUS[fault]), (np.linspace(-0.6, 0.6, fig7.cfg.nq), None)):
         args = FAULTS[fault]({**_args(fig7), "qd_prev": qd_prev})
         r = p.step(**args, brake=brake)
-        assert r.status == want if want is not None else r.status not in (0, STATUS["MARGIN_LOW"]), r.status_str
+        assert r.status == want if want is not None else not is_solved(r.status), r.status_str
         _assert_brakes(r.qd, qd_prev, brake)
         assert all(np.all(np.isfinite(getattr(r, k))) for k in ("u", "zmp", "F_S", "V_C", "ee_p", "ee_R"))
     # without a brake vector the documented fallback is an immediate stop
@@ -156,6 +157,7 @@ def test_library_from_other_generated_code_is_refused(fig7, omms_runtime_lib):
     p.check_hash(real)
     with pytest.raises(StaleLibraryError):
         p.check_hash("0" * 64)
+    p.release()  # run_compiled loads its own Planner: one live planner per library
     with pytest.raises(TipqpError, match="tipqp build") as e:
         run_compiled(fig7, omms_runtime_lib, "0" * 64)
     assert "TIPQP_MANIFEST_HASH" in str(e.value) and real[:16] in str(e.value)

@@ -159,7 +159,7 @@ def test_osqp_rejects_polishing_and_lower_triangle(tmp_path):
 
 def test_only_public_api_is_exported(built):
     lib = ctypes.CDLL(str(built["lib"]))
-    for name in ("memory_size", "init", "step", "run", "log_cols", "dims", "status_str"):
+    for name in ("memory_size", "init", "release", "step", "run", "log_cols", "dims", "status_str", "version", "abi"):
         assert hasattr(lib, f"tipqp_toy_{name}")
     for hidden in ("osqp_solve", "osqp_update_data_mat", "tipqp_toy_qp", "tipqp_toy_priv_fallback", "QDLDL_factor"):
         assert not hasattr(lib, hidden)
@@ -176,6 +176,7 @@ def test_memory_contract(planner):
     for off in range(16):
         st = planner._init(ctypes.c_void_p(buf.ctypes.data + off), size, ctypes.byref(out))
         assert st == 0 and out.value is not None
+        assert planner._release(out) == 0
     assert planner._init(None, size, ctypes.byref(out)) == STATUS["NULL_ARG"]
     assert planner._init(ctypes.c_void_p(buf.ctypes.data), size, None) == STATUS["NULL_ARG"]
     planner.init()

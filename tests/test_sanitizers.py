@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from tipqp.interface import is_solved
 from tipqp.paths import repo_root
 from tipqp.runtime.binding import Planner
 from tipqp.runtime.scenario_dump import read_log, write_scenario_dump
@@ -43,7 +44,7 @@ def _driver(lib: Path) -> Path:
 
 
 def _expected_rc(st: int) -> int:
-    return 0 if st in (0, 12, 13) else 10 + st
+    return 0 if is_solved(st) else 10 + st
 
 
 @pytest.mark.parametrize("name", SCENARIOS)

@@ -49,3 +49,5 @@ target_include_directories(tipqp_bench PRIVATE "${RT}/include" "${RT}/src" "${GE
 target_include_directories(tipqp_bench SYSTEM PRIVATE ${OSQP_INCLUDES})
 target_compile_options(tipqp_bench PRIVATE -O2 -g ${STRICT})
 target_link_libraries(tipqp_bench PRIVATE m)
+include("${RT}/cmake/tipqp_version.cmake")
+target_compile_definitions(tipqp_bench PRIVATE "TIPQP_VERSION=\"${TIPQP_VERSION_VALUE}\"")

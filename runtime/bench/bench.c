@@ -142,14 +142,24 @@ static void parts_loop(tipqp_planner *p, const bench_scn *s, const states *st, d
   for (k = 0; k < s->n; k++) {
     const double *q = st->q + k * TIPQP_NQ, *qdp = st->qd_prev + k * TIPQP_NQ, *qd = st->qd + k * TIPQP_NQ;
     const double *load = TIPQP_NLOAD > 0 ? s->load + k * TIPQP_NLOAD : NULL;
-    const double *fk_in[] = {q};
-    double *fk_out[] = {ee_p, ee_R};
+    const double *fk_in[TIPQP_FK_N_IN] = {[TIPQP_FK_IN_Q] = q};
+    double *fk_out[TIPQP_FK_N_OUT] = {[TIPQP_FK_OUT_EE_P] = ee_p, [TIPQP_FK_OUT_EE_R] = ee_R};
     /* the benchmarked experiments have neither posture term nor limit weighting: weights 0 */
-    const double *qp_in[] = {q,      qdp, s->g_C, load, st->task_vel + k * TIPQP_NTASK, s->lambda + k, &tpc,
-                             s->csp, q,   &zero,  &zero};
-    double *qp_out[] = {p->Px, p->qlin, p->Ax, p->l, p->u};
-    const double *mon_in[] = {q, qdp, qd, s->g_C, load, s->csp};
-    double *mon_out[] = {u, F_S, zmp, V_C};
+    const double *qp_in[TIPQP_QP_N_IN] = {
+        [TIPQP_QP_IN_Q] = q,        [TIPQP_QP_IN_QD_PREV] = qdp, [TIPQP_QP_IN_G_C] = s->g_C,
+        [TIPQP_QP_IN_LOAD] = load,  [TIPQP_QP_IN_TASK_VEL] = st->task_vel + k * TIPQP_NTASK,
+        [TIPQP_QP_IN_LAMBDA] = s->lambda + k, [TIPQP_QP_IN_TPC_ON] = &tpc, [TIPQP_QP_IN_CSP] = s->csp,
+        [TIPQP_QP_IN_POSTURE] = q,  [TIPQP_QP_IN_POSTURE_WEIGHT] = &zero, [TIPQP_QP_IN_LIMIT_WEIGHT] = &zero,
+    };
+    double *qp_out[TIPQP_QP_N_OUT] = {[TIPQP_QP_OUT_P] = p->Px, [TIPQP_QP_OUT_QLIN] = p->qlin,
+                                      [TIPQP_QP_OUT_A] = p->Ax, [TIPQP_QP_OUT_L] = p->qp_lo,
+                                      [TIPQP_QP_OUT_U] = p->qp_hi};
+    const double *mon_in[TIPQP_MONITOR_N_IN] = {
+        [TIPQP_MONITOR_IN_Q] = q,         [TIPQP_MONITOR_IN_QD_PREV] = qdp, [TIPQP_MONITOR_IN_QD] = qd,
+        [TIPQP_MONITOR_IN_G_C] = s->g_C,  [TIPQP_MONITOR_IN_LOAD] = load,   [TIPQP_MONITOR_IN_CSP] = s->csp,
+    };
+    double *mon_out[TIPQP_MONITOR_N_OUT] = {[TIPQP_MONITOR_OUT_U] = u, [TIPQP_MONITOR_OUT_F_S] = F_S,
+                                            [TIPQP_MONITOR_OUT_ZMP] = zmp, [TIPQP_MONITOR_OUT_V_C] = V_C};
     double *r = rec + k * REC_COLS;
     tipqp_qp_result res;
     long long t0, t1, t2, t3, t4, t5;
@@ -158,13 +168,13 @@ static void parts_loop(tipqp_planner *p, const bench_scn *s, const states *st, d
     t1 = now_ns();
     (void)eval(&p->qp, qp_in, qp_out);
     for (i = 0; i < TIPQP_QP_M; i++) {
-      if (p->l[i] < -inf) p->l[i] = -inf;
-      if (p->u[i] > inf) p->u[i] = inf;
+      if (p->qp_lo[i] < -inf) p->qp_lo[i] = -inf;
+      if (p->qp_hi[i] > inf) p->qp_hi[i] = inf;
     }
     t2 = now_ns();
     (void)eval(&p->monitor, mon_in, mon_out);
     t3 = now_ns();
-    (void)TIPQP_API(priv_osqp_update)(p->Px, p->Ax, p->qlin, p->l, p->u);
+    (void)TIPQP_API(priv_osqp_update)(p->Px, p->Ax, p->qlin, p->qp_lo, p->qp_hi);
     t4 = now_ns();
     TIPQP_API(priv_osqp_solve)(x, &res);
     t5 = now_ns();
@@ -175,8 +185,8 @@ static void parts_loop(tipqp_planner *p, const bench_scn *s, const states *st, d
       memcpy(d, p->Px, TIPQP_P_NNZ * sizeof(double)), d += TIPQP_P_NNZ;
       memcpy(d, p->qlin, TIPQP_QP_N * sizeof(double)), d += TIPQP_QP_N;
       memcpy(d, p->Ax, TIPQP_A_NNZ * sizeof(double)), d += TIPQP_A_NNZ;
-      memcpy(d, p->l, TIPQP_QP_M * sizeof(double)), d += TIPQP_QP_M;
-      memcpy(d, p->u, TIPQP_QP_M * sizeof(double)), d += TIPQP_QP_M;
+      memcpy(d, p->qp_lo, TIPQP_QP_M * sizeof(double)), d += TIPQP_QP_M;
+      memcpy(d, p->qp_hi, TIPQP_QP_M * sizeof(double)), d += TIPQP_QP_M;
       memcpy(d, x, TIPQP_QP_N * sizeof(double));
     }
   }
@@ -283,8 +293,8 @@ int main(int argc, char **argv) {
              "\"monitor_ns\", \"update_ns\", \"solve_ns\", \"max_viol\"],\n");
   fprintf(f, "  \"qp_n\": %d, \"qp_m\": %d, \"p_nnz\": %d, \"a_nnz\": %d,\n", TIPQP_QP_N, TIPQP_QP_M,
           TIPQP_P_NNZ, TIPQP_A_NNZ);
-  write_pattern(f, "P", TIPQP_FN_QP.sparsity_out(0));
-  write_pattern(f, "A", TIPQP_FN_QP.sparsity_out(2));
+  write_pattern(f, "P", TIPQP_FN_QP.sparsity_out(TIPQP_QP_OUT_P));
+  write_pattern(f, "A", TIPQP_FN_QP.sparsity_out(TIPQP_QP_OUT_A));
   fprintf(f, "  \"memory_size\": %zu\n}\n", TIPQP_API(memory_size)());
   fclose(f);
   for (s = 0; s < nscn; s++) {

@@ -184,7 +184,7 @@ int main(int argc, char **argv) {
     tipqp_status st = TIPQP_API(step)(p, &in, &out);
     const char *bad = NULL;
     if ((int)st < 0 || st >= TIPQP_STATUS_COUNT || st == TIPQP_ERR_NULL_ARG || st == TIPQP_ERR_MEM_TOO_SMALL ||
-        st == TIPQP_ERR_PATTERN_MISMATCH)
+        st == TIPQP_ERR_PATTERN_MISMATCH || st == TIPQP_ERR_ALREADY_INITIALISED)
       bad = "unexpected status";
     else if (!all_finite(qd, TIPQP_NQ) || !all_finite(u, TIPQP_NS) || !all_finite(zmp, 3) || !all_finite(F_S, 6) ||
              !all_finite(V_C, 6) || !all_finite(ee_p, 3 * TIPQP_NEE) || !all_finite(ee_R, 9 * TIPQP_NEE) ||

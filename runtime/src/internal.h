@@ -9,6 +9,7 @@
 #include "functions.h"
 #include "robot.h"
 #include "tipqp/planner.h"
+#include "tipqp/tools.h"
 
 /* Work arrays of one generated CasADi function, carved from the planner's block. */
 typedef struct tipqp_fn_ws {
@@ -27,11 +28,32 @@ typedef struct tipqp_layout {
 
 #define TIPQP_MAGIC 0x74697071u /* "tipq": marks an initialised planner */
 
+/* Argument positions of the generated functions (manifest.json "functions"; the names and order
+ * of codegen/tipqp/interface.py FUNCTION_PORTS, checked by tests/test_interface.py). Arrays are
+ * filled by these names so that two same-sized inputs cannot be swapped unseen. */
+enum {
+  TIPQP_QP_IN_Q, TIPQP_QP_IN_QD_PREV, TIPQP_QP_IN_G_C, TIPQP_QP_IN_LOAD, TIPQP_QP_IN_TASK_VEL,
+  TIPQP_QP_IN_LAMBDA, TIPQP_QP_IN_TPC_ON, TIPQP_QP_IN_CSP, TIPQP_QP_IN_POSTURE, TIPQP_QP_IN_POSTURE_WEIGHT,
+  TIPQP_QP_IN_LIMIT_WEIGHT, TIPQP_QP_N_IN
+};
+enum { TIPQP_QP_OUT_P, TIPQP_QP_OUT_QLIN, TIPQP_QP_OUT_A, TIPQP_QP_OUT_L, TIPQP_QP_OUT_U, TIPQP_QP_N_OUT };
+enum {
+  TIPQP_MONITOR_IN_Q, TIPQP_MONITOR_IN_QD_PREV, TIPQP_MONITOR_IN_QD, TIPQP_MONITOR_IN_G_C, TIPQP_MONITOR_IN_LOAD,
+  TIPQP_MONITOR_IN_CSP, TIPQP_MONITOR_N_IN
+};
+enum { TIPQP_MONITOR_OUT_U, TIPQP_MONITOR_OUT_F_S, TIPQP_MONITOR_OUT_ZMP, TIPQP_MONITOR_OUT_V_C, TIPQP_MONITOR_N_OUT };
+enum { TIPQP_FK_IN_Q, TIPQP_FK_N_IN };
+enum { TIPQP_FK_OUT_EE_P, TIPQP_FK_OUT_EE_R, TIPQP_FK_N_OUT };
+
+/* Doubles per log row of run() (tools.h lists the columns). */
+#define TIPQP_LOG_COLS (14 + TIPQP_NS + 2 * TIPQP_NEE + 2 * TIPQP_NQ)
+
 struct tipqp_planner {
   unsigned magic;
   tipqp_fn_ws qp, monitor, fk;
-  /* qp outputs (CasADi order and pattern) */
-  double *Px, *qlin, *Ax, *l, *u;
+  /* qp outputs (CasADi pattern): l <= A x <= u is stored as qp_lo/qp_hi, never "u", which the
+   * public API uses for the tip-over indicators */
+  double *Px, *qlin, *Ax, *qp_lo, *qp_hi;
   double *task_vel;   /* [TIPQP_NTASK] desired task twist in C */
   double *x;          /* [TIPQP_QP_N] OSQP solution copy */
   double *Ax_qd;      /* [TIPQP_QP_M] A x, for the row-violation check */
@@ -44,6 +66,7 @@ struct tipqp_planner {
 
 /* memory.c */
 void TIPQP_API(priv_layout)(tipqp_layout *L);
+int TIPQP_API(priv_is_live)(const tipqp_planner *p); /* p is the planner holding the library's slot */
 
 /* casadi_sparsity.c: CasADi's compressed sparsity ([nrow, ncol, colind.., row..] or [nrow, ncol, 1] = dense) */
 int TIPQP_API(priv_sp_is_dense_vec)(const casadi_int *sp, casadi_int n);

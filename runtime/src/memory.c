@@ -47,7 +47,7 @@ static void carve(cursor *c, const tipqp_layout *L, tipqp_planner *p) {
       take(c, TIPQP_NQ * sizeof(double)),        take(c, TIPQP_NTASK * TIPQP_QP_N * sizeof(double)),
   };
   if (p) {
-    p->Px = d[0], p->qlin = d[1], p->Ax = d[2], p->l = d[3], p->u = d[4], p->task_vel = d[5];
+    p->Px = d[0], p->qlin = d[1], p->Ax = d[2], p->qp_lo = d[3], p->qp_hi = d[4], p->task_vel = d[5];
     p->x = d[6], p->Ax_qd = d[7], p->ee_p_C = d[8], p->ee_R_C = d[9], p->last_safe = d[10];
     p->Jd = d[11];
   }
@@ -110,23 +110,41 @@ static int task_dims_ok(void) {
 }
 
 static int patterns_ok(void) {
-  const casadi_int qp_in[] = {TIPQP_NQ, TIPQP_NQ, 3, TIPQP_NLOAD, TIPQP_NTASK, 1, 1, 3 * TIPQP_NS, TIPQP_NQ, 1, 1};
-  const casadi_int qp_out[] = {0, TIPQP_QP_N, 0, TIPQP_QP_M, TIPQP_QP_M};
-  const int qp_skip[] = {1, 0, 1, 0, 0};
-  const casadi_int mon_in[] = {TIPQP_NQ, TIPQP_NQ, TIPQP_NQ, 3, TIPQP_NLOAD, 3 * TIPQP_NS};
-  const casadi_int mon_out[] = {TIPQP_NS, 6, 3, 6};
-  const casadi_int fk_in[] = {TIPQP_NQ};
-  const casadi_int fk_out[] = {3 * TIPQP_NEE, 9 * TIPQP_NEE};
+  const casadi_int qp_in[TIPQP_QP_N_IN] = {
+      [TIPQP_QP_IN_Q] = TIPQP_NQ,        [TIPQP_QP_IN_QD_PREV] = TIPQP_NQ,       [TIPQP_QP_IN_G_C] = 3,
+      [TIPQP_QP_IN_LOAD] = TIPQP_NLOAD,  [TIPQP_QP_IN_TASK_VEL] = TIPQP_NTASK,   [TIPQP_QP_IN_LAMBDA] = 1,
+      [TIPQP_QP_IN_TPC_ON] = 1,          [TIPQP_QP_IN_CSP] = 3 * TIPQP_NS,       [TIPQP_QP_IN_POSTURE] = TIPQP_NQ,
+      [TIPQP_QP_IN_POSTURE_WEIGHT] = 1,  [TIPQP_QP_IN_LIMIT_WEIGHT] = 1,
+  };
+  const casadi_int qp_out[TIPQP_QP_N_OUT] = {
+      [TIPQP_QP_OUT_QLIN] = TIPQP_QP_N, [TIPQP_QP_OUT_L] = TIPQP_QP_M, [TIPQP_QP_OUT_U] = TIPQP_QP_M};
+  const int qp_skip[TIPQP_QP_N_OUT] = {[TIPQP_QP_OUT_P] = 1, [TIPQP_QP_OUT_A] = 1}; /* sparse: matrix_ok below */
+  const casadi_int mon_in[TIPQP_MONITOR_N_IN] = {
+      [TIPQP_MONITOR_IN_Q] = TIPQP_NQ, [TIPQP_MONITOR_IN_QD_PREV] = TIPQP_NQ, [TIPQP_MONITOR_IN_QD] = TIPQP_NQ,
+      [TIPQP_MONITOR_IN_G_C] = 3,      [TIPQP_MONITOR_IN_LOAD] = TIPQP_NLOAD, [TIPQP_MONITOR_IN_CSP] = 3 * TIPQP_NS,
+  };
+  const casadi_int mon_out[TIPQP_MONITOR_N_OUT] = {
+      [TIPQP_MONITOR_OUT_U] = TIPQP_NS, [TIPQP_MONITOR_OUT_F_S] = 6, [TIPQP_MONITOR_OUT_ZMP] = 3,
+      [TIPQP_MONITOR_OUT_V_C] = 6};
+  const casadi_int fk_in[TIPQP_FK_N_IN] = {[TIPQP_FK_IN_Q] = TIPQP_NQ};
+  const casadi_int fk_out[TIPQP_FK_N_OUT] = {[TIPQP_FK_OUT_EE_P] = 3 * TIPQP_NEE, [TIPQP_FK_OUT_EE_R] = 9 * TIPQP_NEE};
   const int none[] = {0, 0, 0, 0};
   const tipqp_casadi_fn *qp = &TIPQP_FN_QP;
   if (!task_dims_ok()) return 0;
-  if (!ports_ok(qp, 11, qp_in, 5, qp_out, qp_skip)) return 0;
-  if (!ports_ok(&TIPQP_FN_MONITOR, 6, mon_in, 4, mon_out, none)) return 0;
-  if (!ports_ok(&TIPQP_FN_FK, 1, fk_in, 2, fk_out, none)) return 0;
-  if (!matrix_ok(qp->sparsity_out(0), TIPQP_QP_N, TIPQP_QP_N, TIPQP_P_NNZ, 1)) return 0;
-  if (!matrix_ok(qp->sparsity_out(2), TIPQP_QP_M, TIPQP_QP_N, TIPQP_A_NNZ, 0)) return 0;
-  return TIPQP_API(priv_osqp_pattern_ok)(qp->sparsity_out(0), qp->sparsity_out(2));
+  if (!ports_ok(qp, TIPQP_QP_N_IN, qp_in, TIPQP_QP_N_OUT, qp_out, qp_skip)) return 0;
+  if (!ports_ok(&TIPQP_FN_MONITOR, TIPQP_MONITOR_N_IN, mon_in, TIPQP_MONITOR_N_OUT, mon_out, none)) return 0;
+  if (!ports_ok(&TIPQP_FN_FK, TIPQP_FK_N_IN, fk_in, TIPQP_FK_N_OUT, fk_out, none)) return 0;
+  if (!matrix_ok(qp->sparsity_out(TIPQP_QP_OUT_P), TIPQP_QP_N, TIPQP_QP_N, TIPQP_P_NNZ, 1)) return 0;
+  if (!matrix_ok(qp->sparsity_out(TIPQP_QP_OUT_A), TIPQP_QP_M, TIPQP_QP_N, TIPQP_A_NNZ, 0)) return 0;
+  return TIPQP_API(priv_osqp_pattern_ok)(qp->sparsity_out(TIPQP_QP_OUT_P), qp->sparsity_out(TIPQP_QP_OUT_A));
 }
+
+/* The planner that owns OSQP's static workspace, or NULL. A second planner would share that
+ * workspace unseen (its update overwrites the first one's matrices and warm start), so the slot
+ * is taken by init and freed by release. */
+static tipqp_planner *live = NULL;
+
+int TIPQP_API(priv_is_live)(const tipqp_planner *p) { return p && p == live && p->magic == TIPQP_MAGIC; }
 
 tipqp_status TIPQP_API(init)(void *mem, size_t size, tipqp_planner **out) {
   tipqp_layout L;
@@ -135,9 +153,11 @@ tipqp_status TIPQP_API(init)(void *mem, size_t size, tipqp_planner **out) {
   TIPQP_API(priv_layout)(&L);
   size_t pad = (size_t)((TIPQP_ALIGN - (uintptr_t)mem % TIPQP_ALIGN) % TIPQP_ALIGN);
   if (size < pad || size - pad < L.bytes) return TIPQP_ERR_MEM_TOO_SMALL;
+  unsigned char *base = (unsigned char *)mem + pad;
+  /* the live planner's own block may be initialised again: that is a reset, not a second planner */
+  if (live && (unsigned char *)live != base) return TIPQP_ERR_ALREADY_INITIALISED;
   if (L.sz_arg[0] < 0 || L.sz_arg[1] < 0 || L.sz_arg[2] < 0 || !patterns_ok())
     return TIPQP_ERR_PATTERN_MISMATCH;
-  unsigned char *base = (unsigned char *)mem + pad;
   memset(base, 0, L.bytes); /* all-zero bytes are 0.0 / NULL on the IEEE-754 targets we build for */
   tipqp_planner *p = (tipqp_planner *)base;
   cursor c = {.base = base, .off = 0};
@@ -146,6 +166,14 @@ tipqp_status TIPQP_API(init)(void *mem, size_t size, tipqp_planner **out) {
   p->have_last_safe = 0;
   TIPQP_API(priv_osqp_reset)();
   p->magic = TIPQP_MAGIC;
+  live = p;
   *out = p;
+  return TIPQP_OK;
+}
+
+tipqp_status TIPQP_API(release)(tipqp_planner *p) {
+  if (!TIPQP_API(priv_is_live)(p)) return TIPQP_ERR_NULL_ARG;
+  p->magic = 0; /* a step() through a stale pointer is then refused, not run on a foreign workspace */
+  live = NULL;
   return TIPQP_OK;
 }

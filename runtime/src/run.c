@@ -20,7 +20,7 @@ typedef struct row_ctx {
   double step_us;
 } row_ctx;
 
-/* Column order is documented at log_cols() (status.c) and mirrored by binding.py. */
+/* Column order: tools.h at log_cols(), named by codegen/tipqp/interface.py log_columns. */
 static void write_row(double *row, const row_ctx *c, const tipqp_step_output *o) {
   double d[3], E[9], un = 0.0;
   int i, e;
@@ -49,6 +49,8 @@ static void write_row(double *row, const row_ctx *c, const tipqp_step_output *o)
   row[j++] = o->margin;
 }
 
+size_t TIPQP_API(log_cols)(void) { return (size_t)TIPQP_LOG_COLS; }
+
 tipqp_status TIPQP_API(run)(tipqp_planner *p, const tipqp_scenario *sc, double *log, size_t log_rows,
                             size_t *rows_written) {
   double q[TIPQP_NQ], qd_prev[TIPQP_NQ], base[3], next[3];
@@ -58,7 +60,7 @@ tipqp_status TIPQP_API(run)(tipqp_planner *p, const tipqp_scenario *sc, double *
   int i;
   tipqp_status result = TIPQP_OK;
   if (rows_written) *rows_written = 0;
-  if (!p || !sc || !log || !rows_written || !sc->q0 || !sc->csp || !sc->lambda || !sc->ee_ref_p || !sc->ee_ref_R ||
+  if (!TIPQP_API(priv_is_live)(p) || !sc || !log || !rows_written || !sc->q0 || !sc->csp || !sc->lambda || !sc->ee_ref_p || !sc->ee_ref_R ||
       (!sc->load && TIPQP_NLOAD > 0))
     return TIPQP_ERR_NULL_ARG;
   if (log_rows < sc->n_steps) return TIPQP_ERR_MEM_TOO_SMALL;

@@ -1,5 +1,6 @@
-/* Status texts, build sizes and small shared helpers. */
+/* Status texts, version, ABI and build sizes, and small shared helpers. */
 #include <math.h>
+#include <string.h>
 
 #include "internal.h"
 
@@ -19,15 +20,33 @@ const char *TIPQP_API(status_str)(tipqp_status s) {
       [TIPQP_ERR_INPUT_RANGE] = "input out of range",
       [TIPQP_WARN_MARGIN_LOW] = "tip-over margin below threshold (command valid; re-plan)",
       [TIPQP_WARN_TASK_RELAXED] = "task infeasible, solved as a penalty (command valid and safe; task not met)",
+      [TIPQP_ERR_ALREADY_INITIALISED] = "another planner of this library is live (release it first)",
   };
   if ((int)s < 0 || (int)s >= TIPQP_STATUS_COUNT) return "unknown status";
   return text[s];
 }
 
-size_t TIPQP_API(log_cols)(void) {
-  /* t, zmp(3), u_norm, u(ns), pos err(nee), rot err(nee), status, iter, step_us, qd(nq), q(nq),
-     base(3), prim_res, dual_res, margin */
-  return (size_t)(1 + 3 + 1 + TIPQP_NS + 2 * TIPQP_NEE + 3 + 2 * TIPQP_NQ + 3 + 2 + 1);
+#ifndef TIPQP_VERSION
+#error "TIPQP_VERSION (the package version) is set by runtime/CMakeLists.txt from pyproject.toml"
+#endif
+#define TIPQP_STR_(x) #x
+#define TIPQP_STR(x) TIPQP_STR_(x)
+
+const char *TIPQP_API(version)(void) {
+  return "tipqp " TIPQP_VERSION " abi " TIPQP_STR(TIPQP_ABI_VERSION) " robot " TIPQP_ROBOT_NAME
+         " generated " TIPQP_MANIFEST_HASH;
+}
+
+tipqp_status TIPQP_API(abi)(tipqp_abi *out, size_t size) {
+  const tipqp_abi a = {
+      .abi_version = TIPQP_ABI_VERSION, .status_count = TIPQP_STATUS_COUNT, .sizeof_abi = sizeof(tipqp_abi),
+      .sizeof_dims = sizeof(tipqp_dims), .sizeof_step_input = sizeof(tipqp_step_input),
+      .sizeof_step_output = sizeof(tipqp_step_output), .sizeof_scenario = sizeof(tipqp_scenario),
+  };
+  if (!out) return TIPQP_ERR_NULL_ARG;
+  if (size < sizeof(a.abi_version)) return TIPQP_ERR_MEM_TOO_SMALL;
+  memcpy(out, &a, size < sizeof(a) ? size : sizeof(a)); /* an older, shorter tipqp_abi gets its prefix */
+  return TIPQP_OK;
 }
 
 tipqp_status TIPQP_API(dims)(tipqp_dims *out) {
@@ -35,7 +54,7 @@ tipqp_status TIPQP_API(dims)(tipqp_dims *out) {
   *out = (tipqp_dims){
       .nq = TIPQP_NQ, .nwheel = TIPQP_NWHEEL, .ns = TIPQP_NS, .nee = TIPQP_NEE,
       .ntask = TIPQP_NTASK, .nload = TIPQP_NLOAD, .qp_n = TIPQP_QP_N, .qp_m = TIPQP_QP_M,
-      .p_nnz = TIPQP_P_NNZ, .a_nnz = TIPQP_A_NNZ, .log_cols = (int)TIPQP_API(log_cols)(),
+      .p_nnz = TIPQP_P_NNZ, .a_nnz = TIPQP_A_NNZ, .log_cols = TIPQP_LOG_COLS,
       .dt = TIPQP_DT, .robot = TIPQP_ROBOT_NAME, .manifest_hash = TIPQP_MANIFEST_HASH,
   };
   return TIPQP_OK;

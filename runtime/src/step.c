@@ -84,19 +84,24 @@ static tipqp_status qp_data(tipqp_planner *p, const tipqp_step_input *in) {
   double tpc = in->tpc_on ? 1.0 : 0.0, inf = TIPQP_API(priv_osqp_infty)();
   /* without a posture (weight 0) any finite angles do: q makes the term's data exactly zero */
   const double *posture = in->posture ? in->posture : in->q;
-  const double *args[] = {in->q,   in->qd_prev, in->g_C, in->load, p->task_vel, &in->lambda, &tpc,
-                          in->csp, posture,     &in->posture_weight, &in->limit_weight};
-  double *res[] = {p->Px, p->qlin, p->Ax, p->l, p->u};
+  const double *args[TIPQP_QP_N_IN] = {
+      [TIPQP_QP_IN_Q] = in->q,          [TIPQP_QP_IN_QD_PREV] = in->qd_prev,   [TIPQP_QP_IN_G_C] = in->g_C,
+      [TIPQP_QP_IN_LOAD] = in->load,    [TIPQP_QP_IN_TASK_VEL] = p->task_vel,  [TIPQP_QP_IN_LAMBDA] = &in->lambda,
+      [TIPQP_QP_IN_TPC_ON] = &tpc,      [TIPQP_QP_IN_CSP] = in->csp,           [TIPQP_QP_IN_POSTURE] = posture,
+      [TIPQP_QP_IN_POSTURE_WEIGHT] = &in->posture_weight, [TIPQP_QP_IN_LIMIT_WEIGHT] = &in->limit_weight,
+  };
+  double *res[TIPQP_QP_N_OUT] = {[TIPQP_QP_OUT_P] = p->Px, [TIPQP_QP_OUT_QLIN] = p->qlin, [TIPQP_QP_OUT_A] = p->Ax,
+                                 [TIPQP_QP_OUT_L] = p->qp_lo, [TIPQP_QP_OUT_U] = p->qp_hi};
   int i;
   if (eval(&p->qp, args, res) != 0) return TIPQP_ERR_EVAL;
   if (!FIN(p->Px, TIPQP_P_NNZ) || !FIN(p->qlin, TIPQP_QP_N) || !FIN(p->Ax, TIPQP_A_NNZ))
     return TIPQP_ERR_EVAL;
   for (i = 0; i < TIPQP_QP_M; i++) {
-    if (isnan(p->l[i]) || isnan(p->u[i]) || p->l[i] == INFINITY || p->u[i] == -INFINITY)
+    if (isnan(p->qp_lo[i]) || isnan(p->qp_hi[i]) || p->qp_lo[i] == INFINITY || p->qp_hi[i] == -INFINITY)
       return TIPQP_ERR_EVAL;
-    if (p->l[i] < -inf) p->l[i] = -inf;
-    if (p->u[i] > inf) p->u[i] = inf;
-    if (p->l[i] > p->u[i]) return TIPQP_ERR_QP_PRIMAL_INFEASIBLE; /* OSQP would reject the update */
+    if (p->qp_lo[i] < -inf) p->qp_lo[i] = -inf;
+    if (p->qp_hi[i] > inf) p->qp_hi[i] = inf;
+    if (p->qp_lo[i] > p->qp_hi[i]) return TIPQP_ERR_QP_PRIMAL_INFEASIBLE; /* OSQP would reject the update */
   }
   return TIPQP_OK;
 }
@@ -104,10 +109,10 @@ static tipqp_status qp_data(tipqp_planner *p, const tipqp_step_input *in) {
 static double max_violation(const tipqp_planner *p) {
   double v = 0.0;
   int i;
-  TIPQP_API(priv_sp_mv)(p->qp.fn->sparsity_out(2), p->Ax, p->x, p->Ax_qd);
+  TIPQP_API(priv_sp_mv)(p->qp.fn->sparsity_out(TIPQP_QP_OUT_A), p->Ax, p->x, p->Ax_qd);
   for (i = 0; i < TIPQP_QP_M; i++) {
-    if (p->l[i] - p->Ax_qd[i] > v) v = p->l[i] - p->Ax_qd[i];
-    if (p->Ax_qd[i] - p->u[i] > v) v = p->Ax_qd[i] - p->u[i];
+    if (p->qp_lo[i] - p->Ax_qd[i] > v) v = p->qp_lo[i] - p->Ax_qd[i];
+    if (p->Ax_qd[i] - p->qp_hi[i] > v) v = p->Ax_qd[i] - p->qp_hi[i];
   }
   return v;
 }
@@ -116,7 +121,7 @@ static double max_violation(const tipqp_planner *p) {
  * upper-triangle entry of P in its pattern (true when the TPC rows couple all rates, as the
  * mass-matrix rows do); returns 0 when the pattern cannot hold J'J. */
 static int relax_task(tipqp_planner *p, double w) {
-  const casadi_int *spA = p->qp.fn->sparsity_out(2), *spP = p->qp.fn->sparsity_out(0);
+  const casadi_int *spA = p->qp.fn->sparsity_out(TIPQP_QP_OUT_A), *spP = p->qp.fn->sparsity_out(TIPQP_QP_OUT_P);
   double inf = TIPQP_API(priv_osqp_infty)();
   casadi_int k, r, c, i;
   if (TIPQP_P_NNZ != TIPQP_QP_N * (TIPQP_QP_N + 1) / 2) return 0;
@@ -136,14 +141,14 @@ static int relax_task(tipqp_planner *p, double w) {
     for (i = 0; i < TIPQP_NTASK; i++) s += p->Jd[i * TIPQP_QP_N + c] * p->task_vel[i];
     p->qlin[c] -= 2.0 * w * s;
   }
-  for (i = 0; i < TIPQP_NTASK; i++) p->l[i] = -inf, p->u[i] = inf;
+  for (i = 0; i < TIPQP_NTASK; i++) p->qp_lo[i] = -inf, p->qp_hi[i] = inf;
   return 1;
 }
 
 static tipqp_status solve(tipqp_planner *p, tipqp_step_output *out) {
   tipqp_qp_result r;
   tipqp_status st;
-  if (TIPQP_API(priv_osqp_update)(p->Px, p->Ax, p->qlin, p->l, p->u) != 0) return TIPQP_ERR_QP_OTHER;
+  if (TIPQP_API(priv_osqp_update)(p->Px, p->Ax, p->qlin, p->qp_lo, p->qp_hi) != 0) return TIPQP_ERR_QP_OTHER;
   TIPQP_API(priv_osqp_solve)(p->x, &r);
   out->qp_iter += r.iter, out->osqp_status = r.status_val;
   out->prim_res = r.prim_res, out->dual_res = r.dual_res;
@@ -153,8 +158,8 @@ static tipqp_status solve(tipqp_planner *p, tipqp_step_output *out) {
 }
 
 static tipqp_status plan(tipqp_planner *p, const tipqp_step_input *in, tipqp_step_output *out) {
-  const double *fk_in[] = {in->q};
-  double *fk_out[] = {p->ee_p_C, p->ee_R_C};
+  const double *fk_in[TIPQP_FK_N_IN] = {[TIPQP_FK_IN_Q] = in->q};
+  double *fk_out[TIPQP_FK_N_OUT] = {[TIPQP_FK_OUT_EE_P] = p->ee_p_C, [TIPQP_FK_OUT_EE_R] = p->ee_R_C};
   tipqp_status st;
   if (eval(&p->fk, fk_in, fk_out) != 0 || !FIN(p->ee_p_C, 3 * TIPQP_NEE) || !FIN(p->ee_R_C, 9 * TIPQP_NEE))
     return TIPQP_ERR_EVAL;
@@ -173,8 +178,12 @@ static tipqp_status plan(tipqp_planner *p, const tipqp_step_input *in, tipqp_ste
 }
 
 static int monitor(tipqp_planner *p, const tipqp_step_input *in, tipqp_step_output *out) {
-  const double *args[] = {in->q, in->qd_prev, out->qd, in->g_C, in->load, in->csp};
-  double *res[] = {out->u, out->F_S, out->zmp, out->V_C};
+  const double *args[TIPQP_MONITOR_N_IN] = {
+      [TIPQP_MONITOR_IN_Q] = in->q,     [TIPQP_MONITOR_IN_QD_PREV] = in->qd_prev, [TIPQP_MONITOR_IN_QD] = out->qd,
+      [TIPQP_MONITOR_IN_G_C] = in->g_C, [TIPQP_MONITOR_IN_LOAD] = in->load,       [TIPQP_MONITOR_IN_CSP] = in->csp,
+  };
+  double *res[TIPQP_MONITOR_N_OUT] = {[TIPQP_MONITOR_OUT_U] = out->u, [TIPQP_MONITOR_OUT_F_S] = out->F_S,
+                                      [TIPQP_MONITOR_OUT_ZMP] = out->zmp, [TIPQP_MONITOR_OUT_V_C] = out->V_C};
   return eval(&p->monitor, args, res) == 0 && FIN(out->u, TIPQP_NS) && FIN(out->F_S, 6) &&
          FIN(out->zmp, 3) && FIN(out->V_C, 6);
 }
@@ -190,7 +199,7 @@ static double margin_of(const double *u) {
 
 tipqp_status TIPQP_API(step)(tipqp_planner *p, const tipqp_step_input *in, tipqp_step_output *out) {
   tipqp_status st;
-  if (!p || p->magic != TIPQP_MAGIC || !in || !out || !outputs_present(out)) return TIPQP_ERR_NULL_ARG;
+  if (!TIPQP_API(priv_is_live)(p) || !in || !out || !outputs_present(out)) return TIPQP_ERR_NULL_ARG;
   clear_outputs(out);
   if (!inputs_present(in)) return TIPQP_ERR_NULL_ARG;
   if ((st = check_inputs(in)) != TIPQP_OK) {

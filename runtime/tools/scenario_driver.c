@@ -27,7 +27,7 @@
 #include <string.h>
 
 #include "internal.h" /* priv_se2_step: the integrator run() uses (geometry.c is linked in) */
-#include "tipqp/planner.h"
+#include "tipqp/tools.h"
 
 #define MAGIC 0x3143535051504954LL /* "TIPQPSC1" little-endian */
 

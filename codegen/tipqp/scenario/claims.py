@@ -11,12 +11,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..interface import is_solved
+
 TOL_U = 1e-6        # N m s: "u <= 0" allows the QP solver's tolerance
 STILL = 1e-3        # rad/s: a joint rate below this counts as "not moving"
 EE_TOL = 1e-3       # m: "end-effectors stay still"
 FLAT = 0.05         # relative spread of |u| that counts as "nearly constant"
-# Statuses whose command came from a solved QP: OK, MARGIN_LOW, TASK_RELAXED (runtime planner.h).
-SOLVED = (0, 12, 13)
 
 
 @dataclass
@@ -59,13 +59,13 @@ class Run:
 
     @property
     def completed(self) -> bool:
-        return self.status in SOLVED and len(self.log) == self.sc.n_steps
+        return is_solved(self.status) and len(self.log) == self.sc.n_steps
 
     @property
     def ok_rows(self) -> int:
         """Rows whose QP was solved (a failing step's row holds the fallback command)."""
         st = self.col("qp_status")
-        bad = np.flatnonzero(~np.isin(st, SOLVED))
+        bad = np.flatnonzero(~is_solved(st))
         return int(bad[0]) if bad.size else len(self.log)
 
 

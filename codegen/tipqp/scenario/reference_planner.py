@@ -14,14 +14,18 @@ import scipy.sparse as sp
 from scipy.spatial.transform import Rotation
 
 from ..generate.osqp_code import casadi_to_csc
+from ..interface import STATUS, config_log_columns, is_solved
 from .scenario import Scenario
 
-STATUS_OK = 0
-# OSQP's status values -> the runtime's tipqp_status codes (runtime/include/tipqp/planner.h).
-OSQP_TO_TIPQP = {1: 0, 2: 8, 3: 6, 4: 6, 5: 7, 6: 7, 7: 8}
-TIPQP_QP_OTHER = 10
-TIPQP_PRIMAL_INFEASIBLE = 6
-TIPQP_WARN_TASK_RELAXED = 13
+STATUS_OK = STATUS["OK"]
+# OSQP's status values -> the runtime's tipqp_status codes (osqp_glue.c priv_osqp_status_map).
+OSQP_TO_TIPQP = {1: STATUS_OK, 2: STATUS["QP_MAX_ITER"], 3: STATUS["QP_PRIMAL_INFEASIBLE"],
+                 4: STATUS["QP_PRIMAL_INFEASIBLE"], 5: STATUS["QP_DUAL_INFEASIBLE"], 6: STATUS["QP_DUAL_INFEASIBLE"],
+                 7: STATUS["QP_MAX_ITER"]}
+TIPQP_QP_OTHER = STATUS["QP_OTHER"]
+TIPQP_PRIMAL_INFEASIBLE = STATUS["QP_PRIMAL_INFEASIBLE"]
+TIPQP_WARN_TASK_RELAXED = STATUS["TASK_RELAXED"]
+TIPQP_WARN_MARGIN_LOW = STATUS["MARGIN_LOW"]
 
 
 def se2_step(pose, V_C, dt):
@@ -44,13 +48,8 @@ def rz(yaw):
 
 
 def log_columns(cfg) -> list[str]:
-    ees = [e.suffix for e in cfg.end_effectors]
-    return (
-        ["t", "zmp_x", "zmp_y", "zmp_z", "u_norm"] + [f"u_{i + 1}" for i in range(cfg.ns)]
-        + [f"ee_pos_err_{e}" for e in ees] + [f"ee_rot_err_{e}" for e in ees]
-        + ["qp_status", "qp_iter", "step_us"] + [f"qd_{s}" for s in cfg.suffixes] + [f"q_{s}" for s in cfg.suffixes]
-        + ["base_x", "base_y", "base_yaw", "prim_res", "dual_res"]
-    )
+    """The compiled run()'s columns (tipqp.interface), so both planners' logs read the same."""
+    return config_log_columns(cfg)
 
 
 class ReferencePlanner:
@@ -131,24 +130,28 @@ class ReferencePlanner:
                 status = OSQP_TO_TIPQP.get(res.info.status_val, TIPQP_QP_OTHER)
                 status = TIPQP_WARN_TASK_RELAXED if status == STATUS_OK else status
             qd = np.array(res.x, dtype=float)
-            if status not in (STATUS_OK, TIPQP_WARN_TASK_RELAXED) or not np.all(np.isfinite(qd)):
+            if not is_solved(status) or not np.all(np.isfinite(qd)):
                 # The runtime's documented fallback: brake towards rest within the acceleration limits.
                 brake = cfg.gamma * cfg.qdd_max * dt
                 qd = np.sign(qd_prev) * np.maximum(np.abs(qd_prev) - brake, 0.0)
             mon = self.f["monitor"](q, qd_prev, qd, sc.g_C, sc.load[k], csp)
             u, zmp, V_C = (np.array(x).ravel() for x in (mon[0], mon[2], mon[3]))
+            margin = -float(np.max(u))
+            threshold = getattr(sc, "margin_threshold", 0.0)
+            if status == STATUS_OK and sc.tpc_on and threshold > 0.0 and margin < threshold:
+                status = TIPQP_WARN_MARGIN_LOW  # step.c: the re-planning trigger, not a fault
             step_us = (time.perf_counter() - t0) * 1e6
             p_W, R_W = self.ee_world(q, pose)
             pos_err = np.linalg.norm(sc.ee_ref_p[k] - p_W, axis=1)
             rot_err = [np.linalg.norm(Rotation.from_matrix(sc.ee_ref_R[k][e] @ R_W[e].T).as_rotvec()) for e in range(len(p_W))]
             rows.append(np.concatenate([
                 [k * dt], zmp, [np.linalg.norm(u)], u, pos_err, rot_err,
-                [status, res.info.iter, step_us], qd, q, pose, [res.info.prim_res, res.info.dual_res],
+                [status, res.info.iter, step_us], qd, q, pose, [res.info.prim_res, res.info.dual_res, margin],
             ]))
-            if status not in (STATUS_OK, TIPQP_WARN_TASK_RELAXED):
+            if not is_solved(status):
                 return status, np.array(rows), log_columns(cfg)
-            if status == TIPQP_WARN_TASK_RELAXED and result == STATUS_OK:
-                result = status
+            if status != STATUS_OK and result == STATUS_OK:
+                result = status  # the first warning, as run() returns it
             q = q + dt * qd
             pose = se2_step(pose, V_C, dt)
             qd_prev = qd

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import TipqpError
+from ..interface import STATUS, is_solved
 from ..runtime_build import require_fresh
 from ..symbolic.model import load_symbolic_model
 from .figure import draw_figure, joint_groups, joint_limits, write_csv
@@ -15,9 +16,6 @@ from .output_dir import check_output, fresh_output
 from .progress import ProgressBar, run_scenario_with_progress
 from .reference_planner import ReferencePlanner
 from .scenario import Scenario, check_steps, load_scenario
-
-MARGIN_LOW = 12  # tipqp_status TIPQP_WARN_MARGIN_LOW (planner.h): a valid command, the re-planning trigger
-TASK_RELAXED = 13  # TIPQP_WARN_TASK_RELAXED: a valid, safe command that leaves the task (task.relax_weight)
 from .snapshots import Skeleton
 
 
@@ -33,21 +31,29 @@ def load_scenario_config(path: Path):
 def run_compiled(sc: Scenario, lib: Path, input_hash: str | None = None, no_timing: bool = False,
                  progress: bool | None = None):
     """input_hash: the manifest's; a library compiled from other generated code is refused."""
-    from ..runtime.binding import Planner, StaleLibraryError
+    from ..runtime.binding import Planner, PlannerError, StaleLibraryError
 
-    planner = Planner(lib)
-    if input_hash is not None:
-        try:
-            planner.check_hash(input_hash)
-        except StaleLibraryError as exc:
-            raise TipqpError(
-                lib, "TIPQP_MANIFEST_HASH", f"{exc.expected[:16]} (input_hash of generated/{sc.cfg.robot}/manifest.json)",
-                f"{exc.found[:16]} (a library built from older generated code)",
-                hint=f"run `tipqp build --config {sc.cfg.file}`",
-            ) from None
-    # progress: None = a bar on stderr only when it is a TTY (progress.py); the log is unchanged.
-    bar = ProgressBar(sc.n_steps, sc.name, enabled=progress)
-    return run_scenario_with_progress(planner, sc, bar, no_timing=no_timing)
+    try:
+        planner = Planner(lib)
+    except PlannerError as exc:
+        if exc.status is not None:
+            raise
+        # a library that does not match the binding (ABI, struct sizes): the user's build is stale
+        raise TipqpError(lib, None, found=str(exc), hint=f"run `tipqp build --config {sc.cfg.file}`") from None
+    with planner:  # frees the library's one planner slot however the run ends
+        if input_hash is not None:
+            try:
+                planner.check_hash(input_hash)
+            except StaleLibraryError as exc:
+                raise TipqpError(
+                    lib, "TIPQP_MANIFEST_HASH",
+                    f"{exc.expected[:16]} (input_hash of generated/{sc.cfg.robot}/manifest.json)",
+                    f"{exc.found[:16]} (a library built from older generated code)",
+                    hint=f"run `tipqp build --config {sc.cfg.file}`",
+                ) from None
+        # progress: None = a bar on stderr only when it is a TTY (progress.py); the log is unchanged.
+        bar = ProgressBar(sc.n_steps, sc.name, enabled=progress)
+        return run_scenario_with_progress(planner, sc, bar, no_timing=no_timing)
 
 
 def run_reference(sc: Scenario, sym, man: dict):
@@ -59,11 +65,10 @@ def summarize(sc: Scenario, status, log: np.ndarray, cols: list[str]) -> dict:
     c = {n: i for i, n in enumerate(cols)}
     us = log[:, [c[f"u_{i + 1}"] for i in range(sc.cfg.ns)]]
     pos = log[:, [c[f"ee_pos_err_{e.suffix}"] for e in sc.cfg.end_effectors]]
-    margin_low = int(np.sum(log[:, c["qp_status"]] == MARGIN_LOW)) if "margin" in c else 0
     return {
-        "status": "ok" if status in (0, MARGIN_LOW, TASK_RELAXED) else f"failed (status {int(status)})",
-        "task_relaxed_steps": int(np.sum(log[:, c["qp_status"]] == TASK_RELAXED)),
-        "margin_low_steps": margin_low,
+        "status": "ok" if is_solved(status) else f"failed (status {int(status)})",
+        "task_relaxed_steps": int(np.sum(log[:, c["qp_status"]] == STATUS["TASK_RELAXED"])),
+        "margin_low_steps": int(np.sum(log[:, c["qp_status"]] == STATUS["MARGIN_LOW"])),
         "steps": int(len(log)),
         "max_u": float(us.max()),
         "max_ee_pos_err_m": float(pos.max()),

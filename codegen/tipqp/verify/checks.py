@@ -8,6 +8,7 @@ from dataclasses import asdict, dataclass
 import casadi as ca
 import numpy as np
 
+from ..interface import port_names
 from ..symbolic.quantities import RigidBody
 from .body_sum import support_wrench_body_sum
 from .c_functions import CFunction, casadi_nonzeros
@@ -47,13 +48,12 @@ def rel_err(a, b) -> float:
 
 
 def function_inputs(name, state):
+    """The inputs of generated function `name` in its argument order (tipqp.interface FUNCTION_PORTS)."""
     q, qd_prev, qd, g, load, task, lam, csp = state
-    if name == "qp":
-        # a posture inside the ranges; posture and limit weights 0 on the lambda = 0 corners
-        return [q, qd_prev, g, load, task, lam, 1.0, csp, np.roll(q, 1), 100.0 * lam, 10.0 * lam]
-    if name == "monitor":
-        return [q, qd_prev, qd, g, load, csp]
-    return [q]
+    # a posture inside the ranges; posture and limit weights 0 on the lambda = 0 corners
+    values = dict(q=q, qd_prev=qd_prev, qd=qd, g_C=g, load=load, task_vel=task, tpc_on=1.0, csp=csp,
+                  posture=np.roll(q, 1), posture_weight=100.0 * lam, limit_weight=10.0 * lam, **{"lambda": lam})
+    return [values[n] for n in port_names(name)]
 
 
 def generated_vs_casadi(sym, lib_path, n=1000, seed=1, tol=1e-12) -> list[CheckResult]:
@@ -72,7 +72,7 @@ def generated_vs_casadi(sym, lib_path, n=1000, seed=1, tol=1e-12) -> list[CheckR
         if key == "qp":  # the TPC switched off changes values, never the pattern
             for state in random_states(sym.cfg, 20, seed + 100):
                 ins = function_inputs(key, state)
-                ins[6] = 0.0
+                ins[port_names("qp").index("tpc_on")] = 0.0
                 for a, b in zip(cf(*ins), casadi_nonzeros(f, *ins)):
                     worst = max(worst, rel_err(a, b))
                 count += 1

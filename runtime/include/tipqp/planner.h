@@ -1,9 +1,21 @@
-/* tipqp runtime: one QP per control step for the robot whose generated folder it is built with.
+/**
+ * @file planner.h
+ * @brief tipqp runtime: one QP per control step for the robot whose generated folder it is built with.
  *
- * Every exported symbol is tipqp_<robot>_<name>, spelled TIPQP_API(name) (robot.h). The caller
- * owns all memory: init carves every work array out of one caller-given block, and nothing is
- * allocated afterwards. OSQP's embedded workspace is a static object of the library, so one
- * library instance serves one planner at a time (init resets it: warm start and rho).
+ * Every exported symbol is tipqp_<robot>_<name>, spelled TIPQP_API(name) (robot.h), so libraries
+ * of several robots can live in one process. The caller owns all memory: init carves every work
+ * array out of one caller-given block, and nothing is allocated afterwards.
+ *
+ * One planner per library: OSQP's embedded workspace (the matrices, the factorisation, the warm
+ * start) is a static object of the library, generated with the robot. A second planner would
+ * silently share and overwrite it, so init refuses one while another is live
+ * (TIPQP_ERR_ALREADY_INITIALISED) until release frees the slot. Several planners in one process
+ * need one library each (a copy of the .so under another file name, or another robot).
+ * init, release and step are not thread-safe against each other: call them from one thread.
+ *
+ * The description of this interface that Python and the tests check against is
+ * codegen/tipqp/interface.py (status numbers, struct fields, TIPQP_ABI_VERSION).
+ * The scenario simulator run() is a tool, declared in tipqp/tools.h.
  */
 #ifndef TIPQP_PLANNER_H
 #define TIPQP_PLANNER_H
@@ -15,6 +27,9 @@
 #ifdef __cplusplus
 extern "C" {
 #endif
+
+/** Changes whenever a public struct, enum value or signature changes (tipqp_abi.abi_version). */
+#define TIPQP_ABI_VERSION 1
 
 /* Numbers are stable (they are written to logs); new codes are appended. */
 typedef enum tipqp_status {
@@ -39,20 +54,42 @@ typedef enum tipqp_status {
                                          in->task_relax_weight > 0 it was re-solved with the task as a weighted
                                          penalty (tip-over and joint-rate constraints still hard): the command is
                                          valid and safe but the end-effectors leave their reference. Not a fault. */
-  TIPQP_STATUS_COUNT = 14
+  TIPQP_ERR_ALREADY_INITIALISED = 14, /* init while another planner of this library is live (OSQP's workspace is
+                                         static: one planner per library); release it first */
+  TIPQP_STATUS_COUNT = 15
 } tipqp_status;
 
 typedef struct tipqp_planner tipqp_planner; /* opaque; lives inside the caller's memory block */
 
 /* Sizes of this build (robot.h), for bindings that cannot read the macros. */
 typedef struct tipqp_dims {
-  int nq, nwheel, ns, nee, ntask, nload;
-  int qp_n, qp_m, p_nnz, a_nnz;
-  int log_cols;
-  double dt;
-  const char *robot;
-  const char *manifest_hash;
+  int nq;       /* TIPQP_NQ joints */
+  int nwheel;   /* TIPQP_NWHEEL wheel joints (the first ones) */
+  int ns;       /* TIPQP_NS CSP edges = tip-over indicators */
+  int nee;      /* TIPQP_NEE end-effectors */
+  int ntask;    /* TIPQP_NTASK task rows */
+  int nload;    /* TIPQP_NLOAD load parameters */
+  int qp_n;     /* TIPQP_QP_N QP variables */
+  int qp_m;     /* TIPQP_QP_M QP constraint rows */
+  int p_nnz;    /* TIPQP_P_NNZ nonzeros of P */
+  int a_nnz;    /* TIPQP_A_NNZ nonzeros of A */
+  int log_cols; /* doubles per row of run()'s log (tools.h) */
+  double dt;    /* TIPQP_DT control period (s) */
+  const char *robot;         /* TIPQP_ROBOT_NAME */
+  const char *manifest_hash; /* TIPQP_MANIFEST_HASH: input hash of the generated code built in */
 } tipqp_dims;
+
+/* What a binding needs to check that its copies of the structs below match this library.
+ * The layout only ever grows at its end, so abi() can fill a shorter (older) copy safely. */
+typedef struct tipqp_abi {
+  int abi_version;           /* TIPQP_ABI_VERSION */
+  int status_count;          /* TIPQP_STATUS_COUNT */
+  size_t sizeof_abi;         /* sizeof(tipqp_abi) */
+  size_t sizeof_dims;        /* sizeof(tipqp_dims) */
+  size_t sizeof_step_input;  /* sizeof(tipqp_step_input) */
+  size_t sizeof_step_output; /* sizeof(tipqp_step_output) */
+  size_t sizeof_scenario;    /* sizeof(tipqp_scenario) (tools.h) */
+} tipqp_abi;
 
 /* One control step at t_k. Arrays are caller-owned; sizes in brackets. */
 typedef struct tipqp_step_input {
@@ -97,60 +134,92 @@ typedef struct tipqp_step_output {
   double margin;    /* -max_j u_j for the output command (> 0: ZMP strictly inside the CSP); 0 when unknown */
 } tipqp_step_output;
 
-/* A whole scenario for run(); per-step arrays are row-major, one row per step or time. */
-typedef struct tipqp_scenario {
-  size_t n_steps;          /* number of steps n */
-  const double *q0;        /* [TIPQP_NQ] angles at t_0 */
-  const double *qd0;       /* [TIPQP_NQ] rates before t_0; NULL = at rest */
-  double base0[3];         /* x, y, yaw of C at t_0 */
-  double g_C[3];           /* gravity in C (constant over the scenario) */
-  const double *csp;       /* [3*TIPQP_NS] support polygon vertices in C (constant over the scenario) */
-  const double *lambda;    /* [n] */
-  const double *load;      /* [n*TIPQP_NLOAD] (may be NULL when TIPQP_NLOAD == 0) */
-  const double *ee_ref_p;  /* [(n+1)*3*TIPQP_NEE] reference at t_0..t_n */
-  const double *ee_ref_R;  /* [(n+1)*9*TIPQP_NEE] reference at t_0..t_n, column-major */
-  int tpc_on;              /* for every step */
-  double task_gain;        /* for every step */
-  double margin_threshold; /* for every step (see tipqp_step_input) */
-  const double *brake;     /* [TIPQP_NQ] for every step, or NULL (see tipqp_step_input) */
-  int continue_on_fault;   /* 0: stop after the first failing step; 1: apply the fallback command and go on */
-  int no_timing;           /* 1: write 0 in the step_us column (byte-identical logs across runs) */
-  double task_relax_weight; /* for every step (see tipqp_step_input) */
-  const double *posture;   /* [TIPQP_NQ] for every step; NULL = q0 (see tipqp_step_input) */
-  double posture_weight;   /* for every step (see tipqp_step_input) */
-  double limit_weight;     /* for every step (see tipqp_step_input) */
-} tipqp_scenario;
-
-/* Text of a status code; allocates nothing; never NULL ("unknown status" for bad codes). */
+/**
+ * @brief Text of a status code. Allocates nothing.
+ * @param s any value (also one outside the enum)
+ * @return a static string, never NULL ("unknown status" for a code outside the enum)
+ */
 const char *TIPQP_API(status_str)(tipqp_status s);
 
-/* Fills *out with this build's sizes; allocates nothing; TIPQP_ERR_NULL_ARG. */
+/**
+ * @brief Version of this library: "tipqp <version> abi <TIPQP_ABI_VERSION> robot <name> generated <hash>".
+ * Allocates nothing.
+ * @return a static string, never NULL
+ */
+const char *TIPQP_API(version)(void);
+
+/**
+ * @brief Fills the first @p size bytes of a tipqp_abi with this library's ABI version and struct
+ * sizes. Allocates nothing. A binding compares them with its own before passing any struct.
+ * @param out  where to write (caller-owned)
+ * @param size sizeof the caller's tipqp_abi; a smaller (older) struct gets its leading fields only
+ * @return TIPQP_OK; TIPQP_ERR_NULL_ARG if @p out is NULL;
+ *         TIPQP_ERR_MEM_TOO_SMALL if @p size cannot hold abi_version
+ */
+tipqp_status TIPQP_API(abi)(tipqp_abi *out, size_t size);
+
+/**
+ * @brief Fills @p out with this build's sizes (robot.h). Allocates nothing.
+ * @param out where to write (caller-owned)
+ * @return TIPQP_OK; TIPQP_ERR_NULL_ARG if @p out is NULL
+ */
 tipqp_status TIPQP_API(dims)(tipqp_dims *out);
 
-/* Bytes init needs (work arrays of every function + QP buffers + alignment slack); allocates nothing. */
+/**
+ * @brief Bytes init needs: the planner, the work arrays of every generated function, the QP
+ * buffers and the slack to align any pointer. Allocates nothing.
+ * @return the size in bytes (the same for every call)
+ */
 size_t TIPQP_API(memory_size)(void);
 
-/* Carves the planner out of mem[size] (caller-owned, any alignment), checks CasADi/OSQP patterns, resets OSQP; allocates nothing; NULL_ARG, MEM_TOO_SMALL, PATTERN_MISMATCH. */
+/**
+ * @brief Carves the planner out of mem[size], checks the generated functions' shapes and
+ * sparsity against robot.h and OSQP's matrices, resets OSQP (cold start, generated rho) and
+ * takes the library's one planner slot. Allocates nothing.
+ *
+ * init on the block of the live planner re-initialises it (a reset); another block is refused
+ * until release.
+ * @param mem  caller-owned block, any alignment, at least memory_size() bytes; it must stay
+ *             valid until release
+ * @param size bytes of @p mem
+ * @param out  receives the planner (inside @p mem); set to NULL on any error
+ * @return TIPQP_OK;
+ *         TIPQP_ERR_NULL_ARG if @p mem or @p out is NULL;
+ *         TIPQP_ERR_MEM_TOO_SMALL if @p size < memory_size() after aligning @p mem;
+ *         TIPQP_ERR_PATTERN_MISMATCH if the generated code does not fit robot.h or OSQP's workspace;
+ *         TIPQP_ERR_ALREADY_INITIALISED if another block holds the live planner
+ */
 tipqp_status TIPQP_API(init)(void *mem, size_t size, tipqp_planner **out);
 
-/* One control step: fk, task twist, qp, OSQP update + warm-started solve, monitor; allocates nothing; every status but MEM_TOO_SMALL/PATTERN_MISMATCH; outputs always finite.
- * On any fault (status 4..11) out->qd is the fallback command (fallback.c): the applied rates qd_prev
- * (or, if those are not finite, the last command of a solved QP, else rest) moved towards zero by at
- * most brake[j] per joint, so the robot decays to rest within its acceleration limits. */
+/**
+ * @brief Ends planner @p p and frees the library's planner slot, so that init may take another
+ * block; the caller may then free @p p's memory. Allocates and frees nothing.
+ * @param p the live planner
+ * @return TIPQP_OK; TIPQP_ERR_NULL_ARG if @p p is NULL or not the live planner (never
+ *         initialised, or already released)
+ */
+tipqp_status TIPQP_API(release)(tipqp_planner *p);
+
+/**
+ * @brief One control step: fk, task twist, qp, OSQP update + warm-started solve, monitor.
+ * Allocates nothing; every output is finite whatever the status.
+ *
+ * On any fault (status 4..11) out->qd is the fallback command (fallback.c): the applied rates
+ * qd_prev (or, if those are not finite, the last command of a solved QP, else rest) moved towards
+ * zero by at most brake[j] per joint, so the robot decays to rest within its acceleration limits.
+ * The monitor outputs (u, zmp, F_S, V_C, margin) describe whichever command is output.
+ * @param p   the live planner (init)
+ * @param in  inputs at t_k (arrays caller-owned, only read)
+ * @param out caller-provided output arrays, all non-NULL; overwritten
+ * @return TIPQP_OK, TIPQP_WARN_MARGIN_LOW, TIPQP_WARN_TASK_RELAXED: out->qd comes from a solved QP;
+ *         TIPQP_ERR_NULL_ARG: @p p not the live planner, @p in or @p out or a required array NULL;
+ *         TIPQP_ERR_NONFINITE_INPUT, TIPQP_ERR_INPUT_RANGE: an input refused (no generated function ran);
+ *         TIPQP_ERR_EVAL: a generated function failed or gave NaN/Inf data;
+ *         TIPQP_ERR_QP_PRIMAL_INFEASIBLE, TIPQP_ERR_QP_DUAL_INFEASIBLE, TIPQP_ERR_QP_MAX_ITER,
+ *         TIPQP_ERR_QP_NONFINITE, TIPQP_ERR_QP_OTHER: OSQP gave no usable solution (the next step
+ *         cold-starts). Never MEM_TOO_SMALL, PATTERN_MISMATCH or ALREADY_INITIALISED.
+ */
 tipqp_status TIPQP_API(step)(tipqp_planner *p, const tipqp_step_input *in, tipqp_step_output *out);
-
-/* Row k of run()'s log (t_k = k dt), in this order:
- *   t, zmp_x, zmp_y, zmp_z, u_norm (2-norm), u_1..u_ns, ee_pos_err per EE (|p_ref(t_k) - p_W(t_k)|),
- *   ee_rot_err per EE (angle of R_ref(t_k) R_W(t_k)^T), qp_status (tipqp_status), qp_iter,
- *   step_us (CLOCK_MONOTONIC around step()), qd (nq, command over [t_k, t_{k+1}]), q (nq, at t_k),
- *   base x, y, yaw (at t_k), prim_res, dual_res, margin (-max_j u_j).   log_cols = 14 + ns + 2 nee + 2 nq. */
-
-/* Doubles per row of run()'s log; allocates nothing. */
-size_t TIPQP_API(log_cols)(void);
-
-/* Runs a scenario: step k with reference k+1, integrates q and the SE(2) base pose, writes log row k (log[log_rows*log_cols], caller-owned); stops after the first failing step (its row is written) unless continue_on_fault, then integrates the fallback command and returns the first fault's status; TIPQP_WARN_MARGIN_LOW and TIPQP_WARN_TASK_RELAXED never stop it and the first is returned (when no fault occurred) if any step raised one; allocates nothing; step's codes, NULL_ARG, MEM_TOO_SMALL (log_rows < n_steps). */
-tipqp_status TIPQP_API(run)(tipqp_planner *p, const tipqp_scenario *sc, double *log, size_t log_rows,
-                            size_t *rows_written);
 
 #ifdef __cplusplus
 }
