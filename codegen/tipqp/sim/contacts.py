@@ -1,0 +1,39 @@
+"""The centre of pressure of the contact normal forces and distances to the support polygon's edges."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def centre_of_pressure(forces: np.ndarray, csp: np.ndarray) -> np.ndarray:
+    """CoP in C (x, y) of per-vertex normal forces (n, ns); NaN where no contact carries load.
+    The contacts are points fixed on the trunk at the CSP vertices (1 mm spheres), so their
+    position in C is the vertex: a tilt of 1e-5 rad moves them by 1e-8 m."""
+    total = forces.sum(axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        cop = forces @ np.asarray(csp, dtype=float)[:, :2] / total[:, None]
+    cop[~(total > 0.0)] = np.nan
+    return cop
+
+
+def edge_distances(points_xy: np.ndarray, csp: np.ndarray) -> np.ndarray:
+    """Signed distance (positive inside) of each point to each edge of the counter-clockwise CSP:
+    shape (npoints, ns); edge i joins vertex i and i + 1."""
+    v = np.asarray(csp, dtype=float)[:, :2]
+    e = np.roll(v, -1, axis=0) - v
+    e /= np.linalg.norm(e, axis=1)[:, None]
+    n_in = np.stack([-e[:, 1], e[:, 0]], axis=1)
+    pts = np.atleast_2d(points_xy)
+    return np.stack([(pts - v[i]) @ n_in[i] for i in range(len(v))], axis=1)
+
+
+def first_crossing(t: np.ndarray, margin: np.ndarray) -> float | None:
+    """The time the sampled margin first crosses 0 from above, linearly interpolated."""
+    bad = np.flatnonzero(margin < 0.0)
+    if bad.size == 0:
+        return None
+    k = int(bad[0])
+    if k == 0:
+        return float(t[0])
+    m0, m1 = margin[k - 1], margin[k]
+    return float(t[k - 1] + (t[k] - t[k - 1]) * m0 / (m0 - m1))

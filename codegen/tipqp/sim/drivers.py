@@ -1,0 +1,130 @@
+"""Replay (the planner's log drives joints and base) and closed loop (the compiled planner reads
+q, qd and the base pose from the simulation every step)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .engine import Simulation
+from .mjcf import ContactModel, ModelError
+from .reference import MidpointRates, RampRates, base_world_rates
+
+# tipqp_status values that still give a command the planner stands behind (planner.h)
+GOOD_STATUS = (0, 12, 13)
+
+
+@dataclass
+class SimResult:
+    mode: str
+    log: np.ndarray         # the planner's log (replay: `tipqp run`'s; closed loop: written here)
+    cols: list
+    status: int             # the planner's status (first fault, else 0)
+    sample_index: np.ndarray  # per log row: the trace index the CoP is compared at
+    sim: Simulation
+
+
+def _load_fn(sc, scale):
+    t = sc.t
+    load = np.asarray(sc.load, dtype=float)
+    if load.shape[1] == 0:
+        return lambda _t: ()
+    if len(t) == 1:
+        return lambda _t: scale * load[0]
+
+    def at(tt):
+        # linear in t between rows and past the last one (the scenario's laws are affine in t)
+        k = min(int(tt / sc.cfg.dt), len(t) - 2)
+        w = (tt - t[k]) / (t[k + 1] - t[k])
+        return scale * (load[k] + w * (load[k + 1] - load[k]))
+
+    return at
+
+
+def _task_errors(r, ref_p, ref_R):
+    """The end-effectors' world pose error at the step's start (the planner's log columns)."""
+    from scipy.spatial.transform import Rotation
+
+    nee = len(ref_p)
+    p_W = r.ee_p.reshape(nee, 3)
+    R_W = r.ee_R.reshape(nee, 3, 3).transpose(0, 2, 1)  # column-major blocks
+    rot = [np.linalg.norm(Rotation.from_matrix(ref_R[e] @ R_W[e].T).as_rotvec()) for e in range(nee)]
+    return np.linalg.norm(ref_p - p_W, axis=1), np.array(rot)
+
+
+def _col(cols, name):
+    return cols.index(name)
+
+
+def replay(sc, log: np.ndarray, cols: list, status: int, contact: ContactModel = ContactModel(),
+           error: ModelError = ModelError()) -> SimResult:
+    cfg = sc.cfg
+    sim = Simulation(cfg, sc.csp, sc.g_C, sc.base0, sc.file, contact, error)
+    idx = sim.sm.planner_index
+    qd = log[:, [_col(cols, f"qd_{s}") for s in cfg.suffixes]]
+    base = log[:, [_col(cols, c) for c in ("base_x", "base_y", "base_yaw")]]
+    nw = len(cfg.wheel_joints)
+    V_C = qd[:, :nw] @ np.asarray(cfg.P).T
+    to_servo = sim.servo.to_servo
+    s0 = np.concatenate([to_servo(sc.q0[idx]), sc.base0])
+    ref = MidpointRates(np.hstack([to_servo(qd[:, idx]), base_world_rates(base, V_C, cfg.dt)]), cfg.dt, s0)
+    loads = _load_fn(sc, error.load_scale)
+    # the midpoint rates start from rest at -dt/2: begin there, so the acceleration at t = 0 is
+    # the planner's qd_0 / dt as well
+    half = sim.substeps // 2
+    sim.settle(s0, loads(0.0), t_start=-half * contact.timestep)
+    sim.advance(len(log) * cfg.dt, ref, loads)
+    sample = np.arange(len(log)) * sim.substeps + half
+    return SimResult("replay", log, cols, status, sample, sim)
+
+
+def closed_loop(sc, planner, contact: ContactModel = ContactModel(), error: ModelError = ModelError()) -> SimResult:
+    """planner: a tipqp.runtime.binding.Planner of this robot."""
+    from ..scenario.reference_planner import log_columns, se2_step
+
+    cfg = sc.cfg
+    dt = cfg.dt
+    sim = Simulation(cfg, sc.csp, sc.g_C, sc.base0, sc.file, contact, error)
+    idx = sim.sm.planner_index
+    loads_true = _load_fn(sc, error.load_scale)
+    to_servo = sim.servo.to_servo
+    s0 = np.concatenate([to_servo(sc.q0[idx]), sc.base0])
+    ref = RampRates(s0, dt)
+    sim.settle(s0, loads_true(0.0))
+    brake = cfg.gamma * np.asarray(cfg.qdd_max, dtype=float) * dt
+    csp = np.asarray(sc.csp, dtype=float).reshape(-1)
+    ref_R = np.asarray(sc.ee_ref_R, dtype=float).transpose(0, 1, 3, 2).reshape(sc.n_steps + 1, -1)
+    ref_p = np.asarray(sc.ee_ref_p, dtype=float).reshape(sc.n_steps + 1, -1)
+    q_cmd = sc.q0.copy()
+    cols = log_columns(cfg)
+    rows, result = [], 0
+    for k in range(sc.n_steps):
+        t_k = k * dt
+        q, qd_prev, pose = sim.planner_state(q_cmd)
+        r = planner.step(q, qd_prev, pose, sc.g_C, sc.load[k], csp, ref_p[k + 1], ref_R[k + 1],
+                         lam=sc.lam[k], tpc_on=bool(sc.tpc_on), task_gain=sc.task_gain,
+                         margin_threshold=sc.margin_threshold, brake=brake, task_relax_weight=sc.task_relax_weight,
+                         posture=sc.posture_target, posture_weight=sc.posture_weight, limit_weight=sc.limit_weight)
+        if r.status not in GOOD_STATUS and result == 0:
+            result = r.status
+        pos_err, rot_err = _task_errors(r, sc.ee_ref_p[k], sc.ee_ref_R[k])
+        row = {"t": t_k, "zmp_x": r.zmp[0], "zmp_y": r.zmp[1], "zmp_z": r.zmp[2], "u_norm": np.linalg.norm(r.u),
+               "qp_status": r.status, "qp_iter": r.qp_iter, "step_us": 0.0, "base_x": pose[0], "base_y": pose[1],
+               "base_yaw": pose[2], "prim_res": r.prim_res, "dual_res": r.dual_res, "margin": r.margin}
+        row.update({f"u_{i + 1}": v for i, v in enumerate(r.u)})
+        for e, ee in enumerate(cfg.end_effectors):
+            row[f"ee_pos_err_{ee.suffix}"], row[f"ee_rot_err_{ee.suffix}"] = pos_err[e], rot_err[e]
+        for j, s in enumerate(cfg.suffixes):
+            row[f"qd_{s}"], row[f"q_{s}"] = r.qd[j], q[j]
+        rows.append([row[c] for c in cols])
+        q_cmd = q + dt * r.qd
+        ref.command(t_k, np.concatenate([to_servo(r.qd[idx]), (se2_step(pose, r.V_C, dt) - pose) / dt]))
+        sim.advance(t_k + dt, ref, loads_true)
+        if sim.tipped:
+            break
+    log = np.array(rows)
+    n = len(log)
+    # the ramp settles the new acceleration within the step: compare mid-step
+    sample = np.minimum(np.arange(n) * sim.substeps + sim.substeps // 2, len(sim.trace.t) - 1)
+    return SimResult("closed-loop", log, cols, result, sample, sim)

@@ -1,0 +1,100 @@
+"""What `tipqp simulate` reports: the per-row comparison, summary.json, sim.csv and the figure."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .contacts import edge_distances, first_crossing
+
+
+def analyse(res, csp) -> dict:
+    """Per planner row: the CoP (at the row's sample) vs the planner's ZMP, edge margins, tilt;
+    over the whole trace: the first time a contact carries no load."""
+    cols, log = res.cols, res.log
+    t, F, cop, tilt, _pose = res.sim.trace.arrays(csp)
+    n = int(np.sum(res.sample_index < len(t)))
+    idx = res.sample_index[:n]
+    zmp = log[:n, [cols.index("zmp_x"), cols.index("zmp_y")]]
+    t_rows = log[:n, cols.index("t")]
+    loaded = np.all(F[idx] > 0.0, axis=1)  # the CoP is the ZMP only while the robot stands on all contacts
+    err = np.linalg.norm(cop[idx] - zmp, axis=1)
+    zmp_margin = edge_distances(zmp, csp).min(axis=1)
+    cop_d = edge_distances(cop[idx], csp)
+    zmp_d = edge_distances(zmp, csp)
+    unloaded = np.flatnonzero(np.any(F <= 0.0, axis=1))
+    t_unload = float(t[unloaded[0]]) if unloaded.size else None
+    which = int(np.argmax(F[unloaded[0]] <= 0.0)) + 1 if unloaded.size else None
+    crossing = first_crossing(t_rows, zmp_margin)
+    # how much nearer an edge the real CoP is than the planner believes (while all contacts load)
+    shift = (zmp_d - cop_d)[loaded]
+    ok = err[loaded]
+    return {
+        "rows": dict(t=t_rows, cop=cop[idx], zmp=zmp, err=err, loaded=loaded, zmp_margin=zmp_margin,
+                     cop_margin=cop_d.min(axis=1), forces=F[idx], tilt=tilt[idx]),
+        "trace": dict(t=t, forces=F, cop=cop, tilt=tilt),
+        "summary": {
+            "mode": res.mode,
+            "planner_status": int(res.status),
+            "rows_compared": int(loaded.sum()),
+            "rows": int(n),
+            "max_cop_zmp_mm": float(ok.max() * 1e3) if ok.size else None,
+            "median_cop_zmp_mm": float(np.median(ok) * 1e3) if ok.size else None,
+            "min_zmp_margin_mm": float(zmp_margin.min() * 1e3),
+            "min_cop_margin_mm": float(np.nanmin(cop_d[loaded]) * 1e3) if loaded.any() else None,
+            "margin_needed_mm": float(max(shift.max(), 0.0) * 1e3) if shift.size else None,
+            "zmp_crossing_t": crossing,
+            "first_unload_t": t_unload,
+            "first_unloaded_contact": which,
+            "unload_minus_crossing_ms": (t_unload - crossing) * 1e3 if t_unload is not None and crossing is not None else None,
+            "max_tilt_deg": float(np.degrees(tilt.max())),
+            "tipped": bool(res.sim.tipped),
+            "simulated_s": float(t[-1] - t[0]) if len(t) else 0.0,
+        },
+    }
+
+
+def sim_columns(ns: int) -> list[str]:
+    return (["t"] + [f"f_{i + 1}" for i in range(ns)] + ["cop_x", "cop_y", "zmp_x", "zmp_y", "cop_zmp_mm",
+                                                          "zmp_margin_mm", "cop_margin_mm", "tilt_deg"])
+
+
+def sim_table(a: dict) -> np.ndarray:
+    r = a["rows"]
+    return np.column_stack([r["t"], r["forces"], r["cop"], r["zmp"], r["err"] * 1e3, r["zmp_margin"] * 1e3,
+                            r["cop_margin"] * 1e3, np.degrees(r["tilt"])])
+
+
+def draw(a: dict, path, title: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    tr, r, s = a["trace"], a["rows"], a["summary"]
+    fig, ax = plt.subplots(4, 1, figsize=(8, 10), sharex=True)
+    for i in range(tr["forces"].shape[1]):
+        ax[0].plot(tr["t"], tr["forces"][:, i], label=f"contact {i + 1}")
+    ax[0].set_ylabel("normal force (N)")
+    ax[0].legend(fontsize=8)
+    for j, axis in enumerate("xy"):
+        ax[1].plot(r["t"], r["zmp"][:, j] * 1e3, "-", lw=2, alpha=0.5, label=f"planner ZMP {axis}")
+        ax[1].plot(r["t"], r["cop"][:, j] * 1e3, "--", label=f"simulated CoP {axis}")
+    ax[1].set_ylabel("in C (mm)")
+    ax[1].legend(fontsize=8)
+    ax[2].semilogy(r["t"][r["loaded"]], np.maximum(r["err"][r["loaded"]] * 1e3, 1e-6))
+    ax[2].set_ylabel("|CoP - ZMP| (mm)")
+    ax[3].plot(tr["t"], np.degrees(tr["tilt"]))
+    ax[3].set_ylabel("trunk tilt (deg)")
+    ax[3].set_xlabel("t (s)")
+    marks = ((s["zmp_crossing_t"], f"ZMP leaves the CSP ({s['zmp_crossing_t']})", ":"),
+             (s["first_unload_t"], f"a contact unloads ({s['first_unload_t']})", "-."))
+    for t_mark, what, style in marks:
+        if t_mark is not None:
+            for x in ax:
+                x.axvline(t_mark, color="k", ls=style, lw=0.8, label=what if x is ax[3] else None)
+    if any(m[0] is not None for m in marks):
+        ax[3].legend(fontsize=8)
+    fig.suptitle(f"{title}\n({s['mode']}; max |CoP - ZMP| {s['max_cop_zmp_mm']} mm)", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

@@ -1,0 +1,131 @@
+"""The MuJoCo model and the servo references of `tipqp simulate` (tipqp.sim), without running a
+scenario: the builder for both shipped robots, the rate interpolation, the edge geometry."""
+
+import numpy as np
+import pytest
+
+mujoco = pytest.importorskip("mujoco", reason="MuJoCo is the optional extra sim: pip install -e '.[sim]'")
+
+from tipqp.errors import TipqpError  # noqa: E402
+from tipqp.model.planner_config import load_planner_config  # noqa: E402
+from tipqp.paths import repo_root  # noqa: E402
+from tipqp.sim.contacts import centre_of_pressure, edge_distances, first_crossing  # noqa: E402
+from tipqp.sim.mjcf import ContactModel, ModelError, build_mjcf, check_level  # noqa: E402
+from tipqp.sim.reference import MidpointRates, RampRates  # noqa: E402
+
+
+@pytest.fixture(scope="module", params=["omms", "mecanum6"])
+def robot(request):
+    import pinocchio as pin
+
+    cfg = load_planner_config(repo_root() / "scenarios" / request.param / "planner.toml")
+    # free flyer: Pinocchio's centre of mass leaves out the universe body, where a fixed root would go
+    pm = pin.buildModelFromUrdf(str(cfg.urdf), pin.JointModelFreeFlyer())
+    return cfg, pm
+
+
+def test_model_has_the_urdf_mass_joints_and_contacts(robot):
+    cfg, pm = robot
+    sm = build_mjcf(cfg, cfg.csp)
+    m = mujoco.MjModel.from_xml_string(sm.xml)
+    assert m.body_mass.sum() == pytest.approx(sum(i.mass for i in pm.inertias), rel=1e-12)
+    assert sm.joint_names == [n for n in cfg.joints if n not in cfg.virtual_joints]
+    assert m.nv == 6 + len(sm.joint_names)
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)
+    for g, v in zip(sm.contact_geoms, cfg.csp):
+        gid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, g)
+        # the sphere's lowest point is the CSP vertex, on the floor (z = 0) at the start
+        bottom = d.geom_xpos[gid] - [0, 0, m.geom_size[gid][0]]
+        assert np.allclose(bottom, [v[0], v[1], 0.0], atol=1e-12)
+    # only the contact spheres can touch the floor
+    assert [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, i) for i in range(m.ngeom) if m.geom_contype[i]] == sm.contact_geoms
+
+
+def test_mass_centre_matches_pinocchio_at_a_random_pose(robot):
+    import pinocchio as pin
+
+    cfg, pm = robot
+    sm = build_mjcf(cfg, cfg.csp)
+    m = mujoco.MjModel.from_xml_string(sm.xml)
+    d = mujoco.MjData(m)
+    rng = np.random.default_rng(3)
+    q = rng.uniform(-1.0, 1.0, len(sm.joint_names))
+    for name, val in zip(sm.joint_names, q):
+        d.qpos[m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, name)]] = val
+    mujoco.mj_forward(m, d)
+    qp = pin.neutral(pm)
+    for name, val in zip(sm.joint_names, q):
+        j = pm.joints[pm.getJointId(name)]
+        qp[j.idx_q: j.idx_q + j.nq] = [np.cos(val), np.sin(val)] if j.nq == 2 else [val]
+    c = pin.centerOfMass(pm, pm.createData(), qp)
+    trunk = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "trunk")
+    assert np.allclose(d.subtree_com[trunk] - d.xpos[trunk], c, atol=1e-12)
+
+
+def test_model_errors_move_the_trunk_mass_centre(omms_cfg):
+    base = mujoco.MjModel.from_xml_string(build_mjcf(omms_cfg, omms_cfg.csp).xml)
+    off = mujoco.MjModel.from_xml_string(build_mjcf(omms_cfg, omms_cfg.csp, error=ModelError(trunk_com_shift=(0.02, 0, 0))).xml)
+    trunk = mujoco.mj_name2id(base, mujoco.mjtObj.mjOBJ_BODY, "trunk")
+    assert off.body_ipos[trunk] - base.body_ipos[trunk] == pytest.approx([0.02, 0.0, 0.0])
+    soft = build_mjcf(omms_cfg, omms_cfg.csp, contact=ContactModel(time_constant=0.01))
+    assert 'solref="0.01 1.0"' in soft.xml
+
+
+def test_level_floor_only(omms_cfg):
+    check_level(omms_cfg, [0, 0, -9.81], omms_cfg.csp, "s.toml")
+    with pytest.raises(TipqpError, match="initial.gravity"):
+        check_level(omms_cfg, [1.0, 0, -9.81], omms_cfg.csp, "s.toml")
+    tilted = np.array(omms_cfg.csp)
+    tilted[0, 2] = -0.05
+    with pytest.raises(TipqpError, match="support.csp"):
+        check_level(omms_cfg, [0, 0, -9.81], tilted, "s.toml")
+
+
+def test_midpoint_rates_give_the_planners_finite_difference_at_each_step():
+    dt = 0.025
+    rng = np.random.default_rng(0)
+    rates = rng.normal(size=(30, 4))
+    x0 = rng.normal(size=4)
+    ref = MidpointRates(rates, dt, x0)
+    assert np.allclose(ref(0.0)[0], x0)
+    prev = np.zeros(4)
+    for k in range(30):
+        x, v, a = ref(k * dt)
+        assert np.allclose(a, (rates[k] - prev) / dt)
+        assert np.allclose(v, 0.5 * (rates[k] + prev))
+        assert np.allclose(ref((k + 0.5) * dt)[1], rates[k])
+        prev = rates[k]
+    # the position is the integral of the rate (trapezoid on a fine grid)
+    ts = np.linspace(0.0, 29 * dt, 20001)
+    v = np.array([ref(t)[1] for t in ts])
+    integral = x0 + np.sum(0.5 * (v[1:] + v[:-1]) * np.diff(ts)[:, None], axis=0)
+    assert np.allclose(ref(ts[-1])[0], integral, atol=1e-8)
+    # before the start: at rest
+    assert np.allclose(ref(-dt)[1], 0.0) and np.allclose(ref(-dt)[0], ref(-dt / 2)[0])
+
+
+def test_ramp_rates_accelerate_by_the_command_difference_over_one_step():
+    dt = 0.025
+    ref = RampRates(np.zeros(2), dt)
+    ref.command(0.0, np.array([1.0, -2.0]))
+    assert np.allclose(ref(0.01)[2], [1.0 / dt, -2.0 / dt])
+    assert np.allclose(ref(dt)[1], [1.0, -2.0])
+    ref.command(dt, np.array([3.0, -2.0]))
+    x, v, a = ref(1.5 * dt)
+    assert np.allclose(a, [2.0 / dt, 0.0])
+    assert np.allclose(v, [2.0, -2.0])
+    # position continuous across the command: 0.5 * 1 * dt, then half a step at 1..2
+    assert np.allclose(x[0], 0.5 * dt + dt / 2 * 1.5)
+
+
+def test_edges_cop_and_crossing():
+    csp = np.array([[0.15, 0.0, -0.06], [-0.147, 0.2546, -0.06], [-0.147, -0.2546, -0.06]])
+    d = edge_distances(np.array([[0.0, 0.0], [0.2, 0.0]]), csp)
+    assert d[0].min() == pytest.approx(0.0976, abs=1e-4)  # docs/model.md M9
+    assert d[1].min() < 0.0
+    f = np.array([[1.0, 1.0, 1.0], [0.0, 0.0, 0.0], [2.0, 0.0, 0.0]])
+    cop = centre_of_pressure(f, csp)
+    assert np.allclose(cop[0], csp[:, :2].mean(axis=0)) and np.all(np.isnan(cop[1])) and np.allclose(cop[2], csp[0, :2])
+    assert first_crossing(np.array([0.0, 1.0, 2.0]), np.array([2.0, 1.0, -1.0])) == pytest.approx(1.5)
+    assert first_crossing(np.array([0.0, 1.0]), np.array([1.0, 1.0])) is None
