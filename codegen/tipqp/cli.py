@@ -139,6 +139,15 @@ def cmd_verify(args) -> int:
                       work=Path(args.work) if args.work else None)
 
 
+def cmd_simulate(args) -> int:
+    from .sim.simulate import simulate
+
+    summary = simulate(Path(args.scenario), Path(args.out), mode=args.mode, steps=args.steps, force=args.force)
+    for k, v in summary.items():
+        print(f"{k}: {v}")
+    return 0
+
+
 def cmd_bench(args) -> int:
     from .bench.driver import run
 
@@ -217,6 +226,14 @@ def build_parser() -> argparse.ArgumentParser:
     bn.add_argument("--json", help="write every measurement as JSON to this file")
     bn.add_argument("--docs", help="write the Markdown report to this file (docs/benchmarks.md)")
     bn.set_defaults(func=cmd_bench)
+
+    sm = sub.add_parser("simulate", help="the planner's motion in a MuJoCo contact simulation: CoP vs ZMP, contact forces, tilt (docs/simulation.md; needs pip install -e '.[sim]')")
+    sm.add_argument("scenario", help="scenario TOML, e.g. scenarios/fig7.toml")
+    sm.add_argument("--out", required=True, help="output folder (must not exist unless --force)")
+    sm.add_argument("--mode", choices=["replay", "closed-loop"], default="replay", help="replay the planner's log (default) or run the compiled planner in the loop on the simulated state")
+    sm.add_argument("--steps", type=int, help="only the first N control steps")
+    sm.add_argument("--force", action="store_true", help="overwrite an existing output folder")
+    sm.set_defaults(func=cmd_simulate)
     return p
 
 
