@@ -8,7 +8,7 @@ import pytest
 
 from tipqp.paths import repo_root
 from tipqp.scenario import claims as cl
-from tipqp.scenario.report import all_claims, load_point_x, run_all, static_zmp
+from tipqp.scenario.report import all_claims, binding_claims, load_point_x, run_all, static_zmp
 
 
 @pytest.fixture(scope="module")
@@ -184,8 +184,15 @@ def test_report_writes_figures_and_claims(runs, omms_sym, tmp_path):
     for key in ("fig6", "fig7", "fig8", "fig9", "center_seeking", "fig9_relaxed", "fig9_posture"):
         png = tmp_path / "experiments" / f"{key}.png"
         assert png.stat().st_size > 20000 and f"](experiments/{key}.png)" in text
-    assert text.count("| **does not hold** |") == sum(not c.holds for c in cs) == 2
-    assert f"## Claims ({len(cs) - 2} of {len(cs)} hold)" in text
+    failing = sum(not c.holds for c in cs)
+    assert text.count("| **does not hold** |") == failing
+    # the paper's experiments and tipqp's additions before issue 14: two claims do not hold;
+    # issue 14's binding claims are asserted one by one in tests/test_binding_scenarios.py
+    bind = {c.experiment for c in binding_claims(runs, omms_sym)}
+    assert sum(not c.holds for c in cs if c.experiment not in bind) == 2
+    assert f"## Claims ({len(cs) - failing} of {len(cs)} hold)" in text
+    for key in ("static_tpc", "reach_tpc"):
+        assert f"](experiments/{key}.png)" in text
 
 
 def test_sweep_in_parallel_equals_serial(omms_sym, omms_runtime_lib):

@@ -291,3 +291,136 @@ def exp4_posture(rp: Run, r3: Run, r4: Run) -> list[Claim]:
               bool(np.all(up <= u3 + 1e-9) and mp[-1] > m3[-1])),
     ]
 
+
+
+# Issue 14: the scenarios where the TPC binds (scenarios/binding_*.toml, fig8_small_csp_no_tpc.toml).
+DELTA = TOL_U       # N m s: a tip-over row counts as active (binding) when u_j >= -DELTA
+MIN_STRETCH = 10    # steps (0.25 s): "binds for a stretch" means at least this many in a row
+ZMP_ON_EDGE = 1e-6  # m: an active row's ZMP within this of the CSP boundary
+
+
+def tpc_active(u: np.ndarray, delta: float = DELTA) -> np.ndarray:
+    """Per step: some tip-over row within delta of its bound or beyond it (max_j u_j >= -delta)."""
+    return np.asarray(u).max(axis=1) >= -delta
+
+
+def longest_stretch(mask: np.ndarray) -> tuple[int, int]:
+    """(first index, length) of the longest run of True in mask; (0, 0) when there is none."""
+    best, start = (0, 0), None
+    for k, m in enumerate(list(np.asarray(mask, bool)) + [False]):
+        if m and start is None:
+            start = k
+        elif not m and start is not None:
+            if k - start > best[1]:
+                best = (start, k - start)
+            start = None
+    return best
+
+
+def zmp_exit(run: Run):
+    """The first step whose ZMP is outside the CSP (max_j u_j > 0), or None.
+
+    Returns (k, t_cross, zmp_xy, edge): t_cross interpolates max_j u_j linearly to 0 between
+    steps k-1 and k (u is affine in the load, and the load is linear in t), edge is 1-based."""
+    mu = run.u.max(axis=1)
+    out = np.flatnonzero(mu > 0.0)
+    if not out.size:
+        return None
+    k = int(out[0])
+    t = run.t
+    if k > 0:
+        a, b = mu[k - 1], mu[k]
+        t_cross = float(t[k - 1] + (t[k] - t[k - 1]) * (-a) / (b - a))
+    else:
+        t_cross = float(t[0])
+    return k, t_cross, run.zmp_xy[k], int(np.argmax(run.u[k])) + 1
+
+
+def _exit_text(run: Run, ex) -> str:
+    if ex is None:
+        return f"the ZMP never leaves the CSP (max_j u_j = {run.u.max():.4f} N m s over {len(run.log)} steps)"
+    k, tc, z, edge = ex
+    return (f"first outside at step {k} (t = {run.t[k]:.3f} s), crossing edge {edge} at t = {tc:.3f} s (interpolated); "
+            f"ZMP there ({z[0]:.4f}, {z[1]:.4f}) m, largest ZMP x over the run {run.col('zmp_x').max():.4f} m")
+
+
+def binding_no_tpc(label: str, r: Run, t_expected: float | None = None, static_u: np.ndarray | None = None) -> list[Claim]:
+    """Without the TPC the ZMP leaves the CSP; t_expected: an independent model's crossing time;
+    static_u: per step, max_j u_j of the logged configuration at rest with its load (the same q,
+    qd = qd_prev = 0), to tell the acceleration's push from the load's."""
+    ex = zmp_exit(r)
+    dt = r.sc.cfg.dt
+    if t_expected is not None:
+        crit = (f"some step has max_j u_j > 0 (the ZMP outside), the crossing within one step ({dt * 1e3:g} ms) of "
+                f"t = {t_expected:g} s (issue 14's independent model)")
+        holds = ex is not None and abs(ex[1] - t_expected) <= dt
+    else:
+        crit = "some step has max_j u_j > 0 (the ZMP outside the CSP)"
+        holds = ex is not None
+    claims = [Claim(label, "without the TPC the ZMP leaves the CSP", crit, _exit_text(r, ex), bool(holds),
+                    _failure_note(r))]
+    if static_u is not None:
+        outside = r.u.max(axis=1) > 0.0
+        worst = float(static_u[outside].max()) if outside.any() else float("nan")
+        claims.append(Claim(
+            label, "the acceleration, not the static load, pushes the ZMP out",
+            "at every step with the ZMP outside, the same configuration at rest with the same load has max_j u_j < 0",
+            (f"{int(outside.sum())} steps outside; at rest their max_j u_j is at most {worst:.4f} N m s "
+             f"(the run's largest at rest {float(static_u.max()):.4f}, moving {float(r.u.max()):.4f})")
+            if outside.any() else "the ZMP never leaves the CSP",
+            bool(outside.any() and worst < 0.0)))
+    return claims
+
+
+def binding_tpc(label: str, r: Run) -> list[Claim]:
+    """With the TPC: a row binds for a stretch, u_j in [-DELTA, 0] there with the ZMP on the edge,
+    the hands on their path; and the first step (if any) where no command met task and TPC."""
+    n = r.ok_rows
+    st = r.col("qp_status")
+    solved = is_solved(st)
+    u = r.u
+    mu = u.max(axis=1)
+    act = tpc_active(u) & solved
+    k0, length = longest_stretch(act)
+    m = margin(r.zmp_xy, r.sc.csp)
+    err = r.cols_of([f"ee_pos_err_{e.suffix}" for e in r.sc.cfg.end_effectors]).max(axis=1)
+    umax_solved = float(mu[solved].max())
+    edge_gap = float(np.abs(m[act]).max()) if act.any() else float("nan")
+    binds = length >= MIN_STRETCH and umax_solved <= TOL_U and edge_gap <= ZMP_ON_EDGE
+    span = (f"{int(act.sum())} solved steps with a row active, the longest stretch {length} steps "
+            f"(t = {r.t[k0]:.3f}-{r.t[k0 + length - 1]:.3f} s)") if length else "no solved step with a row active"
+    rows_active = sorted({int(j) + 1 for k in np.flatnonzero(act) for j in np.flatnonzero(u[k] >= -DELTA)})
+    claims = [
+        Claim(label, "with the TPC a tip-over row binds and holds the ZMP on the CSP's edge",
+              f"at least {MIN_STRETCH} consecutive solved steps with max_j u_j in [-{DELTA:g}, {TOL_U:g}] N m s; the ZMP "
+              f"within {ZMP_ON_EDGE:g} m of the boundary at those steps; max_j u_j <= {TOL_U:g} at every solved step",
+              f"{span}, rows {rows_active}; max_j u_j over the solved steps {umax_solved:.3e} N m s; "
+              f"ZMP at most {edge_gap:.2e} m from the boundary while a row is active",
+              bool(binds)),
+        Claim(label, "u_j <= 0 exactly (issue 14 item 4: no solver tolerance left in the output)",
+              "max_j u_j <= 0 at every solved step", f"max_j u_j = {umax_solved:.3e} N m s over {int(solved.sum())} solved steps",
+              bool(umax_solved <= 0.0),
+              "OSQP's tolerance leaves u_j slightly above 0 on an active row; issue 14 item 4 (a margin in the "
+              "TPC from the solver tolerance) is to make it hold" if umax_solved > 0.0 else ""),
+        Claim(label, "the hands stay on their path while the TPC binds",
+              f"end-effector position error < {EE_TOL * 1e3:g} mm at every solved step",
+              f"max position error {float(err[solved].max()) * 1e3:.4f} mm over the solved steps, "
+              f"{float(err[act].max()) * 1e3:.4f} mm while a row is active" if act.any() else
+              f"max position error {float(err[solved].max()) * 1e3:.4f} mm over the solved steps",
+              bool(err[solved].max() < EE_TOL)),
+    ]
+    if n < len(r.log):
+        out_after = float(mu[n:].max())
+        k_out = n + np.flatnonzero(mu[n:] > TOL_U)
+        measured = (f"no command meets the task and the TPC from step {n} (t = {r.t[n]:.3f} s, status {int(st[n])}): "
+                    f"{r.failure_reason or 'reason not diagnosed'}; {int((~solved).sum())} of {len(r.log)} steps not solved; "
+                    f"after it max_j u_j = {out_after:.4f} N m s"
+                    + (f", the ZMP outside from t = {r.t[k_out[0]]:.3f} s (ZMP x up to {r.col('zmp_x').max():.4f} m)"
+                       if k_out.size else ""))
+    else:
+        measured = f"all {len(r.log)} steps solved: an admissible command existed at every step of the {r.t[-1] + r.sc.cfg.dt:g} s"
+    claims.append(Claim(label, "the planner keeps the ZMP inside for as long as an admissible motion exists, and says when none does",
+                        "every step solved with the task hard, or the first failing step named with its diagnosis; "
+                        f"max_j u_j <= {TOL_U:g} N m s at every step (fallback commands included)",
+                        measured, bool(n == len(r.log) and mu.max() <= TOL_U)))
+    return claims

@@ -30,7 +30,16 @@ EXPERIMENTS = [
     ("center_seeking", "center_seeking.toml", "Section 4 (own scenario): end-effectors held, lambda = 0.02, TPC"),
     ("fig9_relaxed", "fig9_relaxed.toml", "Experiment 4 with tipqp's task-relaxing fallback (task.relax_weight = 1000)"),
     ("fig9_posture", "fig9_posture.toml", "Experiment 4 with tipqp's posture term (posture.weight = 100), task hard"),
+    # issue 14: where the TPC binds (own scenarios, not the paper's)
+    ("static_no_tpc", "fig8_small_csp_no_tpc.toml", "Experiment 3's load on the small CSP (p1 x = 0.15 m), no TPC"),
+    ("static_tpc", "binding_static_tpc.toml", "Experiment 3's load on the small CSP, with the TPC (lambda = 0)"),
+    ("reach_no_tpc", "binding_reach_no_tpc.toml", "Reach x = 2 m in 7 s with 17 t N on each hand, no TPC"),
+    ("reach_tpc", "binding_reach_tpc.toml", "Reach x = 2 m in 7 s with 17 t N on each hand, with the TPC"),
 ]
+
+#: The crossing time of the static binding scenario without the TPC, from an independent model
+#: (issue 14: the ZMP of the robot at rest under m g + 200 t N per hand reaches p1 at t = 1.702 s).
+STATIC_CROSSING_S = 1.702
 
 
 def run_all(scenario_dir: Path, sym, lib: Path, steps: int | None = None, progress: bool | None = None) -> dict:
@@ -69,6 +78,26 @@ def static_zmp(sym, q) -> np.ndarray:
     return np.array(sym.rigid_body["com"](to_pinocchio_q(sym)(q))).reshape(-1)[:2]
 
 
+def static_u(sym, run) -> np.ndarray:
+    """Per logged step, max_j u_j of its configuration at rest (qd_prev = qd = 0) with its load:
+    what the load alone does, without the motion's acceleration."""
+    sc = run.sc
+    q = run.cols_of([f"q_{s}" for s in sc.cfg.suffixes])
+    z, csp = np.zeros(sc.cfg.nq), sc.csp.reshape(-1)
+    mon = sym.functions["monitor"]
+    return np.array([float(np.max(np.array(mon(q[k], z, z, sc.g_C, sc.load[k], csp)[0]))) for k in range(len(q))])
+
+
+def binding_claims(runs: dict, sym) -> list[cl.Claim]:
+    """Issue 14's claims of tipqp's own on the scenarios where the TPC binds."""
+    r = runs
+    return (cl.binding_no_tpc("static binding, no TPC (own)", r["static_no_tpc"], t_expected=STATIC_CROSSING_S)
+            + cl.binding_tpc("static binding, TPC (own)", r["static_tpc"])
+            + cl.binding_no_tpc("dynamic binding, no TPC (own)", r["reach_no_tpc"],
+                                static_u=static_u(sym, r["reach_no_tpc"]))
+            + cl.binding_tpc("dynamic binding, TPC (own)", r["reach_tpc"]))
+
+
 def all_claims(runs: dict, sym) -> list[cl.Claim]:
     r = runs
     x7 = load_point_x(sym, r["fig8"].sc.q0)
@@ -76,7 +105,8 @@ def all_claims(runs: dict, sym) -> list[cl.Claim]:
     return (cl.exp1(r["fig6"]) + cl.exp2_vs_1(r["fig7"], r["fig6"])
             + cl.exp3(r["fig8"], x7, float(sym.info["total_mass"]), g=-float(r["fig8"].sc.g_C[2]))
             + cl.exp4_vs_3(r["fig9"], r["fig8"]) + cl.centre_seeking(rc, static_zmp(sym, rc.sc.q0))
-            + cl.exp4_relaxed(r["fig9_relaxed"]) + cl.exp4_posture(r["fig9_posture"], r["fig8"], r["fig9"]))
+            + cl.exp4_relaxed(r["fig9_relaxed"]) + cl.exp4_posture(r["fig9_posture"], r["fig8"], r["fig9"])
+            + binding_claims(r, sym))
 
 
 def write_report(md: Path, fig_dir: Path, runs: dict, claims: list, sym, log_dir: Path | None = None,
