@@ -82,41 +82,49 @@ def test_level_floor_only(omms_cfg):
         check_level(omms_cfg, [0, 0, -9.81], tilted, "s.toml")
 
 
+def _at(ref, t):
+    x, v, a = ref.sample([t])
+    return x[0], v[0], a[0]
+
+
 def test_midpoint_rates_give_the_planners_finite_difference_at_each_step():
     dt = 0.025
     rng = np.random.default_rng(0)
     rates = rng.normal(size=(30, 4))
     x0 = rng.normal(size=4)
     ref = MidpointRates(rates, dt, x0)
-    assert np.allclose(ref(0.0)[0], x0)
+    assert np.allclose(_at(ref, 0.0)[0], x0)
     prev = np.zeros(4)
     for k in range(30):
-        x, v, a = ref(k * dt)
+        x, v, a = _at(ref, k * dt)
         assert np.allclose(a, (rates[k] - prev) / dt)
         assert np.allclose(v, 0.5 * (rates[k] + prev))
-        assert np.allclose(ref((k + 0.5) * dt)[1], rates[k])
+        assert np.allclose(_at(ref, (k + 0.5) * dt)[1], rates[k])
         prev = rates[k]
     # the position is the integral of the rate (trapezoid on a fine grid)
     ts = np.linspace(0.0, 29 * dt, 20001)
-    v = np.array([ref(t)[1] for t in ts])
+    x, v, _ = ref.sample(ts)
     integral = x0 + np.sum(0.5 * (v[1:] + v[:-1]) * np.diff(ts)[:, None], axis=0)
-    assert np.allclose(ref(ts[-1])[0], integral, atol=1e-8)
+    assert np.allclose(x[-1], integral, atol=1e-8)
     # before the start: at rest
-    assert np.allclose(ref(-dt)[1], 0.0) and np.allclose(ref(-dt)[0], ref(-dt / 2)[0])
+    assert np.allclose(_at(ref, -dt)[1], 0.0) and np.allclose(_at(ref, -dt)[0], _at(ref, -dt / 2)[0])
 
 
 def test_ramp_rates_accelerate_by_the_command_difference_over_one_step():
     dt = 0.025
     ref = RampRates(np.zeros(2), dt)
     ref.command(0.0, np.array([1.0, -2.0]))
-    assert np.allclose(ref(0.01)[2], [1.0 / dt, -2.0 / dt])
-    assert np.allclose(ref(dt)[1], [1.0, -2.0])
+    assert np.allclose(_at(ref, 0.01)[2], [1.0 / dt, -2.0 / dt])
+    assert np.allclose(_at(ref, dt)[1], [1.0, -2.0])
     ref.command(dt, np.array([3.0, -2.0]))
-    x, v, a = ref(1.5 * dt)
+    x, v, a = _at(ref, 1.5 * dt)
     assert np.allclose(a, [2.0 / dt, 0.0])
     assert np.allclose(v, [2.0, -2.0])
     # position continuous across the command: 0.5 * 1 * dt, then half a step at 1..2
     assert np.allclose(x[0], 0.5 * dt + dt / 2 * 1.5)
+    # past the segment the commanded rate is held
+    x2, v2, a2 = _at(ref, 3 * dt)
+    assert np.allclose(v2, [3.0, -2.0]) and np.allclose(a2, 0.0)
 
 
 def test_edges_cop_and_crossing():

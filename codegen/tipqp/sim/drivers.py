@@ -26,17 +26,20 @@ class SimResult:
 
 
 def _load_fn(sc, scale):
+    """The loads at any times: linear in t between rows and past the last one (the scenario's
+    laws are affine in t), held at the first row's before t = 0, times the model error's scale."""
     t = sc.t
     load = np.asarray(sc.load, dtype=float)
-    if load.shape[1] == 0:
-        return lambda _t: ()
-    if len(t) == 1:
-        return lambda _t: scale * load[0]
+    nload = load.shape[1]
 
-    def at(tt):
-        # linear in t between rows and past the last one (the scenario's laws are affine in t)
-        k = min(int(tt / sc.cfg.dt), len(t) - 2)
-        w = (tt - t[k]) / (t[k + 1] - t[k])
+    def at(ts):
+        ts = np.asarray(ts, dtype=float)
+        if nload == 0:
+            return np.zeros((len(ts), 0))
+        if len(t) == 1:
+            return np.repeat(scale * load[:1], len(ts), axis=0)
+        k = np.clip((ts / sc.cfg.dt).astype(int), 0, len(t) - 2)
+        w = (np.maximum(ts - t[k], 0.0) / (t[k + 1] - t[k]))[:, None]
         return scale * (load[k] + w * (load[k + 1] - load[k]))
 
     return at
@@ -72,10 +75,10 @@ def replay(sc, log: np.ndarray, cols: list, status: int, contact: ContactModel =
     loads = _load_fn(sc, error.load_scale)
     # the midpoint rates start from rest at -dt/2: begin there, so the acceleration at t = 0 is
     # the planner's qd_0 / dt as well
-    half = sim.substeps // 2
-    sim.settle(s0, loads(0.0), t_start=-half * contact.timestep)
+    lead = int(np.ceil(sim.per_step / 2))  # servo periods from the start to t = 0, at rest until -dt/2
+    sim.settle(s0, loads([0.0])[0], t_start=-lead * sim.hold * contact.timestep)
     sim.advance(len(log) * cfg.dt, ref, loads)
-    sample = np.arange(len(log)) * sim.substeps + half
+    sample = np.arange(len(log)) * sim.per_step + lead
     return SimResult("replay", log, cols, status, sample, sim)
 
 
@@ -91,7 +94,7 @@ def closed_loop(sc, planner, contact: ContactModel = ContactModel(), error: Mode
     to_servo = sim.servo.to_servo
     s0 = np.concatenate([to_servo(sc.q0[idx]), sc.base0])
     ref = RampRates(s0, dt)
-    sim.settle(s0, loads_true(0.0))
+    sim.settle(s0, loads_true([0.0])[0])
     brake = cfg.gamma * np.asarray(cfg.qdd_max, dtype=float) * dt
     csp = np.asarray(sc.csp, dtype=float).reshape(-1)
     ref_R = np.asarray(sc.ee_ref_R, dtype=float).transpose(0, 1, 3, 2).reshape(sc.n_steps + 1, -1)
@@ -126,5 +129,5 @@ def closed_loop(sc, planner, contact: ContactModel = ContactModel(), error: Mode
     log = np.array(rows)
     n = len(log)
     # the ramp settles the new acceleration within the step: compare mid-step
-    sample = np.minimum(np.arange(n) * sim.substeps + sim.substeps // 2, len(sim.trace.t) - 1)
+    sample = np.minimum(np.arange(n) * sim.per_step + sim.per_step // 2, len(sim.trace.t) - 1)
     return SimResult("closed-loop", log, cols, result, sample, sim)

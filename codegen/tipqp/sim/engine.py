@@ -13,6 +13,7 @@ from .servo import Servo
 
 TIPPED_RAD = 0.2        # trunk tilt beyond which the robot has fallen: the run stops there
 SETTLE_TIME_CONSTANTS = 50  # the contacts settle under the start pose before t = 0
+CONTROL_HOLD = 5
 
 
 def import_mujoco():
@@ -48,7 +49,11 @@ class Simulation:
         if abs(ratio - round(ratio)) > 1e-9:
             raise TipqpError(cfg.file, "control.sample_time",
                              f"a multiple of the simulation timestep {contact.timestep:g} s", cfg.dt)
-        self.substeps = int(round(ratio))
+        self.substeps = int(round(ratio))  # MuJoCo steps per planner step
+        # the servos run at 1 kHz (every 5th MuJoCo step, the torque held in between, as a
+        # robot's joint torque loop would); the trace is recorded at the same instants
+        self.hold = CONTROL_HOLD if self.substeps % CONTROL_HOLD == 0 else 1
+        self.per_step = self.substeps // self.hold  # trace rows per planner step
         self.cfg, self.contact, self.error = cfg, contact, error
         self.csp = np.asarray(csp, dtype=float)
         self.sm = build_mjcf(cfg, self.csp, contact, error, base_pose=base0)
@@ -71,12 +76,13 @@ class Simulation:
         self.mj.mj_forward(self.m, self.d)
         z = np.zeros_like(s0)
         hold = (np.asarray(s0, dtype=float), z, z)
-        n = int(np.ceil(SETTLE_TIME_CONSTANTS * self.contact.time_constant / self.contact.timestep))
+        n = int(np.ceil(SETTLE_TIME_CONSTANTS * self.contact.time_constant / (self.contact.timestep * self.hold)))
         for _ in range(n):
             self._step(hold, load0, record=False)
         self.d.time = t_start
 
     def _step(self, ref, loads, record=True) -> None:
+        """One servo period: the torques for the current state, then `hold` MuJoCo steps."""
         mj, m, d = self.mj, self.m, self.d
         mj.mj_step1(m, d)
         self.servo.apply(ref, loads)
@@ -89,14 +95,28 @@ class Simulation:
             tr.trunk.append(d.qpos[:7].copy())
             if 1.0 - 2.0 * (d.qpos[4] ** 2 + d.qpos[5] ** 2) < self._cos_tipped or not np.isfinite(d.qpos[2]):
                 self.tipped = True
+        if self.hold > 1:
+            mj.mj_step(m, d, self.hold - 1)
 
-    def advance(self, t_end, ref_fn, load_fn) -> None:
-        """Step until t_end (or until the robot has tipped over)."""
-        h = self.m.opt.timestep
-        d = self.d
-        while d.time < t_end - 0.5 * h and not self.tipped:
-            t = d.time
-            self._step(ref_fn(t), load_fn(t))
+    def advance(self, t_end, ref, load_fn) -> None:
+        """Step until t_end (or until the robot has tipped over). ref.sample(ts) -> (x, v, a) of
+        the servo coordinates, load_fn(ts) -> loads (len(ts), nload): evaluated for all servo
+        periods at once, since this loop runs 1000 times per simulated second."""
+        h = self.m.opt.timestep * self.hold
+        n = int(round((t_end - self.d.time) / h))
+        if n <= 0:
+            return
+        ts = self.d.time + h * np.arange(n)
+        X, V, _ = ref.sample(ts)
+        # the acceleration held over a servo period: the mean of the reference's, so the rate is
+        # the reference's again at the end of each period (an acceleration step inside a period,
+        # as at each step midpoint of the replay, is not delayed to the next period)
+        A = (ref.sample(ts + h)[1] - V) / h
+        L = load_fn(ts)
+        for i in range(n):
+            self._step((X[i], V[i], A[i]), L[i])
+            if self.tipped:
+                break
 
     def planner_state(self, q_template):
         """The planner's q and qd from the simulation (virtual base rates: the trunk's body twist),

@@ -26,15 +26,14 @@ class MidpointRates:
         X = np.vstack([np.zeros((1, d)), np.cumsum(0.5 * (self.V[1:] + self.V[:-1]) * dt, axis=0)])
         x_at0 = X[0] + self.V[0] * (dt / 2) + 0.5 * self.A[0] * (dt / 2) ** 2
         self.X = X - x_at0 + np.asarray(x0, dtype=float)
-        self.zero = np.zeros(d)
 
-    def __call__(self, t: float):
-        h = t + 0.5 * self.dt
-        if h <= 0.0:
-            return self.X[0], self.zero, self.zero
-        i = min(int(h / self.dt), self.n)
-        h -= i * self.dt
-        a = self.A[i]
+    def sample(self, ts: np.ndarray):
+        """x, v, a at the times ts: arrays (len(ts), d)."""
+        h = np.asarray(ts, dtype=float) + 0.5 * self.dt
+        rest = h <= 0.0
+        i = np.minimum((np.maximum(h, 0.0) / self.dt).astype(int), self.n)
+        h = np.where(rest, 0.0, h - i * self.dt)[:, None]
+        a = np.where(rest[:, None], 0.0, self.A[i])
         return self.X[i] + self.V[i] * h + 0.5 * a * h * h, self.V[i] + a * h, a
 
 
@@ -51,16 +50,18 @@ class RampRates:
 
     def command(self, t_k: float, rate: np.ndarray) -> None:
         """A new command at t_k (the previous segment is advanced to t_k first)."""
-        x, v, _ = self(t_k)
-        self.t0, self.x0, self.v0 = t_k, x, v
+        x, v, _ = self.sample([t_k])
+        self.t0, self.x0, self.v0 = t_k, x[0], v[0]
         self.a = (np.asarray(rate, dtype=float) - v) / self.dt
 
-    def __call__(self, t: float):
-        h = min(t - self.t0, self.dt)  # past the segment: hold the commanded rate
-        extra = max(t - self.t0 - self.dt, 0.0)
+    def sample(self, ts: np.ndarray):
+        """x, v, a at the times ts (past the segment: the commanded rate held)."""
+        tau = np.asarray(ts, dtype=float)[:, None] - self.t0
+        h = np.minimum(tau, self.dt)
+        extra = np.maximum(tau - self.dt, 0.0)
         v_end = self.v0 + self.a * h
         x = self.x0 + self.v0 * h + 0.5 * self.a * h * h + v_end * extra
-        return x, v_end, (self.a if t - self.t0 <= self.dt else np.zeros_like(self.a))
+        return x, v_end, np.where(tau <= self.dt, self.a, 0.0)
 
 
 def base_world_rates(base: np.ndarray, V_C: np.ndarray, dt: float) -> np.ndarray:

@@ -84,23 +84,23 @@ class Servo:
         acc = a_ref + self.kd * (v_ref - sd) + self.kp * err
         qacc = self.qacc
         qacc[6:] = acc[:nj]
-        qacc[0], qacc[1], qacc[2] = acc[nj], acc[nj + 1], 0.0
-        qacc[3:6] = self.R[2] * acc[nj + 2]  # R^T (0, 0, yaw'') in the trunk's frame
+        qacc[0], qacc[1] = acc[nj], acc[nj + 1]
+        qacc[3:6] = self.R[2] * acc[nj + 2]  # R^T (0, 0, yaw'') in the trunk's frame; z'' = 0
         # generalized forces needed for these accelerations, contacts and loads aside
         need = self.tau
         mj.mj_mulM(m, d, need, qacc)
         need += self.bias
         qfrc = self.applied
-        qfrc[:6] = 0.0
         if self.sites:
             f_ext = self.f_ext
             f_ext[:] = 0.0
             for p, b, f in zip(self.site_xpos, self.site_body, loads):
                 mj.mj_applyFT(m, d, f * self.load_dir, self.zero3, p, b, f_ext)
             need -= f_ext
-            qfrc[6:] = need[6:]
-            qfrc += f_ext
+            qfrc[:] = f_ext
+            qfrc[6:] = need[6:] + f_ext[6:]
         else:
+            qfrc[:6] = 0.0
             qfrc[6:] = need[6:]
         # the trunk's share: a wrench at C (world force, body-frame torque); the traction gives its
         # horizontal force at the floor point under C and the yaw moment about that point (C lies
