@@ -40,7 +40,7 @@ def _save_log(cmd: list[str], output: str, what: str) -> str:
     return f"full output in {name}"
 
 
-def _run(cmd: list[str], what: str, where: Path) -> None:
+def run_tool(cmd: list[str], what: str, where: Path) -> None:
     """Run a build tool; on failure one line (its first error) and the full output in a log file."""
     proc = subprocess.run(cmd, capture_output=True, text=True)
     if proc.returncode != 0:
@@ -96,8 +96,8 @@ def build_runtime(generated_dir, build_dir, robot: str, sanitize: bool = False) 
     # Concurrent `tipqp run`s share this build folder: one configures and builds, the others wait.
     with open(build_dir / ".lock", "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
-        _run(configure, "cmake configure", generated_dir)
-        _run(["cmake", "--build", str(build_dir), "-j", jobs], "compiling the runtime", generated_dir)
+        run_tool(configure, "cmake configure", generated_dir)
+        run_tool(["cmake", "--build", str(build_dir), "-j", jobs], "compiling the runtime", generated_dir)
     lib = build_dir / f"libtipqp_{robot}.so"
     if not lib.is_file():
         raise TipqpError(build_dir, expected=f"libtipqp_{robot}.so after the build", found="no library")

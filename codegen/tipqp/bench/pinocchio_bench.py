@@ -12,8 +12,8 @@ import subprocess
 import sys
 from pathlib import Path
 
-from ..build import _run
-from ..symbolic.exporter import _wheel_dirs
+from ..build import run_tool
+from ..symbolic.exporter import wheel_dirs
 
 SOURCE_DIR = Path(__file__).resolve().parent / "pinocchio"
 BINARY = "tipqp_pin_bench"
@@ -30,7 +30,7 @@ def _stamp(prefix: Path) -> str:
 def pin_bench_binary(build: Path) -> Path:
     build = Path(build)
     build.mkdir(parents=True, exist_ok=True)
-    prefix, _ = _wheel_dirs()
+    prefix, _ = wheel_dirs()
     want, stamp, binary = _stamp(prefix), build / "stamp", build / BINARY
     with open(build / ".lock", "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
@@ -39,9 +39,9 @@ def pin_bench_binary(build: Path) -> Path:
         print(f"tipqp bench: compiling the Pinocchio C++ reference bench into {build} (once, ~1.5 min)",
               file=sys.stderr, flush=True)
         stamp.unlink(missing_ok=True)
-        _run(["cmake", "-S", str(SOURCE_DIR), "-B", str(build), f"-DCMAKE_PREFIX_PATH={prefix}"],
+        run_tool(["cmake", "-S", str(SOURCE_DIR), "-B", str(build), f"-DCMAKE_PREFIX_PATH={prefix}"],
              "cmake configure (Pinocchio bench)", SOURCE_DIR)
-        _run(["cmake", "--build", str(build)], "compiling the Pinocchio bench", SOURCE_DIR)
+        run_tool(["cmake", "--build", str(build)], "compiling the Pinocchio bench", SOURCE_DIR)
         stamp.write_text(want + "\n")
     return binary
 

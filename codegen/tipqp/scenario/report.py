@@ -19,7 +19,7 @@ from .diagnose import infeasibility_reason
 from .figure import draw_figure, write_csv
 from .progress import ProgressBar, run_scenario_with_progress
 from .scenario import load_scenario
-from .sweep import _stop
+from .sweep import table_rows
 
 # (key, scenario file, what the paper calls it)
 EXPERIMENTS = [
@@ -182,10 +182,7 @@ def render(md: Path, fig_dir: Path, runs: dict, claims: list, sweep_points: list
                 "margin = smallest distance of the ZMP to the CSP boundary.", "",
                 "| lambda_m | steps solved | mean weighted rate norm | mean \\|u\\| (N m s) | max \\|u\\| (N m s) | min margin (mm) |",
                 "|---|---|---|---|---|---|"]
-        for p in sweep_points:
-            stop = _stop(p)
-            out.append(f"| {p.lam:g} | {p.steps_solved} / {p.steps}{stop} | {p.rate_norm:.4f} | {p.u_mean:.4f} | "
-                       f"{p.u_max:.4f} | {p.margin_min_mm:.2f} |")
+        out += table_rows(sweep_points)
         done = [p.lam for p in sweep_points if p.steps_solved == p.steps]
         out += ["", (f"Largest lambda_m of the grid that completes the 10 s: {max(done):g}. Larger values stop "
                      "for the reason experiment 4 stops (see its note): a shoulder joint reaches its range limit "

@@ -36,7 +36,7 @@ def body_tree(cfg, body_names: list[str]) -> tuple[list[int], dict[str, int]]:
     """
     import pinocchio as pin
 
-    from ..verify.numeric_model import build_reduced_model
+    from ..model.reduced_model import build_reduced_model
 
     model = build_reduced_model(cfg)
     names = []

@@ -104,11 +104,13 @@ def write_table(points: list[SweepPoint], path: Path, title: str, posture_weight
              f"limit weight (M14): {limit_weight:g}.", "",
              "| lambda | steps solved (status of the failing step) | mean weighted rate norm | mean \\|u\\| (N m s) | max \\|u\\| (N m s) | min margin (mm) |",
              "|---|---|---|---|---|---|"]
-    for p in points:
-        stop = _stop(p)
-        lines.append(f"| {p.lam:g} | {p.steps_solved} / {p.steps}{stop} | {p.rate_norm:.4f} | {p.u_mean:.4f} | "
-                     f"{p.u_max:.4f} | {p.margin_min_mm:.2f} |")
-    path.write_text("\n".join(lines) + "\n")
+    path.write_text("\n".join(lines + table_rows(points)) + "\n")
+
+
+def table_rows(points: list[SweepPoint]) -> list[str]:
+    """The markdown rows of the sweep table (sweep.md and the report's lambda-sweep section)."""
+    return [f"| {p.lam:g} | {p.steps_solved} / {p.steps}{_stop(p)} | {p.rate_norm:.4f} | {p.u_mean:.4f} | "
+            f"{p.u_max:.4f} | {p.margin_min_mm:.2f} |" for p in points]
 
 
 def _stop(p: SweepPoint) -> str:

@@ -36,7 +36,7 @@ class ExporterError(TipqpError, RuntimeError):
     """The exporter could not be built or rejected its input."""
 
 
-def _wheel_dirs() -> tuple[Path, Path]:
+def wheel_dirs() -> tuple[Path, Path]:
     """(cmeel prefix holding Pinocchio's CMake config, casadi's CMake config dir)."""
     pin_spec = importlib.util.find_spec("pinocchio")
     casadi_spec = importlib.util.find_spec("casadi")
@@ -68,7 +68,7 @@ def exporter_binary(build_dir: Path | None = None) -> Path:
     build = Path(build_dir) if build_dir is not None else _project_build_dir() / "exporter"
     build.mkdir(parents=True, exist_ok=True)
     binary = build / BINARY_NAME
-    prefix, casadi_cmake = _wheel_dirs()
+    prefix, casadi_cmake = wheel_dirs()
     want = _stamp(prefix, casadi_cmake)
     stamp = build / STAMP_NAME
     # Concurrent callers (pytest-xdist, parallel CLI runs) wait for one build.
