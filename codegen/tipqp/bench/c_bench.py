@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 import json
-import os
 import subprocess
 from pathlib import Path
 
 import numpy as np
 
-from ..build import generated_sources, run_tool
+from ..build import generated_sources
+from ..cmake_build import cmake_build, parallel_jobs
 from ..errors import TipqpError
 from ..paths import repo_root
 from .stats import summary
@@ -25,12 +25,10 @@ def build_bench(generated_dir: Path, build_dir: Path, casadi_object: Path | None
     src = repo_root() / "runtime" / "bench"
     obj = str(Path(casadi_object).resolve()) if casadi_object else ""
     casadi_sources, osqp_sources = generated_sources(generated_dir, generated_dir.name)
-    run_tool(["cmake", "-S", str(src), "-B", str(build_dir), f"-DTIPQP_GENERATED_DIR={generated_dir}",
-          f"-DTIPQP_BENCH_CASADI_OBJECT={obj}", "-DTIPQP_CASADI_SOURCES=" + ";".join(casadi_sources),
-          "-DTIPQP_OSQP_SOURCES=" + ";".join(osqp_sources)],
-         "cmake configure (bench)", generated_dir)
-    jobs = str(max(1, min(os.cpu_count() or 1, 8)))
-    run_tool(["cmake", "--build", str(build_dir), "-j", jobs], "compiling the bench", generated_dir)
+    cmake_build(src, build_dir, [f"-DTIPQP_GENERATED_DIR={generated_dir}", f"-DTIPQP_BENCH_CASADI_OBJECT={obj}",
+                                 "-DTIPQP_CASADI_SOURCES=" + ";".join(casadi_sources),
+                                 "-DTIPQP_OSQP_SOURCES=" + ";".join(osqp_sources)],
+                what="the bench", where=generated_dir, jobs=parallel_jobs())
     exe = build_dir / "tipqp_bench"
     if not exe.is_file():
         raise TipqpError(build_dir, expected="tipqp_bench after the build", found="no binary")

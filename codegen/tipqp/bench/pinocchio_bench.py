@@ -4,16 +4,13 @@ and the wheel version (about 1.5 min of compilation)."""
 
 from __future__ import annotations
 
-import fcntl
 import hashlib
 import importlib.metadata
 import json
 import subprocess
-import sys
 from pathlib import Path
 
-from ..build import run_tool
-from ..symbolic.exporter import wheel_dirs
+from ..cmake_build import cmake_build, wheel_cmake_dirs
 
 SOURCE_DIR = Path(__file__).resolve().parent / "pinocchio"
 BINARY = "tipqp_pin_bench"
@@ -29,20 +26,11 @@ def _stamp(prefix: Path) -> str:
 
 def pin_bench_binary(build: Path) -> Path:
     build = Path(build)
-    build.mkdir(parents=True, exist_ok=True)
-    prefix, _ = wheel_dirs()
-    want, stamp, binary = _stamp(prefix), build / "stamp", build / BINARY
-    with open(build / ".lock", "w") as lock:
-        fcntl.flock(lock, fcntl.LOCK_EX)
-        if binary.is_file() and stamp.is_file() and stamp.read_text().strip() == want:
-            return binary
-        print(f"tipqp bench: compiling the Pinocchio C++ reference bench into {build} (once, ~1.5 min)",
-              file=sys.stderr, flush=True)
-        stamp.unlink(missing_ok=True)
-        run_tool(["cmake", "-S", str(SOURCE_DIR), "-B", str(build), f"-DCMAKE_PREFIX_PATH={prefix}"],
-             "cmake configure (Pinocchio bench)", SOURCE_DIR)
-        run_tool(["cmake", "--build", str(build)], "compiling the Pinocchio bench", SOURCE_DIR)
-        stamp.write_text(want + "\n")
+    prefix, _ = wheel_cmake_dirs()
+    binary = build / BINARY
+    cmake_build(SOURCE_DIR, build, [f"-DCMAKE_PREFIX_PATH={prefix}"], what="the Pinocchio bench", where=SOURCE_DIR,
+                stamp=_stamp(prefix), product=binary,
+                announce=f"tipqp bench: compiling the Pinocchio C++ reference bench into {build} (once, ~1.5 min)")
     return binary
 
 

@@ -7,49 +7,28 @@ pin and casadi wheels (a few minutes) and reused until its sources or the wheels
 
 from __future__ import annotations
 
-import fcntl
 import hashlib
 import importlib.metadata
-import importlib.util
 import json
-import os
-import shutil
 import signal
 import subprocess
-import sys
 import tempfile
 from pathlib import Path
 
 import casadi as ca
 
+from ..cmake_build import cmake_build, save_log, wheel_cmake_dirs
 from ..errors import TipqpError
 from ..paths import build_dir as _project_build_dir
 
 SOURCE_DIR = Path(__file__).resolve().parents[2] / "exporter"
 SOURCES = ("CMakeLists.txt", "export_rigid_body.cpp")
 BINARY_NAME = "tipqp_exporter"
-STAMP_NAME = "tipqp_exporter.stamp"
 FUNCTIONS = ("rnea", "crba", "com", "frames", "jacobians", "bodies")
 
 
 class ExporterError(TipqpError, RuntimeError):
     """The exporter could not be built or rejected its input."""
-
-
-def wheel_dirs() -> tuple[Path, Path]:
-    """(cmeel prefix holding Pinocchio's CMake config, casadi's CMake config dir)."""
-    pin_spec = importlib.util.find_spec("pinocchio")
-    casadi_spec = importlib.util.find_spec("casadi")
-    if pin_spec is None or casadi_spec is None or pin_spec.origin is None:
-        raise ExporterError(None, found="the pin and casadi wheels must be installed (pip install pin casadi)")
-    # The wheel installs the Python package inside the prefix: <prefix>/lib/pythonX.Y/site-packages/pinocchio.
-    prefix = next((p for p in Path(pin_spec.origin).resolve().parents
-                   if (p / "lib" / "cmake" / "pinocchio" / "pinocchioConfig.cmake").is_file()), None)
-    casadi_cmake = Path(next(iter(casadi_spec.submodule_search_locations))) / "cmake"
-    if prefix is None or not (casadi_cmake / "casadi-config.cmake").is_file():
-        raise ExporterError(None, found="cannot find the CMake configs shipped in the pin/casadi wheels",
-                            hint=f"looked near {pin_spec.origin} and in {casadi_cmake}")
-    return prefix, casadi_cmake
 
 
 def _stamp(prefix: Path, casadi_cmake: Path) -> str:
@@ -66,33 +45,15 @@ def _stamp(prefix: Path, casadi_cmake: Path) -> str:
 def exporter_binary(build_dir: Path | None = None) -> Path:
     """Path of the built exporter; compiles it first if missing or out of date."""
     build = Path(build_dir) if build_dir is not None else _project_build_dir() / "exporter"
-    build.mkdir(parents=True, exist_ok=True)
+    prefix, casadi_cmake = wheel_cmake_dirs(ExporterError)
     binary = build / BINARY_NAME
-    prefix, casadi_cmake = wheel_dirs()
-    want = _stamp(prefix, casadi_cmake)
-    stamp = build / STAMP_NAME
-    # Concurrent callers (pytest-xdist, parallel CLI runs) wait for one build.
-    with open(build / ".lock", "w") as lock:
-        fcntl.flock(lock, fcntl.LOCK_EX)
-        if binary.is_file() and stamp.is_file() and stamp.read_text().strip() == want:
-            return binary
-        cmake = shutil.which("cmake")
-        if cmake is None:
-            raise ExporterError(None, found="cmake is not on PATH", hint="install cmake (>= 3.16) and a C++17 compiler")
-        print(f"tipqp: compiling the Pinocchio->CasADi exporter into {build} "
-              "(once per install; takes a few minutes and ~4 GiB of memory)", file=sys.stderr, flush=True)
-        stamp.unlink(missing_ok=True)
-        # Build output goes to stderr (fd 2) so stdout stays clean for callers.
-        try:
-            subprocess.run([cmake, "-S", str(SOURCE_DIR), "-B", str(build), "-DCMAKE_BUILD_TYPE=Release",
-                            f"-DCMAKE_PREFIX_PATH={prefix}", f"-Dcasadi_DIR={casadi_cmake}"],
-                           check=True, stdout=2)
-            subprocess.run([cmake, "--build", str(build), "--target", BINARY_NAME], check=True, stdout=2)
-        except subprocess.CalledProcessError as e:
-            raise ExporterError(SOURCE_DIR, found=f"building the exporter failed ({e})",
-                                hint="the compiler output is above") from e
-        stamp.write_text(want + "\n")
-        print("tipqp: exporter built", file=sys.stderr, flush=True)
+    # One target, no -j: compiling Pinocchio's templates on casadi::SX takes ~4 GiB per compiler.
+    cmake_build(SOURCE_DIR, build, ["-DCMAKE_BUILD_TYPE=Release", f"-DCMAKE_PREFIX_PATH={prefix}",
+                                    f"-Dcasadi_DIR={casadi_cmake}"],
+                what="the Pinocchio->CasADi exporter", where=SOURCE_DIR, target=BINARY_NAME,
+                stamp=_stamp(prefix, casadi_cmake), product=binary, error=ExporterError,
+                announce=f"tipqp: compiling the Pinocchio->CasADi exporter into {build} "
+                         "(once per install; takes a few minutes and ~4 GiB of memory)")
     return binary
 
 
@@ -142,20 +103,5 @@ def _first_error_line(stderr: str) -> str:
     return line.removeprefix("tipqp_exporter: error: ")
 
 
-def log_dir() -> Path:
-    """Where full tool output is kept when only one line of it reaches the user:
-    $TIPQP_LOG_DIR if set, else .build/logs."""
-    env = os.environ.get("TIPQP_LOG_DIR")
-    return Path(env) if env else _project_build_dir() / "logs"
-
-
 def _save_output(proc: subprocess.CompletedProcess) -> str:
-    try:
-        d = log_dir()
-        d.mkdir(parents=True, exist_ok=True)
-        fd, name = tempfile.mkstemp(prefix="exporter-", suffix=".log", dir=d)
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write("$ " + " ".join(proc.args) + "\n" + proc.stdout + proc.stderr)
-    except OSError as exc:
-        return f"the full exporter output could not be saved ({exc.strerror or exc})"
-    return f"full exporter output in {name}"
+    return save_log(list(proc.args), proc.stdout + proc.stderr, "exporter", whose="exporter")
