@@ -6,7 +6,7 @@ Pinocchio is the reference for the URDF; the POE formula with Table I's twists
 
 from __future__ import annotations
 
-import os
+import importlib.util
 import subprocess
 import sys
 from pathlib import Path
@@ -17,11 +17,17 @@ import pytest
 
 from tipqp.errors import TipqpError
 from tipqp.model import poe
-from tipqp.model.urdf_from_poe import build_urdf, load_table1, main, write_urdf
 
 REPO = Path(__file__).resolve().parents[1]
 TABLE1 = REPO / "scenarios" / "omms" / "table1.toml"
 URDF = REPO / "scenarios" / "omms" / "omms.urdf"
+# the OMMS's URDF writer is a script beside its data, not a module of the package
+MAKE_URDF = REPO / "scenarios" / "omms" / "make_urdf.py"
+_spec = importlib.util.spec_from_file_location("omms_make_urdf", MAKE_URDF)
+make_urdf = importlib.util.module_from_spec(_spec)
+sys.modules[_spec.name] = make_urdf  # its dataclasses look their module up there
+_spec.loader.exec_module(make_urdf)
+build_urdf, load_table1, main, write_urdf = make_urdf.build_urdf, make_urdf.load_table1, make_urdf.main, make_urdf.write_urdf
 
 Q_L0_DEG = [5.0, 0.0, 0.0, -90.0, 0.0, 0.0, -45.0]
 Q_R0_DEG = [-5.0, 0.0, 0.0, 90.0, 0.0, 0.0, 45.0]
@@ -171,10 +177,8 @@ def test_writer_is_deterministic(tmp_path):
     write_urdf(TABLE1, b)
     assert a.read_bytes() == b.read_bytes()
     assert a.read_bytes() == URDF.read_bytes(), "scenarios/omms/omms.urdf is stale: regenerate it"
-    env = dict(os.environ)
-    env["PYTHONPATH"] = str(REPO / "codegen") + os.pathsep + env.get("PYTHONPATH", "")
-    r = subprocess.run([sys.executable, "-m", "tipqp.model.urdf_from_poe", str(TABLE1), str(c)],
-                       cwd=tmp_path, env=env, capture_output=True, text=True)
+    r = subprocess.run([sys.executable, str(MAKE_URDF), str(TABLE1), str(c)],
+                       cwd=tmp_path, capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     assert c.read_bytes() == URDF.read_bytes()
 

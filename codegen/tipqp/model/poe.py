@@ -18,7 +18,7 @@ import numpy as np
 
 from . import exact
 
-# Results feed the committed OMMS URDF (model/urdf_from_poe.py), so products, norms and
+# Results feed the committed OMMS URDF (scenarios/omms/make_urdf.py), so products, norms and
 # sines use model/exact.py's fixed-order arithmetic, never a CPU-chosen BLAS or SIMD kernel.
 _mm = exact.matmul_float
 
