@@ -1,6 +1,8 @@
 """The compiled planner against the Python reference planner on experiment 2's first 100 steps,
 every QP solution checked without the solver, and the left invariance of the compiled planner."""
 
+import pytest
+
 from tipqp.paths import repo_root
 from tipqp.verify.closed_loop import compiled_vs_reference, left_invariance
 
@@ -47,3 +49,80 @@ def test_both_planners_fail_at_the_same_step_of_fig9_and_brake(omms_sym, omms_ru
     prev, last = qd_c[-2], qd_c[-1]
     assert np.all(np.abs(last) <= np.abs(prev) + 1e-15)
     assert np.all(np.abs(prev) - np.abs(last) <= sc.cfg.gamma * sc.cfg.qdd_max * sc.cfg.dt + 1e-12)
+
+
+def _binding_static(tmp_path, extra_scenario_keys: str = ""):
+    """scenarios/binding_static_tpc.toml under tmp_path (model path absolute), keys added to [scenario]."""
+    scen = repo_root() / "scenarios"
+    text = (scen / "binding_static_tpc.toml").read_text()
+    text = text.replace('model = "omms/planner.toml"', f'model = "{scen / "omms" / "planner.toml"}"')
+    text = text.replace("[scenario]\n", "[scenario]\n" + extra_scenario_keys)
+    path = tmp_path / "binding_static_tpc.toml"
+    path.write_text(text)
+    return path
+
+
+def test_verify_counts_the_active_tpc_rows_of_the_static_binding_scenario(tmp_path, omms_sym, omms_runtime_lib):
+    """Issue 14 item 5 through the CLI: check 6 on the shipped scenario where the TPC binds."""
+    import json
+    import subprocess
+    import sys
+
+    import numpy as np
+
+    from tipqp.scenario.run import run_compiled
+    from tipqp.scenario.scenario import load_scenario
+
+    out = tmp_path / "verify.json"
+    subprocess.run([sys.executable, "-m", "tipqp", "verify", "--samples", "5", "--c-samples", "5",
+                    "--scenario", str(repo_root() / "scenarios" / "binding_static_tpc.toml"),
+                    "--steps", "120", "--json", str(out), "--work", str(tmp_path / "work")], check=True,
+                   capture_output=True, text=True)
+    rows = json.loads(out.read_text())
+    rows = rows["results"] if isinstance(rows, dict) else rows
+    by = {r["name"]: r for r in rows}
+    tpc = by["QP solutions binding_static_tpc: TPC rows, max(A_T qd - B_T, 0)"]
+    active = int(tpc["detail"].split("active in ")[1].split()[0])
+    sc = load_scenario(repo_root() / "scenarios" / "binding_static_tpc.toml", fk=omms_sym.fk, n_steps=120)
+    _, log, cols = run_compiled(sc, omms_runtime_lib)
+    u = log[:, [cols.index(f"u_{j + 1}") for j in range(sc.cfg.ns)]]
+    # from step 69 (t = 1.725 s) the ZMP sits on p1, apart from a withdrawal of up to 8.5 mm around t = 2.7 s
+    assert active == int(np.sum(u.max(axis=1) >= -1e-9)) >= 30     # measured 36 of the first 120 steps
+    signed = by["QP solutions binding_static_tpc: active TPC rows, KKT with y >= 0 imposed (relative)"]
+    assert signed["holds"] and signed["samples"] == active and signed["max_error"] < 1e-9, signed
+    assert "0 multipliers of the wrong sign" in by["QP solutions binding_static_tpc: KKT stationarity "
+                                                 "|Px + q + A'y| (relative, y fitted)"]["detail"]
+
+
+def test_check_6_compares_margin_low_steps(omms_sym, omms_runtime_lib, tmp_path):
+    """With a margin threshold every binding step is MARGIN_LOW: still compared, still counted."""
+    from tipqp.verify.closed_loop import compiled_vs_reference
+
+    path = _binding_static(tmp_path, "margin_threshold = 0.01\n")
+    results = compiled_vs_reference(path, omms_runtime_lib, omms_sym, steps=100)
+    for r in results:
+        assert r.holds, r
+        assert r.samples > 0, r
+    by = {r.name.split(": ", 1)[1]: r for r in results}
+    assert by["steps not solved by both planners"].max_error == 0
+    assert all(by[f"compiled vs reference, max |{q}| deviation ({u})"].samples == 100
+               for q, u in (("qd", "rad/s"), ("u", "N m s"), ("ZMP", "m")))
+    task = by["task equality residual |J qd - xdot|"]
+    n_low = int(task.detail.split(" MARGIN_LOW")[0].split()[-1])
+    assert n_low >= 31                             # the 31 binding steps and those approaching p1
+    assert "a TPC row active in 31 steps" in by["TPC rows, max(A_T qd - B_T, 0)"].detail
+    signed = by["active TPC rows, KKT with y >= 0 imposed (relative)"]
+    assert signed.samples == 31 and "62 positive" in signed.detail   # both edges through p1, y > 0
+
+
+def test_signed_multiplier_fit_catches_a_wrong_sign():
+    """A point held at x <= 0 while the cost pulls it below: KKT fails once y >= 0 is imposed."""
+    import numpy as np
+
+    from tipqp.verify.qp_solutions import signed_multipliers
+
+    P, A, l, u = np.array([[2.0]]), np.array([[1.0]]), np.array([-1e30]), np.array([0.0])
+    res_ok, y_ok, _ = signed_multipliers(P, np.array([-2.0]), A, l, u, np.array([0.0]))   # min (x-1)^2: pushes on x <= 0
+    assert res_ok < 1e-12 and y_ok[0] == pytest.approx(2.0)
+    res_bad, y_bad, act = signed_multipliers(P, np.array([2.0]), A, l, u, np.array([0.0]))  # min (x+1)^2: x = 0 is wrong
+    assert act[0] and y_bad[0] == 0.0 and res_bad == pytest.approx(1.0)

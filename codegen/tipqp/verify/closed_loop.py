@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..interface import is_solved
 from ..scenario.run import run_compiled, run_reference
 from ..scenario.scenario import load_scenario
 from .checks import CheckResult
@@ -33,11 +34,14 @@ def compiled_vs_reference(scenario: Path, lib: Path, sym, man: dict | None = Non
     missing = sorted(set(cols_r) - set(cols))
     if missing:
         return [CheckResult(f"closed loop {sc.name}: compiled vs reference", n, np.inf, tol, f"log columns missing {missing}")]
-    # Compare the steps both planners solved; a step either one failed is counted separately.
-    ok_c = log_c[:, cols.index("qp_status")] == 0
-    ok_r = log_r[:, cols_r.index("qp_status")] == 0
+    # Compare every step both planners solved, warnings included (MARGIN_LOW, TASK_RELAXED: the
+    # steps at the edge of stability are the ones that matter); from the first step either one
+    # did not solve, the states part (the reference planner stops there).
+    stat_c, stat_r = log_c[:, cols.index("qp_status")], log_r[:, cols_r.index("qp_status")]
+    ok_c, ok_r = is_solved(stat_c), is_solved(stat_r)
     n_ok = next((k for k in range(n) if not (ok_c[k] and ok_r[k])), n)
     unsolved = sc.n_steps - n_ok
+    differ = int(np.sum(stat_c[:n_ok] != stat_r[:n_ok]))
 
     def dev(prefix):
         # Columns matched by name: the runtime's log may carry extra columns.
@@ -48,7 +52,8 @@ def compiled_vs_reference(scenario: Path, lib: Path, sym, man: dict | None = Non
 
     out = [
         CheckResult(f"closed loop {sc.name}: steps not solved by both planners", sc.n_steps, float(unsolved), 0.0,
-                    f"run status compiled {st_c} after {len(log_c)} steps, reference {st_r} after {len(log_r)} steps"),
+                    f"run status compiled {st_c} after {len(log_c)} steps, reference {st_r} after {len(log_r)} steps; "
+                    f"{differ} of the {n_ok} compared steps with different statuses"),
         CheckResult(f"closed loop {sc.name}: compiled vs reference, max |qd| deviation (rad/s)", n_ok, dev("qd_"), tol),
         CheckResult(f"closed loop {sc.name}: compiled vs reference, max |u| deviation (N m s)", n_ok, dev("u_"), tol),
         CheckResult(f"closed loop {sc.name}: compiled vs reference, max |ZMP| deviation (m)", n_ok, dev("zmp_"), tol),

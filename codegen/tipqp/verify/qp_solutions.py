@@ -4,26 +4,38 @@ The QP data of each step are recomputed from the CasADi functions in Python (the
 qd_prev and base pose give the task twist as the reference planner forms it); then the logged
 rates x are tested against l <= A x <= u (task, TPC and joint-bound rows separately) and the
 KKT stationarity P x + q + A' y = 0 with multipliers y fitted on the active rows.
+
+Every solved step is checked (OK, MARGIN_LOW, TASK_RELAXED: the statuses interface.is_solved
+accepts); a TASK_RELAXED step against the QP the runtime solved there, the task as a penalty
+(reference_planner.relaxed). The active tip-over rows are counted, and their multipliers are
+fitted a second time with every sign imposed (y >= 0 on a row active at its upper bound): the
+stationarity of that fit is the KKT check of the TPC at the edge of stability, since an
+unconstrained least-squares fit can hide a wrong sign behind a non-unique y.
 """
 
 from __future__ import annotations
 
 import numpy as np
 import scipy.sparse as sp
+from scipy.optimize import lsq_linear
 
 from ..generate.osqp_code import casadi_to_csc
+from ..interface import STATUS, is_solved
 from ..scenario.reference_planner import ReferencePlanner
 from .checks import CheckResult
 
 ACTIVE = 1e-7  # a row counts as active when A x is this close (relative) to a bound
 
 
-def _kkt_residual(Pf, qlin, A, l, u, x):
-    """Least-squares multipliers on the active rows, sign-restricted by the side that is active."""
+def _active(A, l, u, x):
     Ax = A @ x
     scale = np.maximum(1.0, np.abs(Ax))
-    at_u = np.abs(Ax - u) <= ACTIVE * scale
-    at_l = np.abs(Ax - l) <= ACTIVE * scale
+    return np.abs(Ax - u) <= ACTIVE * scale, np.abs(Ax - l) <= ACTIVE * scale
+
+
+def _kkt_residual(Pf, qlin, A, l, u, x):
+    """Least-squares multipliers on the active rows, sign-restricted by the side that is active."""
+    at_u, at_l = _active(A, l, u, x)
     act = np.flatnonzero(at_u | at_l)
     grad = Pf @ x + qlin
     if act.size == 0:
@@ -38,7 +50,39 @@ def _kkt_residual(Pf, qlin, A, l, u, x):
     return float(np.max(np.abs(r)) / max(1.0, np.max(np.abs(grad)))), wrong
 
 
+def signed_multipliers(Pf, qlin, A, l, u, x):
+    """KKT with the signs imposed: y on the active rows from min |P x + q + A_a' y| subject to
+    y >= 0 on rows active only at u, y <= 0 on rows active only at l (free on equalities).
+
+    Returns (relative stationarity residual, y on all rows (0 off the active set), active mask)."""
+    at_u, at_l = _active(A, l, u, x)
+    act = np.flatnonzero(at_u | at_l)
+    grad = Pf @ x + qlin
+    y = np.zeros(A.shape[0])
+    if act.size == 0:
+        return float(np.max(np.abs(grad)) / max(1.0, np.max(np.abs(grad)))), y, at_u | at_l
+    lo = np.where(at_u[act] & ~at_l[act], 0.0, -np.inf)
+    hi = np.where(at_l[act] & ~at_u[act], 0.0, np.inf)
+    fit = lsq_linear(A[act].T, -grad, bounds=(lo, hi), method="bvls", tol=1e-14, lsmr_tol=None)
+    y[act] = fit.x
+    r = A[act].T @ fit.x + grad
+    return float(np.max(np.abs(r)) / max(1.0, np.max(np.abs(grad)))), y, at_u | at_l
+
+
+def relaxed_data(cfg, P, qlin, A, l, u, task, weight):
+    """The QP a TASK_RELAXED step solved (step.c relax_task, reference_planner.relaxed): P + 2 w J'J
+    (upper triangle), q - 2 w J' task, the task rows unbounded. Dense, full (symmetric) P."""
+    nt = cfg.ntask
+    J = A[:nt]
+    Pf = P + 2.0 * weight * J.T @ J
+    q_new = qlin - 2.0 * weight * J.T @ task
+    l_new, u_new = l.copy(), u.copy()
+    l_new[:nt], u_new[:nt] = -1e30, 1e30
+    return Pf, q_new, l_new, u_new
+
+
 def check_qp_solutions(sc, sym, osqp_settings, log, cols, tol=1e-6) -> list[CheckResult]:
+    """log: the compiled run's rows up to (not including) its first step that is not solved."""
     cfg = sc.cfg
     ref = ReferencePlanner(sym.functions, cfg, osqp_settings)
     c = {n: i for i, n in enumerate(cols)}
@@ -47,9 +91,15 @@ def check_qp_solutions(sc, sym, osqp_settings, log, cols, tol=1e-6) -> list[Chec
     pose_i = [c["base_x"], c["base_y"], c["base_yaw"]]
     ntask, ns = cfg.ntask, cfg.ns
     csp = np.asarray(sc.csp).reshape(-1)
-    e = dict(task=0.0, tpc=0.0, bounds=0.0, kkt=0.0, sign=0, prim=0.0, dual=0.0, tpc_active=0)
+    e = dict(task=0.0, tpc=0.0, bounds=0.0, kkt=0.0, sign=0, prim=0.0, dual=0.0, tpc_active=0, tpc_rows=0,
+             tpc_kkt=0.0, tpc_y_min=np.inf, tpc_y_max=-np.inf, tpc_y_pos=0, relaxed=0)
+    weight = float(getattr(sc, "task_relax_weight", 0.0))
     qd_prev = np.zeros(cfg.nq)
+    status = log[:, c["qp_status"]] if len(log) else np.zeros(0)
+    if not np.all(is_solved(status)):
+        raise ValueError("check_qp_solutions: the log holds a step that was not solved")
     n = len(log)
+    by_status = {name: int(np.sum(status == STATUS[name])) for name in ("OK", "MARGIN_LOW", "TASK_RELAXED")}
     for k in range(n):
         row = log[k]
         q, x, pose = row[q_i], row[qd_i], row[pose_i]
@@ -62,24 +112,46 @@ def check_qp_solutions(sc, sym, osqp_settings, log, cols, tol=1e-6) -> list[Chec
         qlin, l, u = (np.array(v).ravel() for v in (qlin, l, u))
         Ax = A @ x
         viol = np.maximum(0.0, np.maximum(Ax - u, l - Ax))
-        e["task"] = max(e["task"], float(np.max(viol[:ntask], initial=0.0)))
+        if status[k] == STATUS["TASK_RELAXED"]:
+            # the task was a penalty at this step: its residual is the point, not an error
+            e["relaxed"] += 1
+            Pf, qlin, l, u = relaxed_data(cfg, Pf, qlin, A, l, u, task, weight)
+        else:
+            e["task"] = max(e["task"], float(np.max(viol[:ntask], initial=0.0)))
         e["tpc"] = max(e["tpc"], float(np.max(viol[ntask:ntask + ns], initial=0.0)))
-        if ns and np.max(Ax[ntask:ntask + ns] - u[ntask:ntask + ns]) > -ACTIVE * max(1.0, np.max(np.abs(u[ntask:ntask + ns]))):
-            e["tpc_active"] += 1
         e["bounds"] = max(e["bounds"], float(np.max(viol[ntask + ns:], initial=0.0)))
         kkt, wrong = _kkt_residual(Pf, qlin, A, l, u, x)
         e["kkt"] = max(e["kkt"], kkt)
         e["sign"] += wrong
+        if ns and sc.tpc_on:
+            res, y, act = signed_multipliers(Pf, qlin, A, l, u, x)
+            tpc_act = act[ntask:ntask + ns]
+            if tpc_act.any():
+                e["tpc_active"] += 1
+                e["tpc_rows"] += int(tpc_act.sum())
+                y_t = y[ntask:ntask + ns][tpc_act]
+                e["tpc_y_min"] = min(e["tpc_y_min"], float(y_t.min()))
+                e["tpc_y_max"] = max(e["tpc_y_max"], float(y_t.max()))
+                e["tpc_y_pos"] += int(np.sum(y_t > 0.0))
+                e["tpc_kkt"] = max(e["tpc_kkt"], res)
         if "prim_res" in c:
             e["prim"] = max(e["prim"], float(row[c["prim_res"]]))
             e["dual"] = max(e["dual"], float(row[c["dual_res"]]))
         qd_prev = x
     name = sc.name
-    return [
-        CheckResult(f"QP solutions {name}: task equality residual |J qd - xdot|", n, e["task"], tol),
+    seen = ", ".join(f"{v} {k}" for k, v in by_status.items() if v)
+    out = [
+        CheckResult(f"QP solutions {name}: task equality residual |J qd - xdot|", n - e["relaxed"], e["task"], tol,
+                    f"solved steps checked: {seen or 'none'} ({e['relaxed']} relaxed steps against their penalty QP)"),
         CheckResult(f"QP solutions {name}: TPC rows, max(A_T qd - B_T, 0)", n, e["tpc"], tol,
                     f"a TPC row active in {e['tpc_active']} steps"),
         CheckResult(f"QP solutions {name}: joint bounds (31)-(35), max violation", n, e["bounds"], tol),
         CheckResult(f"QP solutions {name}: KKT stationarity |Px + q + A'y| (relative, y fitted)", n, e["kkt"], 1e-5,
                     f"{e['sign']} multipliers of the wrong sign; solver-reported max prim_res {e['prim']:.2e}, dual_res {e['dual']:.2e}"),
     ]
+    if e["tpc_active"]:
+        out.append(CheckResult(
+            f"QP solutions {name}: active TPC rows, KKT with y >= 0 imposed (relative)", e["tpc_active"], e["tpc_kkt"], 1e-5,
+            f"{e['tpc_rows']} active TPC rows in {e['tpc_active']} steps, multipliers in [{e['tpc_y_min']:.3g}, "
+            f"{e['tpc_y_max']:.3g}], {e['tpc_y_pos']} positive"))
+    return out
