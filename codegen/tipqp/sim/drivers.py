@@ -23,6 +23,7 @@ class SimResult:
     status: int             # the planner's status (first fault, else 0)
     sample_index: np.ndarray  # per log row: the trace index the CoP is compared at
     sim: Simulation
+    first_fault_t: float | None = None  # closed loop: the first step without a solved QP
 
 
 def _load_fn(sc, scale):
@@ -82,8 +83,11 @@ def replay(sc, log: np.ndarray, cols: list, status: int, contact: ContactModel =
     return SimResult("replay", log, cols, status, sample, sim)
 
 
-def closed_loop(sc, planner, contact: ContactModel = ContactModel(), error: ModelError = ModelError()) -> SimResult:
-    """planner: a tipqp.runtime.binding.Planner of this robot."""
+def closed_loop(sc, planner, contact: ContactModel = ContactModel(), error: ModelError = ModelError(),
+                planner_csp=None) -> SimResult:
+    """planner: a tipqp.runtime.binding.Planner of this robot. The contacts are at the scenario's
+    CSP; planner_csp (default the same) is the polygon the planner is told (a margin study
+    gives it a shrunk one)."""
     from ..scenario.reference_planner import log_columns, se2_step
 
     cfg = sc.cfg
@@ -96,12 +100,12 @@ def closed_loop(sc, planner, contact: ContactModel = ContactModel(), error: Mode
     ref = RampRates(s0, dt)
     sim.settle(s0, loads_true([0.0])[0])
     brake = cfg.gamma * np.asarray(cfg.qdd_max, dtype=float) * dt
-    csp = np.asarray(sc.csp, dtype=float).reshape(-1)
+    csp = np.asarray(sc.csp if planner_csp is None else planner_csp, dtype=float).reshape(-1)
     ref_R = np.asarray(sc.ee_ref_R, dtype=float).transpose(0, 1, 3, 2).reshape(sc.n_steps + 1, -1)
     ref_p = np.asarray(sc.ee_ref_p, dtype=float).reshape(sc.n_steps + 1, -1)
     q_cmd = sc.q0.copy()
     cols = log_columns(cfg)
-    rows, result = [], 0
+    rows, result, first_fault = [], 0, None
     for k in range(sc.n_steps):
         t_k = k * dt
         q, qd_prev, pose = sim.planner_state(q_cmd)
@@ -110,7 +114,7 @@ def closed_loop(sc, planner, contact: ContactModel = ContactModel(), error: Mode
                          margin_threshold=sc.margin_threshold, brake=brake, task_relax_weight=sc.task_relax_weight,
                          posture=sc.posture_target, posture_weight=sc.posture_weight, limit_weight=sc.limit_weight)
         if r.status not in GOOD_STATUS and result == 0:
-            result = r.status
+            result, first_fault = r.status, t_k
         pos_err, rot_err = _task_errors(r, sc.ee_ref_p[k], sc.ee_ref_R[k])
         row = {"t": t_k, "zmp_x": r.zmp[0], "zmp_y": r.zmp[1], "zmp_z": r.zmp[2], "u_norm": np.linalg.norm(r.u),
                "qp_status": r.status, "qp_iter": r.qp_iter, "step_us": 0.0, "base_x": pose[0], "base_y": pose[1],
@@ -130,4 +134,4 @@ def closed_loop(sc, planner, contact: ContactModel = ContactModel(), error: Mode
     n = len(log)
     # the ramp settles the new acceleration within the step: compare mid-step
     sample = np.minimum(np.arange(n) * sim.per_step + sim.per_step // 2, len(sim.trace.t) - 1)
-    return SimResult("closed-loop", log, cols, result, sample, sim)
+    return SimResult("closed-loop", log, cols, result, sample, sim, first_fault)

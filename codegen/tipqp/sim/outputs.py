@@ -35,6 +35,7 @@ def analyse(res, csp) -> dict:
         "summary": {
             "mode": res.mode,
             "planner_status": int(res.status),
+            "planner_first_fault_t": res.first_fault_t,
             "rows_compared": int(loaded.sum()),
             "rows": int(n),
             "max_cop_zmp_mm": float(ok.max() * 1e3) if ok.size else None,

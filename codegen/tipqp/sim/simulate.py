@@ -60,8 +60,9 @@ def _planner(prep: Prepared):
 
 
 def run(prep: Prepared, mode: str = "replay", contact: ContactModel | None = None,
-        error: ModelError = ModelError()) -> dict:
-    """Simulate; returns outputs.analyse's dict plus 'result' (drivers.SimResult)."""
+        error: ModelError = ModelError(), planner_csp=None) -> dict:
+    """Simulate; returns outputs.analyse's dict plus 'result' (drivers.SimResult).
+    planner_csp (closed loop): the polygon the planner is given instead of the contacts' own."""
     from ..scenario.run import run_compiled
     from .drivers import closed_loop, replay
     from .outputs import analyse
@@ -72,7 +73,7 @@ def run(prep: Prepared, mode: str = "replay", contact: ContactModel | None = Non
         status, log, cols = run_compiled(sc, prep.lib, prep.input_hash, no_timing=True, progress=False)
         res = replay(sc, log, cols, status, contact, error)
     elif mode == "closed-loop":
-        res = closed_loop(sc, _planner(prep), contact, error)
+        res = closed_loop(sc, _planner(prep), contact, error, planner_csp)
     else:
         raise TipqpError(None, "--mode", " or ".join(MODES), mode)
     a = analyse(res, sc.csp)
