@@ -8,6 +8,7 @@ import pytest
 from tipqp.interface import is_solved
 from tipqp.paths import repo_root
 from tipqp.scenario import claims as cl
+from tipqp.scenario.log_view import margin
 from tipqp.scenario import report as rp
 
 BINDING = ("static_no_tpc", "static_tpc", "reach_no_tpc", "reach_tpc")
@@ -68,7 +69,7 @@ def test_static_with_tpc_binds_on_p1_for_the_whole_run(runs, claims):
     assert r.completed and r.u.max() <= cl.TOL_U
     # the ZMP sits on the vertex p1: both edges through it are active rows at some step
     assert {0, 2} <= {int(j) for k in np.flatnonzero(act) for j in np.flatnonzero(r.u[k] >= -cl.DELTA)}
-    assert np.abs(cl.margin(r.zmp_xy, r.sc.csp)[act]).max() < 1e-9
+    assert np.abs(margin(r.zmp_xy, r.sc.csp)[act]).max() < 1e-9
     err = r.cols_of([f"ee_pos_err_{e.suffix}" for e in r.sc.cfg.end_effectors])
     assert err.max() < 1e-4                       # measured 1.15e-5 m
     assert np.abs(r.col("base_x")[-1]) > 0.05     # the base moved under the held hands (0.11 m)

@@ -8,6 +8,7 @@ import pytest
 
 from tipqp.paths import repo_root
 from tipqp.scenario import claims as cl
+from tipqp.scenario.log_view import centre, margin
 from tipqp.scenario.report import all_claims, binding_claims, load_point_x, run_all, static_zmp
 
 
@@ -61,7 +62,7 @@ def test_experiment_2_beats_experiment_1(runs, claims):
     r1, r2 = runs["fig6"], runs["fig7"]
     assert r2.completed and r2.u.max() <= 1e-6
     assert r2.col("u_norm").max() < r1.col("u_norm").max()
-    assert cl.margin(r2.zmp_xy, r2.sc.csp).min() > cl.margin(r1.zmp_xy, r1.sc.csp).min() + 0.01
+    assert margin(r2.zmp_xy, r2.sc.csp).min() > margin(r1.zmp_xy, r1.sc.csp).min() + 0.01
 
 
 def test_experiment_3_static_robot_zmp_tends_to_the_load(runs, claims, omms_sym):
@@ -119,7 +120,7 @@ def test_experiment_4_with_the_posture_term_completes_with_the_task_hard(runs, c
     assert np.max(r4.cols_of([f"q_{s}" for s in cfg.suffixes])[: r4.ok_rows + 1, j]) > cfg.q_hi[j] - np.radians(0.5)
     # the term costs part of lambda's effect: less margin than the paper's run had when it stopped
     n = r4.ok_rows
-    assert cl.margin(rp.zmp_xy[:n], rp.sc.csp)[-1] < cl.margin(r4.zmp_xy[:n], r4.sc.csp)[-1]
+    assert margin(rp.zmp_xy[:n], rp.sc.csp)[-1] < margin(r4.zmp_xy[:n], r4.sc.csp)[-1]
 
 
 def test_minimising_u_seeks_the_csp_centre(runs, claims, omms_sym):
@@ -127,11 +128,11 @@ def test_minimising_u_seeks_the_csp_centre(runs, claims, omms_sym):
     assert c.holds
     r = runs["center_seeking"]
     assert r.completed and r.u.max() <= 1e-6
-    centre = cl.centre(r.sc.csp)
+    c = centre(r.sc.csp)
     rest = static_zmp(omms_sym, r.sc.q0)
     assert rest == pytest.approx([0.0433, 0.0], abs=2e-4)
-    d_end = np.linalg.norm(r.zmp_xy[-1] - centre)
-    assert np.linalg.norm(rest - centre) - d_end > 0.005
+    d_end = np.linalg.norm(r.zmp_xy[-1] - c)
+    assert np.linalg.norm(rest - c) - d_end > 0.005
     # Without the stability term the held robot does not move at all: the shift is lambda's doing.
     assert np.abs(r.cols_of([f"qd_{s}" for s in r.sc.cfg.suffixes])).max() > 0.05
 

@@ -32,7 +32,7 @@ def test_overflow_inside_the_generated_code_is_eval(start, omms_runtime_lib):
     of the generated data returns EVAL, never a solve on Inf data."""
     cfg, a = start
     p = Planner(omms_runtime_lib)
-    brake = cfg.gamma * cfg.qdd_max * cfg.dt
+    brake = cfg.brake
     qd_prev = np.full(cfg.nq, 0.05)
     r = p.step(**{**a, "qd_prev": qd_prev, "load": np.full(len(cfg.loads), 1e308)}, brake=brake)
     assert r.status == STATUS["EVAL"], r.status_str
@@ -47,7 +47,7 @@ def test_extreme_finite_inputs_never_give_a_nonfinite_or_dual_infeasible_qp(star
     (A 60 s run of the same scan, 337,642 steps, is recorded in docs/reliability.md.)"""
     cfg, a = start
     p = Planner(omms_runtime_lib)
-    brake = cfg.gamma * cfg.qdd_max * cfg.dt
+    brake = cfg.brake
     rng = np.random.default_rng(2026)
     keys = ["q", "qd_prev", "g_C", "load", "csp", "ee_ref_p"]
     seen = collections.Counter()
@@ -71,7 +71,7 @@ def test_negative_lambda_is_refused_never_dual_infeasible(start, omms_runtime_li
     braking command, before any generated function or the solver runs."""
     cfg, a = start
     p = Planner(omms_runtime_lib)
-    brake = cfg.gamma * cfg.qdd_max * cfg.dt
+    brake = cfg.brake
     for lam in (-1e-3, -0.1, -1.0, -1e3):
         for tpc in (False, True):
             r = p.step(**a, lam=lam, tpc_on=tpc, brake=brake)

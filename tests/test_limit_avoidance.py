@@ -13,7 +13,7 @@ from tipqp.generate.manifest import read_manifest
 from tipqp.paths import repo_root
 from tipqp.runtime.binding import STATUS_NAMES, Planner
 from tipqp.runtime_build import generated_dir
-from tipqp.scenario.claims import margin
+from tipqp.scenario.log_view import margin
 from tipqp.scenario.reference_planner import ReferencePlanner
 from tipqp.scenario.scenario import load_scenario
 from tipqp.symbolic.quantities import LIMIT_GRADIENT_CAP
@@ -172,7 +172,7 @@ def _hold_chunks(p, sc, chunks):
     """hold_lambda's 1001-step chunks back to back, as the soak driver runs them; returns the
     statuses and the smallest distance (rad) of joints l3/r3 to their limits at each chunk end."""
     cfg = sc.cfg
-    brake = cfg.gamma * cfg.qdd_max * cfg.dt
+    brake = cfg.brake
     q0, qd0, base0 = sc.q0, None, sc.base0
     statuses, gaps = [], []
     ref_p, ref_R = sc.ee_ref_p.reshape(sc.n_steps + 1, -1), sc.ee_ref_R.transpose(0, 1, 3, 2).reshape(sc.n_steps + 1, -1)

@@ -15,7 +15,7 @@ import pytest
 from tipqp.paths import repo_root
 from tipqp.runtime.binding import STATUS_NAMES, Planner
 from tipqp.runtime.scenario_dump import write_scenario_dump
-from tipqp.scenario.claims import margin
+from tipqp.scenario.log_view import margin
 from tipqp.scenario.reference_planner import ReferencePlanner
 from tipqp.scenario.scenario import load_scenario
 from tipqp.generate.manifest import read_manifest

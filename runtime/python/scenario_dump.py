@@ -22,7 +22,7 @@ def scenario_arrays(sc) -> list[np.ndarray]:
     """The float64 arrays of the dump, in file order."""
     n = sc.n_steps
     ref_R = np.asarray(sc.ee_ref_R, dtype=np.float64).transpose(0, 1, 3, 2).reshape(n + 1, -1)
-    brake = sc.cfg.gamma * np.asarray(sc.cfg.qdd_max, dtype=np.float64) * sc.cfg.dt
+    brake = sc.cfg.brake
     scalars = [sc.task_gain, sc.margin_threshold, sc.task_relax_weight, sc.posture_weight, sc.limit_weight]
     return [np.array(scalars), np.asarray(sc.q0), np.zeros(sc.cfg.nq),
             np.asarray(sc.base0), np.asarray(sc.g_C), np.asarray(sc.csp).reshape(-1), np.asarray(sc.lam),

@@ -72,6 +72,12 @@ class PlannerConfig:
         return sum(e.dim for e in self.end_effectors)
 
     @property
+    def brake(self) -> np.ndarray:
+        """The braking fallback's largest rate change per step, gamma qdd_max dt (nq): inside
+        the acceleration rows of eq. 33, so a braking step is one the QP could have chosen."""
+        return self.gamma * np.asarray(self.qdd_max, dtype=np.float64) * self.dt
+
+    @property
     def frames(self) -> list[str]:
         """Frames the exporter must provide, end-effectors first."""
         return [e.frame for e in self.end_effectors] + [l.frame for l in self.loads]

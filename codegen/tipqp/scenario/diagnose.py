@@ -21,7 +21,7 @@ def _feasible(A_eq, b_eq, A_ub, b_ub, lo, hi) -> bool:
 
 
 def infeasibility_reason(sym, run, k: int) -> str:
-    """A sentence on the constraints of step k of `run` (a claims.Run whose step k failed)."""
+    """A sentence on the constraints of step k of `run` (a log_view.Run whose step k failed)."""
     cfg, sc = sym.cfg, run.sc
     q = run.cols_of([f"q_{s}" for s in cfg.suffixes])[k]
     qd_prev = run.cols_of([f"qd_{s}" for s in cfg.suffixes])[k - 1] if k > 0 else np.zeros(cfg.nq)

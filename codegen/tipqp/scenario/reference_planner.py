@@ -15,6 +15,7 @@ from scipy.spatial.transform import Rotation
 
 from ..generate.osqp_code import casadi_to_csc
 from ..interface import STATUS, config_log_columns, is_solved
+from .frames import rz
 from .scenario import Scenario
 
 STATUS_OK = STATUS["OK"]
@@ -40,11 +41,6 @@ def se2_step(pose, V_C, dt):
     dx, dy = a * vx - b * vy, b * vx + a * vy
     c, s = np.cos(yaw), np.sin(yaw)
     return np.array([x + c * dx - s * dy, y + s * dx + c * dy, yaw + th])
-
-
-def rz(yaw):
-    c, s = np.cos(yaw), np.sin(yaw)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
 def log_columns(cfg) -> list[str]:

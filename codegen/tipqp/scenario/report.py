@@ -17,6 +17,7 @@ from ..paths import repo_root
 from . import claims as cl
 from .diagnose import infeasibility_reason
 from .figure import draw_figure, write_csv
+from .log_view import Run
 from .progress import ProgressBar, run_scenario_with_progress
 from .scenario import load_scenario
 from .sweep import table_rows
@@ -53,7 +54,7 @@ def run_all(scenario_dir: Path, sym, lib: Path, steps: int | None = None, progre
         planner.init()
         bar = ProgressBar(sc.n_steps, f"{key:>14}", enabled=progress)
         st, log, cols = run_scenario_with_progress(planner, sc, bar)
-        run = cl.Run(key, sc, int(st), log, cols)
+        run = Run(key, sc, int(st), log, cols)
         if not run.completed and run.ok_rows < len(run.log):
             run.failure_reason = infeasibility_reason(sym, run, run.ok_rows)
         runs[key] = run

@@ -11,6 +11,7 @@ from ..errors import TipqpError
 from ..model.fields import Table, load_toml
 from ..model.planner_config import PlannerConfig, load_planner_config
 from ..model.polygon import check_csp
+from .frames import rz
 from .profiles import lambda_profile, quintic
 
 # A bound on the per-step arrays (about 0.7 GB of log for the OMMS at this size): a typo in
@@ -154,7 +155,7 @@ def load_scenario(path: Path, fk=None, n_steps: int | None = None) -> Scenario:
     if fk is None:
         raise ValueError("load_scenario needs the forward kinematics to anchor the task")
     p_C, R_C = fk(q0)
-    Rz = _rz(base0[2])
+    Rz = rz(base0[2])
     p0 = np.array([base0[0], base0[1], 0.0]) + p_C @ Rz.T
     R0 = np.einsum("ij,ejk->eik", Rz, R_C)
     tk = np.arange(n + 1) * dt
@@ -192,6 +193,3 @@ def _check_in_range(cfg: PlannerConfig, q: np.ndarray, path: Path, field: str) -
             )
 
 
-def _rz(yaw: float) -> np.ndarray:
-    c, s = np.cos(yaw), np.sin(yaw)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])

@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .frames import to_world
+
 
 def to_pinocchio_q(sym):
     """q (planner order, e.g. wheels first) -> the joint-angle vector Pinocchio's functions take
@@ -102,19 +104,13 @@ class Skeleton:
         for w in self.wheels:
             out.append(("wheel", np.array([c, P[w]])))
         out.append(("csp", np.vstack([csp, csp[:1]])))
-        return [(k, _to_world(p, base)) for k, p in out]
+        return [(k, to_world(p, base)) for k, p in out]
 
 
 def _dedupe(pts: np.ndarray) -> np.ndarray:
     """Drop consecutive coincident joint origins (intersecting axes share one point)."""
     keep = [0] + [i for i in range(1, len(pts)) if np.linalg.norm(pts[i] - pts[i - 1]) > 1e-9]
     return pts[keep]
-
-
-def _to_world(p: np.ndarray, base) -> np.ndarray:
-    cy, sy = np.cos(base[2]), np.sin(base[2])
-    R = np.array([[cy, -sy, 0.0], [sy, cy, 0.0], [0.0, 0.0, 1.0]])
-    return p @ R.T + np.array([base[0], base[1], 0.0])
 
 
 def draw_snapshots(ax, skeleton: Skeleton, log: np.ndarray, cols: list[str], csp: np.ndarray, suffixes, n_shots: int = 5):

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .claims import Run, margin
+from .log_view import Run, margin
 
 DEFAULT_LAMBDAS = (0.0, 0.02, 0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.36, 0.5, 0.75, 1.0)
 

@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from ..interface import is_solved
+from ..scenario.frames import rz
 from ..scenario.run import run_compiled, run_reference
 from ..scenario.scenario import load_scenario
 from .checks import CheckResult
@@ -64,15 +65,10 @@ def compiled_vs_reference(scenario: Path, lib: Path, sym, man: dict | None = Non
     return out
 
 
-def _rz(a):
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-
-
 def moved_world(sc, yaw: float, offset) -> object:
     """The same scenario seen from a world frame rotated by yaw about the vertical and shifted:
     the start pose and the task reference are transformed, nothing else."""
-    Rz = _rz(yaw)
+    Rz = rz(yaw)
     t = np.array([offset[0], offset[1], 0.0])
     b = sc.base0
     xy = Rz @ np.array([b[0], b[1], 0.0]) + t
@@ -98,7 +94,7 @@ def left_invariance(scenario: Path, lib: Path, sym, steps: int | None = 100, yaw
     c = {k: i for i, k in enumerate(cols)}
     pa = log_a[:n, [c["base_x"], c["base_y"]]]
     pb = log_b[:n, [c["base_x"], c["base_y"]]]
-    moved = pa @ _rz(yaw)[:2, :2].T + np.asarray(offset)
+    moved = pa @ rz(yaw)[:2, :2].T + np.asarray(offset)
     worst = max(worst, float(np.max(np.abs(moved - pb))))
     yaw_err = np.angle(np.exp(1j * (log_b[:n, c["base_yaw"]] - log_a[:n, c["base_yaw"]] - yaw)))
     worst = max(worst, float(np.max(np.abs(yaw_err))))
