@@ -99,7 +99,32 @@ def all_checks(cfg, samples: int, scenarios=(), gdir: Path | None = None, work: 
         for sc in scenarios:
             results += compiled_vs_reference(Path(sc), runtime_lib, sym, man, steps=steps)
             results.append(left_invariance(Path(sc), runtime_lib, sym, steps=min(steps or 100, 100)))
+            results.append(physical_row(Path(sc), runtime_lib, steps))
     return results
+
+
+PHYSICAL_TOL_M = 1e-4  # docs/simulation.md: the replayed CoP within 0.1 mm of the ZMP
+
+
+def physical_row(scenario: Path, runtime_lib: Path, steps: int | None) -> checks.CheckResult:
+    """The physics' voice: MuJoCo replays the scenario (tipqp.sim, a separate layer run as its own
+    process); the centre of pressure of the contact normal forces vs the planner's ZMP."""
+    import importlib.util
+    import subprocess
+
+    name = "physical: MuJoCo replay, centre of pressure of the contact forces vs the planner's ZMP (m)"
+    if importlib.util.find_spec("mujoco") is None:
+        return checks.CheckResult(name, 0, 0.0, PHYSICAL_TOL_M, "skipped: MuJoCo is not installed (pip install -e '.[sim]')",
+                                  skipped=True)
+    cmd = [sys.executable, "-m", "tipqp.sim.physical_check", str(scenario), "--lib", str(runtime_lib)]
+    cmd += ["--steps", str(steps)] if steps else []
+    s = json.loads(subprocess.run(cmd, check=True, capture_output=True, text=True).stdout.splitlines()[-1])
+    if s["rows_compared"] < s["rows"]:
+        return checks.CheckResult(name, s["rows"], float("inf"), PHYSICAL_TOL_M,
+                                  f"a contact unloads at t = {s['first_unload_t']} s: the robot does not stay on its wheels")
+    return checks.CheckResult(name, s["rows"], s["max_cop_zmp_mm"] * 1e-3, PHYSICAL_TOL_M,
+                              f"median {s['median_cop_zmp_mm'] * 1e-3:.1e} m; contacts {s['contact_time_constant_s'] * 1e3:g} ms, "
+                              f"timestep {s['timestep_s'] * 1e3:g} ms")
 
 
 def _all_frames(cfg, sym) -> list[str]:
