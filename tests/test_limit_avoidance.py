@@ -1,5 +1,6 @@
 """The limit weighting (docs/model.md M14: Chan and Dubey's weighted least norm in the QP's
-cost): its QP data against an independent numpy formula, its exact absence at weight 0, the
+cost): its QP data against numpy (the gradient of H by complex-step differentiation, the cap and
+the gating as docs/model.md M14 states them), its exact absence at weight 0, the
 compiled planner against the reference with it on, the range of weights that keeps the lambda
 soak alive, and its input checks."""
 
@@ -31,6 +32,18 @@ def _qp(sym, q, qd_prev, k):
     return [np.array(ca.densify(x)) for x in out]
 
 
+def _range_measure(q, lo, hi):
+    """docs/model.md M14's H_j: 1 at mid-range, infinite at either limit."""
+    return (hi - lo) ** 2 / (4 * (hi - q) * (q - lo))
+
+
+def _range_gradient(q, lo, hi):
+    """dH_j/dq_j by complex-step differentiation of H_j itself: exact to round-off (no difference
+    of nearby values), and no hand-derived derivative shared with symbolic/quantities.py."""
+    h = 1e-30
+    return _range_measure(q + 1j * h, lo, hi).imag / h
+
+
 def _expected_factors(cfg, q, qd_prev):
     """dH/dq_j of H = sum (hi - lo)^2 / (4 (hi - q)(q - lo)), where qd_prev climbs it, capped."""
     w = np.zeros(cfg.nq)
@@ -38,8 +51,7 @@ def _expected_factors(cfg, q, qd_prev):
         lo, hi = cfg.q_lo[j], cfg.q_hi[j]
         if not (np.isfinite(lo) and np.isfinite(hi)):
             continue
-        a, b = max(hi - q[j], 1e-12), max(q[j] - lo, 1e-12)
-        grad = (hi - lo) ** 2 * (2 * q[j] - hi - lo) / (4 * a * a * b * b)
+        grad = _range_gradient(q[j], lo, hi)  # the samples stay inside the range: no clamp needed
         if qd_prev[j] * grad > 0:
             w[j] = min(abs(grad), LIMIT_GRADIENT_CAP)
     return w
