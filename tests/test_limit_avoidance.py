@@ -17,7 +17,7 @@ from tipqp.runtime_build import generated_dir
 from tipqp.scenario.log_view import margin
 from tipqp.scenario.reference_planner import ReferencePlanner
 from tipqp.scenario.scenario import load_scenario
-from tipqp.symbolic.quantities import LIMIT_GRADIENT_CAP
+from tipqp.symbolic.quantities import LIMIT_GRADIENT_CAP, LIMIT_RATE_RAMP
 
 from scenario_files import assert_refused, fig7_plus
 
@@ -45,15 +45,16 @@ def _range_gradient(q, lo, hi):
 
 
 def _expected_factors(cfg, q, qd_prev):
-    """dH/dq_j of H = sum (hi - lo)^2 / (4 (hi - q)(q - lo)), where qd_prev climbs it, capped."""
+    """dH/dq_j of H = sum (hi - lo)^2 / (4 (hi - q)(q - lo)), capped, times the smoothstep ramp in the
+    rate up the gradient (0 at rest, 1 from LIMIT_RATE_RAMP on)."""
     w = np.zeros(cfg.nq)
     for j in range(cfg.nq):
         lo, hi = cfg.q_lo[j], cfg.q_hi[j]
         if not (np.isfinite(lo) and np.isfinite(hi)):
             continue
         grad = _range_gradient(q[j], lo, hi)  # the samples stay inside the range: no clamp needed
-        if qd_prev[j] * grad > 0:
-            w[j] = min(abs(grad), LIMIT_GRADIENT_CAP)
+        x = min(max(np.sign(grad) * qd_prev[j] / LIMIT_RATE_RAMP, 0.0), 1.0)
+        w[j] = min(abs(grad), LIMIT_GRADIENT_CAP) * x * x * (3.0 - 2.0 * x)
     return w
 
 
@@ -214,3 +215,41 @@ def test_the_weighting_is_a_damper_the_held_pose_needs_the_posture_spring_too(om
     assert gaps_alone[-1] < np.radians(0.01) and gaps_alone[10] > np.radians(5.0)
     st_both, gaps_both = _hold_chunks(p, sc, 80)
     assert np.all(st_both == 0) and gaps_both.min() > np.radians(5.0)
+
+
+def test_round_off_in_the_rate_does_not_switch_the_weighting(omms_sym):
+    """Issue 14 item 6: a joint resting on its limit has qd_prev = +/-3e-13 of random sign; the
+    factor must not jump with that sign (the old switch gave 0 or the cap, 1e3)."""
+    cfg = omms_sym.cfg
+    q = np.clip(np.zeros(cfg.nq), cfg.q_lo, cfg.q_hi)
+    j = cfg.suffixes.index("l2")                          # on its lower limit, gradient capped
+    diag = []
+    for rate in (-3e-13, 3e-13, 0.0, -LIMIT_RATE_RAMP / 2, -LIMIT_RATE_RAMP, -2 * LIMIT_RATE_RAMP):
+        qd_prev = np.zeros(cfg.nq)
+        qd_prev[j] = rate
+        diag.append(_qp(omms_sym, q, qd_prev, 1.0)[0][j, j] - _qp(omms_sym, q, qd_prev, 0.0)[0][j, j])
+    full = 2 * cfg.W[j] * LIMIT_GRADIENT_CAP
+    assert max(abs(d) for d in diag[:3]) < 1e-12 * full    # smoothstep: ~3 (3e-10)^2 of the full factor
+    assert diag[3] == pytest.approx(0.5 * full, rel=1e-12) and diag[4] == diag[5] == pytest.approx(full, rel=1e-12)
+
+
+def test_planners_agree_with_joints_resting_on_a_limit(omms_sym, omms_runtime_lib):
+    """scenarios/binding_static_tpc_limits.toml: joints 2 rest on their 0 deg limit with round-off
+    rates of both signs while the TPC binds; compiled and reference planner agree to 1e-6."""
+    sc = load_scenario(SCEN / "binding_static_tpc_limits.toml", fk=omms_sym.fk)
+    assert sc.limit_weight == 1.0 and sc.tpc_on
+    man = read_manifest(generated_dir(sc.cfg) / "manifest.json")
+    st_c, log_c, cols = Planner(omms_runtime_lib).run_scenario(sc, no_timing=True)
+    st_r, log_r, cols_r = ReferencePlanner(omms_sym.functions, sc.cfg, man["qp"]["osqp"]["settings"]).run(sc)
+    assert st_c == st_r == 0 and len(log_c) == len(log_r) == sc.n_steps
+    c = {n: i for i, n in enumerate(cols)}
+    for s in ("l2", "r2"):
+        j = sc.cfg.suffixes.index(s)
+        q, qd = log_c[:, c[f"q_{s}"]], log_c[:, c[f"qd_{s}"]]
+        on = (np.abs(q - (sc.cfg.q_lo[j] if s == "l2" else sc.cfg.q_hi[j])) < 1e-6) & (np.abs(qd) < 1e-9)
+        assert on.sum() >= 50 and np.any(qd[on] > 0) and np.any(qd[on] < 0), s   # measured 89 steps, 10+ each sign
+    for prefix in ("qd_", "u_", "zmp_"):
+        idx = [i for i, n in enumerate(cols) if n.startswith(prefix)]
+        assert np.max(np.abs(log_c[:, idx] - log_r[:, idx])) < 1e-6, prefix       # measured 2.5e-10 rad/s for qd
+    u = log_c[:, [c[f"u_{i + 1}"] for i in range(sc.cfg.ns)]]
+    assert np.sum(u.max(axis=1) >= -1e-6) >= 200                               # the TPC binds here too (264)

@@ -211,15 +211,30 @@ def posture_scales(cfg: PlannerConfig) -> np.ndarray:
 # rate bounds anyway).
 LIMIT_GRADIENT_CAP = 1e3
 
+# rad/s: the rate towards a limit at which the limit weighting is fully on. Below it the factor
+# ramps in smoothly from 0 at rest, so a joint resting on its limit, whose qd_prev is round-off
+# (+/-3e-13 of either sign), gets a factor of ~1e-7 of its gradient instead of all or nothing:
+# the old switch on the sign of qd_prev * grad made the compiled and the reference planner,
+# whose round-off differs, solve different QPs (issue 14). 1e-3 rad/s is claims.STILL, "not moving".
+LIMIT_RATE_RAMP = 1e-3
+
+
+def _smoothstep(x):
+    """0 for x <= 0, 1 for x >= 1, 3x^2 - 2x^3 between: continuous with its derivative."""
+    c = ca.fmin(ca.fmax(x, 0.0), 1.0)
+    return c * c * (3.0 - 2.0 * c)
+
 
 def limit_weights(cfg: PlannerConfig, q, qd_prev):
     """Chan and Dubey's weighted least-norm factors |dH/dq_j| for joints moving towards a limit.
 
     H(q) = sum_j (hi - lo)^2 / (4 (hi - q)(q - lo)) is 1 at mid-range and infinite at either
     limit; a joint whose previous rate points up the gradient gets the extra cost factor
-    min(|dH/dq_j|, LIMIT_GRADIENT_CAP), one moving away (or at rest) none, so the weighting
-    slows motion into a limit without holding a joint that leaves it. Joints without two finite
-    limits (wheels, a planar base's rates) get 0.
+    min(|dH/dq_j|, LIMIT_GRADIENT_CAP) times a smooth ramp in that rate (0 at rest, 1 from
+    LIMIT_RATE_RAMP on), one moving away (or at rest) none, so the weighting slows motion into a
+    limit without holding a joint that leaves it, and no round-off in qd_prev switches it.
+    The factor is continuous in q and qd_prev (at grad = 0 both the capped gradient and the
+    sign change meet at 0). Joints without two finite limits (wheels, a planar base's rates) get 0.
     """
     out = []
     for j in range(cfg.nq):
@@ -229,7 +244,8 @@ def limit_weights(cfg: PlannerConfig, q, qd_prev):
             continue
         a, b = ca.fmax(hi - q[j], 1e-12), ca.fmax(q[j] - lo, 1e-12)
         grad = (hi - lo) ** 2 * (2 * q[j] - hi - lo) / (4 * a * a * b * b)
-        out.append(ca.if_else(qd_prev[j] * grad > 0, ca.fmin(ca.fabs(grad), LIMIT_GRADIENT_CAP), 0))
+        towards = ca.sign(grad) * qd_prev[j]  # > 0: moving up the gradient, towards the nearer limit
+        out.append(ca.fmin(ca.fabs(grad), LIMIT_GRADIENT_CAP) * _smoothstep(towards / LIMIT_RATE_RAMP))
     return ca.vertcat(*out)
 
 
