@@ -125,3 +125,12 @@ def test_the_walker_sees_what_it_must_refuse():
     assert violations("tipqp.scenario.report", allowed, False, known) == []
     assert violations("tipqp.verify.checks", "from ..scenario.run import run_scenario\n", False, known) == []
     assert violations("tipqp.bench.driver", "from ..verify.checks import x\n", False, known)
+
+
+def test_architecture_md_draws_every_part():
+    doc = (ROOT / "docs" / "architecture.md").read_text()
+    section = doc[doc.index("## Layers"):doc.index("## Conventions fixed here")]
+    names = {p: (f"{p}/" if (PACKAGE_DIRS["tipqp"] / p).is_dir() else f"{p}.py") for p in RANK if p}
+    names["runtime"] = "runtime/python"
+    missing = sorted(n for n in names.values() if n not in section)
+    assert not missing, f"docs/architecture.md's Layers drawing lacks {missing}"
