@@ -135,5 +135,6 @@ def test_edges_cop_and_crossing():
     f = np.array([[1.0, 1.0, 1.0], [0.0, 0.0, 0.0], [2.0, 0.0, 0.0]])
     cop = centre_of_pressure(f, csp)
     assert np.allclose(cop[0], csp[:, :2].mean(axis=0)) and np.all(np.isnan(cop[1])) and np.allclose(cop[2], csp[0, :2])
-    assert first_crossing(np.array([0.0, 1.0, 2.0]), np.array([2.0, 1.0, -1.0])) == pytest.approx(1.5)
+    assert first_crossing(np.array([0.0, 1.0, 2.0]), np.array([2.0, 1.0, -1.0])) == pytest.approx(1.5, abs=1e-5)
+    assert first_crossing(np.array([0.0, 1.0]), np.array([1.0, -1e-9])) is None  # on the edge, not across
     assert first_crossing(np.array([0.0, 1.0]), np.array([1.0, 1.0])) is None

@@ -43,3 +43,11 @@ def test_mass_centre_error_needs_the_measured_margin(prep, m_mm, expected):
         assert s["min_zmp_margin_mm"] >= m_mm - 1e-6 or s["first_unload_t"] < 1.725
     else:
         assert s["rows"] == STEPS and s["planner_first_fault_t"] is None and s["min_cop_margin_mm"] > 0.0
+
+
+@pytest.mark.parametrize("m_mm, expected", [(0.0, "unloads"), (1.0, "loaded")])
+def test_a_binding_tpc_needs_a_margin_even_with_the_right_model(prep, m_mm, expected):
+    # on the edge the rear contacts carry nothing: the contacts' compliance (the trunk pitches
+    # forward by micrometres) and the ZMP's being a step-start prediction unload them
+    kind, s = outcome(prep, *CASES["nominal"], m_mm)
+    assert kind == expected, s

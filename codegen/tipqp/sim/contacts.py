@@ -27,8 +27,14 @@ def edge_distances(points_xy: np.ndarray, csp: np.ndarray) -> np.ndarray:
     return np.stack([(pts - v[i]) @ n_in[i] for i in range(len(v))], axis=1)
 
 
+# m: a ZMP this little outside is on the edge (a binding TPC holds u_j <= 0 to the solver's
+# tolerance, about 1e-8 m here), not across it
+OUTSIDE_TOL = 1e-6
+
+
 def first_crossing(t: np.ndarray, margin: np.ndarray) -> float | None:
-    """The time the sampled margin first crosses 0 from above, linearly interpolated."""
+    """The time the sampled margin first goes below -OUTSIDE_TOL, linearly interpolated."""
+    margin = np.asarray(margin) + OUTSIDE_TOL
     bad = np.flatnonzero(margin < 0.0)
     if bad.size == 0:
         return None
