@@ -17,6 +17,65 @@ import numpy as np  # noqa: E402
 
 ARM_NAMES = {"l": "left arm", "r": "right arm"}
 
+# Step markers of panels (d) and (e): kind -> (legend label, colour). Issue 14: the figure shows
+# where the robot was at the edge of stability and what the planner did there.
+MARKS = {
+    "binding": ("a TPC row binds (max u_j within [-1e-6, 1e-6])", "tab:orange"),
+    "outside": ("ZMP outside the CSP (max u_j > 1e-6)", "tab:red"),
+    "scaled": ("task scaled (task_scale < 1)", "tab:cyan"),
+    "relaxed": ("task relaxed (TASK_RELAXED)", "tab:purple"),
+    "fault": ("fault (not solved)", "k"),
+}
+
+
+def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    """(first, last) step indices of each run of True."""
+    m = np.concatenate([[False], np.asarray(mask, bool), [False]])
+    d = np.flatnonzero(np.diff(m.astype(int)))
+    return [(int(a), int(b) - 1) for a, b in zip(d[::2], d[1::2])]
+
+
+def marked_steps(log: np.ndarray, cols: list[str]) -> dict[str, np.ndarray]:
+    """Per kind of MARKS, the boolean mask of the log's steps it marks (a kind whose log column is
+    missing, task_scale for a runtime without task scaling, marks nothing)."""
+    from ..interface import STATUS, is_solved
+    from .claims import DELTA, TOL_U
+
+    ns = sum(1 for c in cols if c.startswith("u_") and c != "u_norm")
+    mu = log[:, [cols.index(f"u_{j + 1}") for j in range(ns)]].max(axis=1)
+    st = log[:, cols.index("qp_status")]
+    solved = is_solved(st)
+    scaled = (log[:, cols.index("task_scale")] < 1.0 - 1e-12) & solved if "task_scale" in cols else np.zeros(len(log), bool)
+    return {
+        "binding": solved & (mu >= -DELTA) & (mu <= TOL_U),
+        "outside": mu > TOL_U,
+        "scaled": scaled,
+        "relaxed": st == STATUS["TASK_RELAXED"],
+        "fault": ~solved,
+    }
+
+
+def marked_spans(log: np.ndarray, cols: list[str]) -> dict[str, list[tuple[float, float]]]:
+    """Per kind, the time intervals [t_first, t_last + dt) its runs of steps cover (step k holds
+    the command over [t_k, t_k+1])."""
+    t = log[:, cols.index("t")]
+    dt = float(t[1] - t[0]) if len(t) > 1 else 0.0
+    return {k: [(float(t[a]), float(t[b]) + dt) for a, b in _runs(m)] for k, m in marked_steps(log, cols).items()}
+
+
+def _mark(axes, log, cols) -> None:
+    spans = marked_spans(log, cols)
+    st = log[:, cols.index("qp_status")]
+    faults = sorted({int(v) for v in st[marked_steps(log, cols)["fault"]]})
+    for kind, runs in spans.items():
+        label, colour = MARKS[kind]
+        if kind == "fault" and faults:
+            label = f"fault (status {', '.join(map(str, faults))})"
+        for i, ax in enumerate(axes):
+            for j, (a, b) in enumerate(runs):
+                ax.axvspan(a, b, color=colour, alpha=0.35 if kind == "fault" else 0.2, lw=0, gid=f"mark:{kind}",
+                           label=label if (i == len(axes) - 1 and j == 0) else None)
+
 
 def joint_groups(cfg) -> list[tuple[str, list[str]]]:
     """(title, suffixes) of the rate panels: the base's rates, then one group per arm.
@@ -71,6 +130,14 @@ def draw_figure(log: np.ndarray, cols: list[str], csp: np.ndarray, out: Path, ti
                 skeleton=None, suffixes=None, groups=None, limits=None) -> None:
     """groups: joint_groups(cfg); by default the OMMS's wheels, left and right arm. limits:
     joint_limits(cfg); a robot with one arm then shows its joints' range use in panel (c)."""
+    fig = build_figure(log, cols, csp, title, skeleton, suffixes, groups, limits)
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+
+
+def build_figure(log: np.ndarray, cols: list[str], csp: np.ndarray, title: str = "", skeleton=None, suffixes=None,
+                 groups=None, limits=None):
+    """draw_figure's matplotlib Figure, not saved (the caller closes it)."""
     t = log[:, cols.index("t")]
     fig = plt.figure(figsize=(20, 9.5) if skeleton is not None else (15, 8.5), constrained_layout=True)
     if skeleton is not None:
@@ -104,6 +171,12 @@ def draw_figure(log: np.ndarray, cols: list[str], csp: np.ndarray, out: Path, ti
     d.set_xlabel("t (s)")
     d.set_ylabel("|u| (N m s)")
     d.grid(alpha=0.3)
+    if "task_scale" in cols:
+        ds = d.twinx()
+        ds.plot(t, log[:, cols.index("task_scale")], color="tab:cyan", lw=1.2, gid="task_scale", label="task scale s")
+        ds.set_ylim(-0.05, 1.05)
+        ds.set_ylabel("task scale s")
+        ds.legend(fontsize=8, loc="lower right")
 
     zx = log[:, cols.index("zmp_x")]
     e.plot(t, zx, color="tab:blue", lw=1.4, label="ZMP x")
@@ -113,6 +186,7 @@ def draw_figure(log: np.ndarray, cols: list[str], csp: np.ndarray, out: Path, ti
     e.set_xlabel("t (s)")
     e.set_ylabel("m")
     e.grid(alpha=0.3)
+    _mark((d, e), log, cols)
     e.legend(fontsize=8)
 
     poly = np.vstack([csp[:, :2], csp[:1, :2]])
@@ -129,8 +203,7 @@ def draw_figure(log: np.ndarray, cols: list[str], csp: np.ndarray, out: Path, ti
     f.legend(fontsize=8)
     if title:
         fig.suptitle(title)
-    fig.savefig(out, dpi=110)
-    plt.close(fig)
+    return fig
 
 
 def write_csv(log: np.ndarray, cols: list[str], out: Path) -> None:
