@@ -154,7 +154,8 @@ def test_library_reports_the_binding_abi_and_the_log_width(omms_runtime_lib, omm
 
 def test_library_of_another_abi_is_refused_in_one_line(omms_runtime_lib, monkeypatch):
     monkeypatch.setattr(binding, "ABI_VERSION", itf.ABI_VERSION + 1)
-    with pytest.raises(PlannerError, match=r"ABI version 1, this binding needs 2; rebuild") as e:
+    want = rf"ABI version {itf.ABI_VERSION}, this binding needs {itf.ABI_VERSION + 1}; rebuild"
+    with pytest.raises(PlannerError, match=want) as e:
         Planner(omms_runtime_lib)
     assert "\n" not in str(e.value)
     monkeypatch.undo()

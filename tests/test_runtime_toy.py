@@ -41,7 +41,8 @@ def built(tmp_path_factory):
 def planner(built):
     p = Planner(built["lib"])
     p.init()  # fresh OSQP state for each test
-    return p
+    yield p
+    p.release()  # a failed test's traceback keeps p alive: free the library's slot for the next test
 
 
 # ---------- Python references ----------
