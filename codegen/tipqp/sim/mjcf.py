@@ -9,7 +9,7 @@ normal forces and the centre of pressure do not depend on how traction is shared
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from xml.sax.saxutils import quoteattr
 
 import numpy as np
@@ -45,7 +45,6 @@ class SimModel:
     contact_geoms: list[str]        # one per CSP vertex, in CSP order
     support_height: float           # z of the support plane in C (the floor is at world z = 0)
     trunk: str = "trunk"
-    extra: dict = field(default_factory=dict)
 
 
 def _fmt(v) -> str:

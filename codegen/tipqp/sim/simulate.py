@@ -4,10 +4,9 @@ DIR/figure.png, DIR/sim.csv (per planner row), DIR/log.csv (the planner's log), 
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
 
 from ..errors import TipqpError
 from .mjcf import ContactModel, ModelError, check_level
@@ -109,7 +108,3 @@ def simulate(path, out, mode: str = "replay", steps=None, force: bool = False,
         draw(a, tmp / "figure.png", prep.sc.title or prep.sc.name)
         (tmp / "summary.json").write_text(json.dumps(a["summary"], indent=2) + "\n")
     return a["summary"]
-
-
-def with_time_constant(contact: ContactModel, tc: float) -> ContactModel:
-    return replace(contact, time_constant=tc)
