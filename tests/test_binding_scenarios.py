@@ -104,7 +104,6 @@ def test_dynamic_with_tpc_keeps_the_zmp_inside_to_the_end(claims):
 
 
 @pytest.mark.parametrize("label", ["static binding, TPC (own)", "dynamic binding, TPC (own)"])
-@pytest.mark.xfail(strict=True, reason="issue 14 item 4: OSQP's tolerance leaves u_j up to ~1e-10 above 0")
 def test_u_is_nonpositive_exactly(claims, label):
     c = _claim(claims, label, "u_j <= 0 exactly")
     assert c.holds, c.measured

@@ -84,6 +84,7 @@ typedef struct tipqp_qp_result {
 int TIPQP_API(priv_osqp_pattern_ok)(const casadi_int *spP, const casadi_int *spA);
 void TIPQP_API(priv_osqp_reset)(void);
 double TIPQP_API(priv_osqp_infty)(void);
+void TIPQP_API(priv_osqp_eps)(double *eps_abs, double *eps_rel); /* the solver's stopping tolerances */
 int TIPQP_API(priv_osqp_update)(const double *Px, const double *Ax, const double *q, const double *l,
                                 const double *u);
 void TIPQP_API(priv_osqp_solve)(double *x, tipqp_qp_result *r);

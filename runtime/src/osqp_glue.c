@@ -37,6 +37,11 @@ void TIPQP_API(priv_osqp_reset)(void) {
 
 double TIPQP_API(priv_osqp_infty)(void) { return OSQP_INFTY; }
 
+void TIPQP_API(priv_osqp_eps)(double *eps_abs, double *eps_rel) {
+  *eps_abs = S.settings->eps_abs;
+  *eps_rel = S.settings->eps_rel;
+}
+
 /* All values of P and A (unscale, replace, rescale, refactor), then q, l, u; OSQP's error code.
  * OSQP's Ruiz scaling also looks at the stored q (cost scaling), which at that point is the
  * previous step's q passed through the old scaling: the solver state would then depend on the

@@ -79,7 +79,9 @@ static void ee_and_task(tipqp_planner *p, const tipqp_step_input *in, tipqp_step
   }
 }
 
-/* QP data from the generated function, checked and clipped to OSQP's infinity. */
+static void tighten_rows(tipqp_planner *p);
+
+/* QP data from the generated function, checked, clipped to OSQP's infinity, its safety rows tightened. */
 static tipqp_status qp_data(tipqp_planner *p, const tipqp_step_input *in) {
   double tpc = in->tpc_on ? 1.0 : 0.0, inf = TIPQP_API(priv_osqp_infty)();
   /* without a posture (weight 0) any finite angles do: q makes the term's data exactly zero */
@@ -103,7 +105,38 @@ static tipqp_status qp_data(tipqp_planner *p, const tipqp_step_input *in) {
     if (p->qp_hi[i] > inf) p->qp_hi[i] = inf;
     if (p->qp_lo[i] > p->qp_hi[i]) return TIPQP_ERR_QP_PRIMAL_INFEASIBLE; /* OSQP would reject the update */
   }
+  tighten_rows(p);
   return TIPQP_OK;
+}
+
+/* OSQP stops once every row is within eps_abs + eps_rel * max(|A x|, |z|) of [l, u] (its unscaled
+ * primal test), so its solution may leave a tip-over row or a rate bound by that much: u_j = +3e-10
+ * was seen with the TPC binding. The tip-over rows and the rate bounds are therefore tightened by
+ * twice that tolerance, bounded before the solve over the rate box (|A x| <= S = max_r sum_c |A_rc|
+ * max(|lo_c|, |hi_c|)): a solved step then meets the original rows exactly (docs/model.md M15).
+ * The task equalities are not tightened. Ax_qd serves as scratch; max_violation overwrites it. */
+static void tighten_rows(tipqp_planner *p) {
+  const casadi_int *spA = p->qp.fn->sparsity_out(TIPQP_QP_OUT_A);
+  const int b0 = TIPQP_NTASK + TIPQP_NS; /* first rate-bound row: A's rows there are the identity */
+  double eps_abs, eps_rel, S = 0.0, margin, inf = TIPQP_API(priv_osqp_infty)();
+  casadi_int k, r, c;
+  int i;
+  TIPQP_API(priv_osqp_eps)(&eps_abs, &eps_rel);
+  for (i = 0; i < TIPQP_QP_M; i++) p->Ax_qd[i] = 0.0;
+  for (k = 0; k < TIPQP_A_NNZ; k++) {
+    TIPQP_API(priv_sp_entry)(spA, k, &r, &c);
+    p->Ax_qd[r] += fabs(p->Ax[k]) * fmax(fabs(p->qp_lo[b0 + c]), fabs(p->qp_hi[b0 + c]));
+  }
+  for (i = 0; i < TIPQP_QP_M; i++)
+    if (p->Ax_qd[i] > S) S = p->Ax_qd[i];
+  margin = 2.0 * (eps_abs + eps_rel * S);
+  for (i = TIPQP_NTASK; i < b0; i++)
+    if (p->qp_hi[i] < inf) p->qp_hi[i] -= margin;
+  for (i = b0; i < TIPQP_QP_M; i++) {
+    double lo = p->qp_lo[i] + margin, hi = p->qp_hi[i] - margin;
+    if (lo > hi) lo = hi = 0.5 * (p->qp_lo[i] + p->qp_hi[i]); /* a range narrower than the margin */
+    p->qp_lo[i] = lo, p->qp_hi[i] = hi;
+  }
 }
 
 static double max_violation(const tipqp_planner *p) {

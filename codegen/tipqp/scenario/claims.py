@@ -334,11 +334,11 @@ def binding_tpc(label: str, r: Run) -> list[Claim]:
               f"{span}, rows {rows_active}; max_j u_j over the solved steps {umax_solved:.3e} N m s; "
               f"ZMP at most {edge_gap:.2e} m from the boundary while a row is active",
               bool(binds)),
-        Claim(label, "u_j <= 0 exactly (issue 14 item 4: no solver tolerance left in the output)",
+        Claim(label, "u_j <= 0 exactly (no solver tolerance left in the output: the TPC rows are tightened by it)",
               "max_j u_j <= 0 at every solved step", f"max_j u_j = {umax_solved:.3e} N m s over {int(solved.sum())} solved steps",
               bool(umax_solved <= 0.0),
-              "OSQP's tolerance leaves u_j slightly above 0 on an active row; issue 14 item 4 (a margin in the "
-              "TPC from the solver tolerance) is to make it hold" if umax_solved > 0.0 else ""),
+              "a solved step left u_j above 0: the tightening of the TPC rows by the solver tolerance "
+              "(runtime/src/step.c tighten_rows) did not cover OSQP's residual" if umax_solved > 0.0 else ""),
         Claim(label, "the hands stay on their path while the TPC binds",
               f"end-effector position error < {EE_TOL * 1e3:g} mm at every solved step",
               f"max position error {float(err[solved].max()) * 1e3:.4f} mm over the solved steps, "

@@ -15,6 +15,7 @@ from scipy.spatial.transform import Rotation
 
 from ..generate.osqp_code import casadi_to_csc
 from ..interface import STATUS, config_log_columns, is_solved
+from ..symbolic.quantities import OSQP_INFTY
 from .frames import rz
 from .scenario import Scenario
 
@@ -106,6 +107,25 @@ class ReferencePlanner:
         self.solver.warm_start(x=np.zeros(Pc.shape[0]), y=np.zeros(Ac.shape[0]))
         return self.solver.solve(raise_error=False)
 
+    def tightened(self, A, l, u):
+        """step.c's tighten_rows: the tip-over rows and rate bounds moved inwards by twice OSQP's
+        stopping tolerance, bounded over the rate box, so a solved step meets them exactly."""
+        cfg = self.cfg
+        Ac = casadi_to_csc(A)
+        l, u = np.array(l, dtype=float).ravel().copy(), np.array(u, dtype=float).ravel().copy()
+        l, u = np.maximum(l, -OSQP_INFTY), np.minimum(u, OSQP_INFTY)
+        b0 = cfg.ntask + cfg.ns
+        xmax = np.maximum(np.abs(l[b0:]), np.abs(u[b0:]))
+        S = float(np.max(abs(Ac) @ xmax))
+        margin = 2.0 * (self.settings["eps_abs"] + self.settings["eps_rel"] * S)
+        tpc = slice(cfg.ntask, b0)
+        u[tpc] = np.where(u[tpc] < OSQP_INFTY, u[tpc] - margin, u[tpc])
+        lo, hi = l[b0:] + margin, u[b0:] - margin
+        narrow = lo > hi
+        mid = 0.5 * (l[b0:] + u[b0:])
+        l[b0:], u[b0:] = np.where(narrow, mid, lo), np.where(narrow, mid, hi)
+        return l, u
+
     def run(self, sc: Scenario):
         cfg = self.cfg
         dt = cfg.dt
@@ -118,6 +138,8 @@ class ReferencePlanner:
             task = self.task_twist(q, pose, sc.ee_ref_p[k + 1], sc.ee_ref_R[k + 1], sc.task_gain)
             data = self.f["qp"](q, qd_prev, sc.g_C, sc.load[k], task, sc.lam[k], float(sc.tpc_on), csp,
                                 sc.posture_target, sc.posture_weight, sc.limit_weight)
+            if not np.any(np.array(data[3]) > np.array(data[4])):   # l > u: OSQP refuses it untouched
+                data = (*data[:3], *self.tightened(data[2], data[3], data[4]))
             res = self.solve(*data)
             status = OSQP_TO_TIPQP.get(res.info.status_val, TIPQP_QP_OTHER)
             weight = getattr(sc, "task_relax_weight", 0.0)
