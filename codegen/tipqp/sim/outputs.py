@@ -16,12 +16,14 @@ def analyse(res, csp) -> dict:
     idx = res.sample_index[:n]
     zmp = log[:n, [cols.index("zmp_x"), cols.index("zmp_y")]]
     t_rows = log[:n, cols.index("t")]
-    loaded = np.all(F[idx] > 0.0, axis=1)  # the CoP is the ZMP only while the robot stands on all contacts
+    # the CoP is the ZMP only while the robot stands on all its contacts: the rows before the first
+    # unload (after it, a rocking robot may touch down again without standing)
+    unloaded = np.flatnonzero(np.any(F <= 0.0, axis=1))
+    loaded = idx < (unloaded[0] if unloaded.size else len(t))
     err = np.linalg.norm(cop[idx] - zmp, axis=1)
     zmp_margin = edge_distances(zmp, csp).min(axis=1)
     cop_d = edge_distances(cop[idx], csp)
     zmp_d = edge_distances(zmp, csp)
-    unloaded = np.flatnonzero(np.any(F <= 0.0, axis=1))
     t_unload = float(t[unloaded[0]]) if unloaded.size else None
     which = int(np.argmax(F[unloaded[0]] <= 0.0)) + 1 if unloaded.size else None
     crossing = first_crossing(t_rows, zmp_margin)

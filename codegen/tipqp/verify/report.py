@@ -112,19 +112,23 @@ def physical_row(scenario: Path, runtime_lib: Path, steps: int | None) -> checks
     import importlib.util
     import subprocess
 
-    name = "physical: MuJoCo replay, centre of pressure of the contact forces vs the planner's ZMP (m)"
+    name = "physical: MuJoCo replay, centre of pressure of the contact forces vs the planner's ZMP (m), rows with every contact loaded"
     if importlib.util.find_spec("mujoco") is None:
         return checks.CheckResult(name, 0, 0.0, PHYSICAL_TOL_M, "skipped: MuJoCo is not installed (pip install -e '.[sim]')",
                                   skipped=True)
     cmd = [sys.executable, "-m", "tipqp.sim.physical_check", str(scenario), "--lib", str(runtime_lib)]
     cmd += ["--steps", str(steps)] if steps else []
     s = json.loads(subprocess.run(cmd, check=True, capture_output=True, text=True).stdout.splitlines()[-1])
-    if s["rows_compared"] < s["rows"]:
-        return checks.CheckResult(name, s["rows"], float("inf"), PHYSICAL_TOL_M,
-                                  f"a contact unloads at t = {s['first_unload_t']} s: the robot does not stay on its wheels")
-    return checks.CheckResult(name, s["rows"], s["max_cop_zmp_mm"] * 1e-3, PHYSICAL_TOL_M,
+    if s["rows_compared"] == 0:
+        return checks.CheckResult(name, 0, float("inf"), PHYSICAL_TOL_M,
+                                  f"a contact unloads at t = {s['first_unload_t']} s, before the first row")
+    # a scenario that tips the robot (a ZMP outside or on the CSP's edge) is the planner's
+    # margin, not a disagreement: the rows before the unload are compared, the unload is reported
+    tipped = (f"; {s['rows'] - s['rows_compared']} rows not compared: a contact unloads at t = {s['first_unload_t']} s "
+              "(the robot does not stay on its wheels, docs/simulation.md)") if s["rows_compared"] < s["rows"] else ""
+    return checks.CheckResult(name, s["rows_compared"], s["max_cop_zmp_mm"] * 1e-3, PHYSICAL_TOL_M,
                               f"median {s['median_cop_zmp_mm'] * 1e-3:.1e} m; contacts {s['contact_time_constant_s'] * 1e3:g} ms, "
-                              f"timestep {s['timestep_s'] * 1e3:g} ms")
+                              f"timestep {s['timestep_s'] * 1e3:g} ms{tipped}")
 
 
 def _all_frames(cfg, sym) -> list[str]:
