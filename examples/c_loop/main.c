@@ -84,8 +84,17 @@ int main(int argc, char **argv) {
 
   for (long k = 0; k < steps; k++) {
     tipqp_step_input si = {
-        .q = in.q, .qd_prev = qd_prev, .base_pose = in.base, .g_C = in.g, .load = in.load, .csp = in.csp,
-        .ee_ref_p = in.ref_p, .ee_ref_R = in.ref_R, .lambda = in.lambda, .tpc_on = 1, .task_gain = in.task_gain,
+        .q = in.q,
+        .qd_prev = qd_prev,
+        .base_pose = in.base,
+        .g_C = in.g,
+        .load = in.load,
+        .csp = in.csp,
+        .ee_ref_p = in.ref_p,
+        .ee_ref_R = in.ref_R,
+        .lambda = in.lambda,
+        .tpc_on = 1,
+        .task_gain = in.task_gain,
         .brake = brake,
     };
     st = TIPQP_API(step)(p, &si, &out);

@@ -17,10 +17,18 @@ extern void __libc_free(void *ptr);
 static volatile int counting;
 static volatile unsigned long long n_alloc, n_free;
 
-void bench_alloc_count_on(void) { counting = 1; }
-void bench_alloc_count_off(void) { counting = 0; }
-unsigned long long bench_alloc_count(void) { return n_alloc; }
-unsigned long long bench_free_count(void) { return n_free; }
+void bench_alloc_count_on(void) {
+  counting = 1;
+}
+void bench_alloc_count_off(void) {
+  counting = 0;
+}
+unsigned long long bench_alloc_count(void) {
+  return n_alloc;
+}
+unsigned long long bench_free_count(void) {
+  return n_free;
+}
 
 static void note(void) {
   if (counting) n_alloc++;

@@ -21,8 +21,21 @@
 #include "internal.h"
 
 /* columns of one record in steps_<s>.bin */
-enum { C_REP, C_K, C_STATUS, C_ITER, C_ALLOCS, C_STEP_NS, C_FK_NS, C_QP_NS, C_MON_NS, C_UPD_NS,
-       C_SOLVE_NS, C_MAXVIOL, REC_COLS };
+enum {
+  C_REP,
+  C_K,
+  C_STATUS,
+  C_ITER,
+  C_ALLOCS,
+  C_STEP_NS,
+  C_FK_NS,
+  C_QP_NS,
+  C_MON_NS,
+  C_UPD_NS,
+  C_SOLVE_NS,
+  C_MAXVIOL,
+  REC_COLS
+};
 
 #define HDR 7
 #define MAX_SCN 8
@@ -100,10 +113,17 @@ static void step_loop(tipqp_planner *p, const bench_scn *s, states *st, double *
   memcpy(base, s->base0, sizeof(base));
   for (k = 0; k < s->n; k++) {
     tipqp_step_input in = {
-        .q = q, .qd_prev = qd_prev, .base_pose = base, .g_C = s->g_C,
-        .load = TIPQP_NLOAD > 0 ? s->load + k * TIPQP_NLOAD : NULL, .csp = s->csp,
-        .ee_ref_p = s->ref_p + (k + 1) * 3 * TIPQP_NEE, .ee_ref_R = s->ref_R + (k + 1) * 9 * TIPQP_NEE,
-        .lambda = s->lambda[k], .tpc_on = s->tpc_on, .task_gain = s->task_gain,
+        .q = q,
+        .qd_prev = qd_prev,
+        .base_pose = base,
+        .g_C = s->g_C,
+        .load = TIPQP_NLOAD > 0 ? s->load + k * TIPQP_NLOAD : NULL,
+        .csp = s->csp,
+        .ee_ref_p = s->ref_p + (k + 1) * 3 * TIPQP_NEE,
+        .ee_ref_R = s->ref_R + (k + 1) * 9 * TIPQP_NEE,
+        .lambda = s->lambda[k],
+        .tpc_on = s->tpc_on,
+        .task_gain = s->task_gain,
     };
     double *r = rec + k * REC_COLS;
     unsigned long long a0;
@@ -146,20 +166,31 @@ static void parts_loop(tipqp_planner *p, const bench_scn *s, const states *st, d
     double *fk_out[TIPQP_FK_N_OUT] = {[TIPQP_FK_OUT_EE_P] = ee_p, [TIPQP_FK_OUT_EE_R] = ee_R};
     /* the benchmarked experiments have neither posture term nor limit weighting: weights 0 */
     const double *qp_in[TIPQP_QP_N_IN] = {
-        [TIPQP_QP_IN_Q] = q,        [TIPQP_QP_IN_QD_PREV] = qdp, [TIPQP_QP_IN_G_C] = s->g_C,
-        [TIPQP_QP_IN_LOAD] = load,  [TIPQP_QP_IN_TASK_VEL] = st->task_vel + k * TIPQP_NTASK,
-        [TIPQP_QP_IN_LAMBDA] = s->lambda + k, [TIPQP_QP_IN_TPC_ON] = &tpc, [TIPQP_QP_IN_CSP] = s->csp,
-        [TIPQP_QP_IN_POSTURE] = q,  [TIPQP_QP_IN_POSTURE_WEIGHT] = &zero, [TIPQP_QP_IN_LIMIT_WEIGHT] = &zero,
+        [TIPQP_QP_IN_Q] = q,
+        [TIPQP_QP_IN_QD_PREV] = qdp,
+        [TIPQP_QP_IN_G_C] = s->g_C,
+        [TIPQP_QP_IN_LOAD] = load,
+        [TIPQP_QP_IN_TASK_VEL] = st->task_vel + k * TIPQP_NTASK,
+        [TIPQP_QP_IN_LAMBDA] = s->lambda + k,
+        [TIPQP_QP_IN_TPC_ON] = &tpc,
+        [TIPQP_QP_IN_CSP] = s->csp,
+        [TIPQP_QP_IN_POSTURE] = q,
+        [TIPQP_QP_IN_POSTURE_WEIGHT] = &zero,
+        [TIPQP_QP_IN_LIMIT_WEIGHT] = &zero,
     };
-    double *qp_out[TIPQP_QP_N_OUT] = {[TIPQP_QP_OUT_P] = p->Px, [TIPQP_QP_OUT_QLIN] = p->qlin,
-                                      [TIPQP_QP_OUT_A] = p->Ax, [TIPQP_QP_OUT_L] = p->qp_lo,
+    double *qp_out[TIPQP_QP_N_OUT] = {[TIPQP_QP_OUT_P] = p->Px,
+                                      [TIPQP_QP_OUT_QLIN] = p->qlin,
+                                      [TIPQP_QP_OUT_A] = p->Ax,
+                                      [TIPQP_QP_OUT_L] = p->qp_lo,
                                       [TIPQP_QP_OUT_U] = p->qp_hi};
     const double *mon_in[TIPQP_MONITOR_N_IN] = {
-        [TIPQP_MONITOR_IN_Q] = q,         [TIPQP_MONITOR_IN_QD_PREV] = qdp, [TIPQP_MONITOR_IN_QD] = qd,
-        [TIPQP_MONITOR_IN_G_C] = s->g_C,  [TIPQP_MONITOR_IN_LOAD] = load,   [TIPQP_MONITOR_IN_CSP] = s->csp,
+        [TIPQP_MONITOR_IN_Q] = q,        [TIPQP_MONITOR_IN_QD_PREV] = qdp, [TIPQP_MONITOR_IN_QD] = qd,
+        [TIPQP_MONITOR_IN_G_C] = s->g_C, [TIPQP_MONITOR_IN_LOAD] = load,   [TIPQP_MONITOR_IN_CSP] = s->csp,
     };
-    double *mon_out[TIPQP_MONITOR_N_OUT] = {[TIPQP_MONITOR_OUT_U] = u, [TIPQP_MONITOR_OUT_F_S] = F_S,
-                                            [TIPQP_MONITOR_OUT_ZMP] = zmp, [TIPQP_MONITOR_OUT_V_C] = V_C};
+    double *mon_out[TIPQP_MONITOR_N_OUT] = {[TIPQP_MONITOR_OUT_U] = u,
+                                            [TIPQP_MONITOR_OUT_F_S] = F_S,
+                                            [TIPQP_MONITOR_OUT_ZMP] = zmp,
+                                            [TIPQP_MONITOR_OUT_V_C] = V_C};
     double *r = rec + k * REC_COLS;
     tipqp_qp_result res;
     long long t0, t1, t2, t3, t4, t5;
@@ -289,10 +320,11 @@ int main(int argc, char **argv) {
   if (!f) return 2;
   fprintf(f, "{\n  \"robot\": \"%s\",\n  \"manifest_hash\": \"%s\",\n", TIPQP_ROBOT_NAME, TIPQP_MANIFEST_HASH);
   fprintf(f, "  \"alloc_self_test\": %llu,\n  \"reps\": %ld,\n  \"scenarios\": %zu,\n", self_test, reps, nscn);
-  fprintf(f, "  \"rec_cols\": [\"rep\", \"k\", \"status\", \"iter\", \"allocs\", \"step_ns\", \"fk_ns\", \"qp_ns\", "
-             "\"monitor_ns\", \"update_ns\", \"solve_ns\", \"max_viol\"],\n");
-  fprintf(f, "  \"qp_n\": %d, \"qp_m\": %d, \"p_nnz\": %d, \"a_nnz\": %d,\n", TIPQP_QP_N, TIPQP_QP_M,
-          TIPQP_P_NNZ, TIPQP_A_NNZ);
+  fprintf(f,
+          "  \"rec_cols\": [\"rep\", \"k\", \"status\", \"iter\", \"allocs\", \"step_ns\", \"fk_ns\", \"qp_ns\", "
+          "\"monitor_ns\", \"update_ns\", \"solve_ns\", \"max_viol\"],\n");
+  fprintf(f, "  \"qp_n\": %d, \"qp_m\": %d, \"p_nnz\": %d, \"a_nnz\": %d,\n", TIPQP_QP_N, TIPQP_QP_M, TIPQP_P_NNZ,
+          TIPQP_A_NNZ);
   write_pattern(f, "P", TIPQP_FN_QP.sparsity_out(TIPQP_QP_OUT_P));
   write_pattern(f, "A", TIPQP_FN_QP.sparsity_out(TIPQP_QP_OUT_A));
   fprintf(f, "  \"memory_size\": %zu\n}\n", TIPQP_API(memory_size)());

@@ -31,8 +31,12 @@ static uint64_t next_u64(void) { /* splitmix64: small, well distributed, reprodu
   z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
   return z ^ (z >> 31);
 }
-static double uniform(double lo, double hi) { return lo + (hi - lo) * (double)(next_u64() >> 11) * 0x1.0p-53; }
-static int below(int n) { return (int)(next_u64() % (uint64_t)n); }
+static double uniform(double lo, double hi) {
+  return lo + (hi - lo) * (double)(next_u64() >> 11) * 0x1.0p-53;
+}
+static int below(int n) {
+  return (int)(next_u64() % (uint64_t)n);
+}
 
 static double extreme(void) {
   static const double v[] = {1e300, -1e300, 1e-310, -0.0, 0.0, 1e30, -1e30, 5e-324};
@@ -53,8 +57,8 @@ static void garbage(double *a, size_t n) { /* random bit patterns: NaNs, subnorm
 
 enum { N_ARRAYS = 10 };
 typedef struct arrays {
-  double q[TIPQP_NQ], qd_prev[TIPQP_NQ], base[3], g[3], load[TIPQP_NLOAD + 1], csp[3 * TIPQP_NS],
-      ref_p[3 * TIPQP_NEE], ref_R[9 * TIPQP_NEE], brake[TIPQP_NQ], posture[TIPQP_NQ];
+  double q[TIPQP_NQ], qd_prev[TIPQP_NQ], base[3], g[3], load[TIPQP_NLOAD + 1], csp[3 * TIPQP_NS], ref_p[3 * TIPQP_NEE],
+      ref_R[9 * TIPQP_NEE], brake[TIPQP_NQ], posture[TIPQP_NQ];
 } arrays;
 
 typedef struct walk {
@@ -87,8 +91,8 @@ static void plausible(arrays *a, const walk *w) {
 
 static double *array_k(arrays *a, int k, size_t *n) {
   double *p[N_ARRAYS] = {a->q, a->qd_prev, a->base, a->g, a->load, a->csp, a->ref_p, a->ref_R, a->brake, a->posture};
-  size_t s[N_ARRAYS] = {TIPQP_NQ, TIPQP_NQ, 3, 3, TIPQP_NLOAD, 3 * TIPQP_NS, 3 * TIPQP_NEE, 9 * TIPQP_NEE, TIPQP_NQ,
-                        TIPQP_NQ};
+  size_t s[N_ARRAYS] = {TIPQP_NQ,      TIPQP_NQ,      3,        3,       TIPQP_NLOAD, 3 * TIPQP_NS,
+                        3 * TIPQP_NEE, 9 * TIPQP_NEE, TIPQP_NQ, TIPQP_NQ};
   *n = s[k];
   return p[k];
 }
@@ -143,10 +147,19 @@ int main(int argc, char **argv) {
       memset(w.qd, 0, sizeof(w.qd));
     }
     plausible(&a, &w);
-    tipqp_step_input in = {.q = a.q, .qd_prev = a.qd_prev, .base_pose = a.base, .g_C = a.g, .load = a.load,
-                           .csp = a.csp, .ee_ref_p = a.ref_p, .ee_ref_R = a.ref_R, .lambda = uniform(0, 1),
-                           .tpc_on = below(2), .task_gain = uniform(0.01, 1.0),
-                           .margin_threshold = uniform(0, 1), .brake = below(8) ? a.brake : NULL,
+    tipqp_step_input in = {.q = a.q,
+                           .qd_prev = a.qd_prev,
+                           .base_pose = a.base,
+                           .g_C = a.g,
+                           .load = a.load,
+                           .csp = a.csp,
+                           .ee_ref_p = a.ref_p,
+                           .ee_ref_R = a.ref_R,
+                           .lambda = uniform(0, 1),
+                           .tpc_on = below(2),
+                           .task_gain = uniform(0.01, 1.0),
+                           .margin_threshold = uniform(0, 1),
+                           .brake = below(8) ? a.brake : NULL,
                            .posture = below(4) ? a.posture : NULL};
     /* a NULL posture needs weight 0 (else NULL_ARG, a caller error the fuzz does not aim at) */
     in.posture_weight = in.posture && below(2) ? uniform(0.0, 2000.0) : 0.0;
@@ -193,7 +206,8 @@ int main(int argc, char **argv) {
     else if (st != TIPQP_OK && st != TIPQP_WARN_MARGIN_LOW && in.brake && brake_usable(brake_copy) &&
              all_finite(qd_prev_copy, TIPQP_NQ))
       for (i = 0; i < TIPQP_NQ && !bad; i++)
-        if (fabs(qd[i]) > fabs(qd_prev_copy[i]) || fabs(qd[i] - qd_prev_copy[i]) > brake_copy[i] + 4e-16 * fabs(qd_prev_copy[i]) ||
+        if (fabs(qd[i]) > fabs(qd_prev_copy[i]) ||
+            fabs(qd[i] - qd_prev_copy[i]) > brake_copy[i] + 4e-16 * fabs(qd_prev_copy[i]) ||
             qd[i] * qd_prev_copy[i] < 0.0)
           bad = "fallback command does not brake within the limits";
     if (bad) {

@@ -3,7 +3,9 @@
  * the long form is always 0, so a 1 there can only mean "dense"). */
 #include "internal.h"
 
-static int is_dense(const casadi_int *sp) { return sp[2] == 1; }
+static int is_dense(const casadi_int *sp) {
+  return sp[2] == 1;
+}
 
 /* 1 if sp is a dense n x 1 column (the shape of every vector port of the generated functions). */
 int TIPQP_API(priv_sp_is_dense_vec)(const casadi_int *sp, casadi_int n) {

@@ -91,10 +91,9 @@ void TIPQP_API(priv_log_so3)(const double R[9], double w[3]) {
 }
 
 /* Pose after dt under the constant body twist (vx, vy, wz): the exact SE(2) exponential. */
-void TIPQP_API(priv_se2_step)(const double pose[3], double vx, double vy, double wz, double dt,
-                              double out[3]) {
+void TIPQP_API(priv_se2_step)(const double pose[3], double vx, double vy, double wz, double dt, double out[3]) {
   double th = wz * dt, sx, cx; /* sx = sin(th)/wz, cx = (1 - cos th)/wz, both as multiples of dt */
-  if (fabs(th) < 1e-3) {     /* series; first dropped terms ~ th^6/5040 < 2e-22 */
+  if (fabs(th) < 1e-3) {       /* series; first dropped terms ~ th^6/5040 < 2e-22 */
     double t2 = th * th;
     sx = dt * (1.0 - t2 / 6.0 * (1.0 - t2 / 20.0));
     cx = dt * th * (0.5 - t2 / 24.0 * (1.0 - t2 / 30.0));

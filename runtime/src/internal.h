@@ -23,7 +23,7 @@ typedef struct tipqp_fn_ws {
 /* Sizes (in elements) of every array of the planner, from the functions' work() calls. */
 typedef struct tipqp_layout {
   casadi_int sz_arg[3], sz_res[3], sz_iw[3], sz_w[3]; /* qp, monitor, fk */
-  size_t bytes;                                        /* total, without the alignment slack */
+  size_t bytes;                                       /* total, without the alignment slack */
 } tipqp_layout;
 
 #define TIPQP_MAGIC 0x74697071u /* "tipq": marks an initialised planner */
@@ -32,14 +32,28 @@ typedef struct tipqp_layout {
  * of codegen/tipqp/interface.py FUNCTION_PORTS, checked by tests/test_interface.py). Arrays are
  * filled by these names so that two same-sized inputs cannot be swapped unseen. */
 enum {
-  TIPQP_QP_IN_Q, TIPQP_QP_IN_QD_PREV, TIPQP_QP_IN_G_C, TIPQP_QP_IN_LOAD, TIPQP_QP_IN_TASK_VEL,
-  TIPQP_QP_IN_LAMBDA, TIPQP_QP_IN_TPC_ON, TIPQP_QP_IN_CSP, TIPQP_QP_IN_POSTURE, TIPQP_QP_IN_POSTURE_WEIGHT,
-  TIPQP_QP_IN_LIMIT_WEIGHT, TIPQP_QP_N_IN
+  TIPQP_QP_IN_Q,
+  TIPQP_QP_IN_QD_PREV,
+  TIPQP_QP_IN_G_C,
+  TIPQP_QP_IN_LOAD,
+  TIPQP_QP_IN_TASK_VEL,
+  TIPQP_QP_IN_LAMBDA,
+  TIPQP_QP_IN_TPC_ON,
+  TIPQP_QP_IN_CSP,
+  TIPQP_QP_IN_POSTURE,
+  TIPQP_QP_IN_POSTURE_WEIGHT,
+  TIPQP_QP_IN_LIMIT_WEIGHT,
+  TIPQP_QP_N_IN
 };
 enum { TIPQP_QP_OUT_P, TIPQP_QP_OUT_QLIN, TIPQP_QP_OUT_A, TIPQP_QP_OUT_L, TIPQP_QP_OUT_U, TIPQP_QP_N_OUT };
 enum {
-  TIPQP_MONITOR_IN_Q, TIPQP_MONITOR_IN_QD_PREV, TIPQP_MONITOR_IN_QD, TIPQP_MONITOR_IN_G_C, TIPQP_MONITOR_IN_LOAD,
-  TIPQP_MONITOR_IN_CSP, TIPQP_MONITOR_N_IN
+  TIPQP_MONITOR_IN_Q,
+  TIPQP_MONITOR_IN_QD_PREV,
+  TIPQP_MONITOR_IN_QD,
+  TIPQP_MONITOR_IN_G_C,
+  TIPQP_MONITOR_IN_LOAD,
+  TIPQP_MONITOR_IN_CSP,
+  TIPQP_MONITOR_N_IN
 };
 enum { TIPQP_MONITOR_OUT_U, TIPQP_MONITOR_OUT_F_S, TIPQP_MONITOR_OUT_ZMP, TIPQP_MONITOR_OUT_V_C, TIPQP_MONITOR_N_OUT };
 enum { TIPQP_FK_IN_Q, TIPQP_FK_N_IN };
@@ -54,13 +68,13 @@ struct tipqp_planner {
   /* qp outputs (CasADi pattern): l <= A x <= u is stored as qp_lo/qp_hi, never "u", which the
    * public API uses for the tip-over indicators */
   double *Px, *qlin, *Ax, *qp_lo, *qp_hi;
-  double *task_vel;   /* [TIPQP_NTASK] desired task twist in C */
-  double *x;          /* [TIPQP_QP_N] OSQP solution copy */
-  double *Ax_qd;      /* [TIPQP_QP_M] A x, for the row-violation check */
-  double *ee_p_C;     /* [3*NEE] fk outputs in C */
-  double *ee_R_C;     /* [9*NEE] */
-  double *last_safe;  /* [NQ] last command that came from a solved QP (for the fallback) */
-  double *Jd;         /* [NTASK*QP_N] task rows of A, dense row-major (the relaxed re-solve) */
+  double *task_vel;  /* [TIPQP_NTASK] desired task twist in C */
+  double *x;         /* [TIPQP_QP_N] OSQP solution copy */
+  double *Ax_qd;     /* [TIPQP_QP_M] A x, for the row-violation check */
+  double *ee_p_C;    /* [3*NEE] fk outputs in C */
+  double *ee_R_C;    /* [9*NEE] */
+  double *last_safe; /* [NQ] last command that came from a solved QP (for the fallback) */
+  double *Jd;        /* [NTASK*QP_N] task rows of A, dense row-major (the relaxed re-solve) */
   int have_last_safe;
 };
 
@@ -85,8 +99,7 @@ int TIPQP_API(priv_osqp_pattern_ok)(const casadi_int *spP, const casadi_int *spA
 void TIPQP_API(priv_osqp_reset)(void);
 double TIPQP_API(priv_osqp_infty)(void);
 void TIPQP_API(priv_osqp_eps)(double *eps_abs, double *eps_rel); /* the solver's stopping tolerances */
-int TIPQP_API(priv_osqp_update)(const double *Px, const double *Ax, const double *q, const double *l,
-                                const double *u);
+int TIPQP_API(priv_osqp_update)(const double *Px, const double *Ax, const double *q, const double *l, const double *u);
 void TIPQP_API(priv_osqp_solve)(double *x, tipqp_qp_result *r);
 tipqp_status TIPQP_API(priv_osqp_status_map)(const tipqp_qp_result *r);
 
@@ -98,8 +111,7 @@ void TIPQP_API(priv_matTvec3)(const double A[9], const double x[3], double y[3])
 void TIPQP_API(priv_mul_ABt3)(const double A[9], const double B[9], double C[9]);
 void TIPQP_API(priv_log_so3)(const double R[9], double w[3]);
 double TIPQP_API(priv_rot_angle)(const double R[9]);
-void TIPQP_API(priv_se2_step)(const double pose[3], double vx, double vy, double wz, double dt,
-                              double out[3]);
+void TIPQP_API(priv_se2_step)(const double pose[3], double vx, double vy, double wz, double dt, double out[3]);
 
 /* fallback.c: the command sent when the QP cannot give one (issue 6 replaces this policy) */
 void TIPQP_API(priv_fallback)(const tipqp_planner *p, const tipqp_step_input *in, double qd[TIPQP_NQ]);

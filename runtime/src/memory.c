@@ -39,12 +39,12 @@ static void carve(cursor *c, const tipqp_layout *L, tipqp_planner *p) {
     if (p) *ws[i] = (tipqp_fn_ws){.fn = fn_of(i), .arg = arg, .res = res, .iw = iw, .w = w};
   }
   double *d[] = {
-      take(c, TIPQP_P_NNZ * sizeof(double)),     take(c, TIPQP_QP_N * sizeof(double)),
-      take(c, TIPQP_A_NNZ * sizeof(double)),     take(c, TIPQP_QP_M * sizeof(double)),
-      take(c, TIPQP_QP_M * sizeof(double)),      take(c, TIPQP_NTASK * sizeof(double)),
-      take(c, TIPQP_QP_N * sizeof(double)),      take(c, TIPQP_QP_M * sizeof(double)),
-      take(c, 3 * TIPQP_NEE * sizeof(double)),   take(c, 9 * TIPQP_NEE * sizeof(double)),
-      take(c, TIPQP_NQ * sizeof(double)),        take(c, TIPQP_NTASK * TIPQP_QP_N * sizeof(double)),
+      take(c, TIPQP_P_NNZ * sizeof(double)),   take(c, TIPQP_QP_N * sizeof(double)),
+      take(c, TIPQP_A_NNZ * sizeof(double)),   take(c, TIPQP_QP_M * sizeof(double)),
+      take(c, TIPQP_QP_M * sizeof(double)),    take(c, TIPQP_NTASK * sizeof(double)),
+      take(c, TIPQP_QP_N * sizeof(double)),    take(c, TIPQP_QP_M * sizeof(double)),
+      take(c, 3 * TIPQP_NEE * sizeof(double)), take(c, 9 * TIPQP_NEE * sizeof(double)),
+      take(c, TIPQP_NQ * sizeof(double)),      take(c, TIPQP_NTASK * TIPQP_QP_N * sizeof(double)),
   };
   if (p) {
     p->Px = d[0], p->qlin = d[1], p->Ax = d[2], p->qp_lo = d[3], p->qp_hi = d[4], p->task_vel = d[5];
@@ -78,8 +78,8 @@ size_t TIPQP_API(memory_size)(void) {
 }
 
 /* 1 if fn has n_in dense inputs of sizes in[] and its dense outputs (skip[] marks sparse ones) have sizes out[]. */
-static int ports_ok(const tipqp_casadi_fn *fn, int n_in, const casadi_int *in, int n_out,
-                    const casadi_int *out, const int *skip) {
+static int ports_ok(const tipqp_casadi_fn *fn, int n_in, const casadi_int *in, int n_out, const casadi_int *out,
+                    const int *skip) {
   int i;
   if (fn->n_in != n_in || fn->n_out != n_out) return 0;
   for (i = 0; i < n_in; i++)
@@ -111,10 +111,10 @@ static int task_dims_ok(void) {
 
 static int patterns_ok(void) {
   const casadi_int qp_in[TIPQP_QP_N_IN] = {
-      [TIPQP_QP_IN_Q] = TIPQP_NQ,        [TIPQP_QP_IN_QD_PREV] = TIPQP_NQ,       [TIPQP_QP_IN_G_C] = 3,
-      [TIPQP_QP_IN_LOAD] = TIPQP_NLOAD,  [TIPQP_QP_IN_TASK_VEL] = TIPQP_NTASK,   [TIPQP_QP_IN_LAMBDA] = 1,
-      [TIPQP_QP_IN_TPC_ON] = 1,          [TIPQP_QP_IN_CSP] = 3 * TIPQP_NS,       [TIPQP_QP_IN_POSTURE] = TIPQP_NQ,
-      [TIPQP_QP_IN_POSTURE_WEIGHT] = 1,  [TIPQP_QP_IN_LIMIT_WEIGHT] = 1,
+      [TIPQP_QP_IN_Q] = TIPQP_NQ,       [TIPQP_QP_IN_QD_PREV] = TIPQP_NQ,     [TIPQP_QP_IN_G_C] = 3,
+      [TIPQP_QP_IN_LOAD] = TIPQP_NLOAD, [TIPQP_QP_IN_TASK_VEL] = TIPQP_NTASK, [TIPQP_QP_IN_LAMBDA] = 1,
+      [TIPQP_QP_IN_TPC_ON] = 1,         [TIPQP_QP_IN_CSP] = 3 * TIPQP_NS,     [TIPQP_QP_IN_POSTURE] = TIPQP_NQ,
+      [TIPQP_QP_IN_POSTURE_WEIGHT] = 1, [TIPQP_QP_IN_LIMIT_WEIGHT] = 1,
   };
   const casadi_int qp_out[TIPQP_QP_N_OUT] = {
       [TIPQP_QP_OUT_QLIN] = TIPQP_QP_N, [TIPQP_QP_OUT_L] = TIPQP_QP_M, [TIPQP_QP_OUT_U] = TIPQP_QP_M};
@@ -123,9 +123,10 @@ static int patterns_ok(void) {
       [TIPQP_MONITOR_IN_Q] = TIPQP_NQ, [TIPQP_MONITOR_IN_QD_PREV] = TIPQP_NQ, [TIPQP_MONITOR_IN_QD] = TIPQP_NQ,
       [TIPQP_MONITOR_IN_G_C] = 3,      [TIPQP_MONITOR_IN_LOAD] = TIPQP_NLOAD, [TIPQP_MONITOR_IN_CSP] = 3 * TIPQP_NS,
   };
-  const casadi_int mon_out[TIPQP_MONITOR_N_OUT] = {
-      [TIPQP_MONITOR_OUT_U] = TIPQP_NS, [TIPQP_MONITOR_OUT_F_S] = 6, [TIPQP_MONITOR_OUT_ZMP] = 3,
-      [TIPQP_MONITOR_OUT_V_C] = 6};
+  const casadi_int mon_out[TIPQP_MONITOR_N_OUT] = {[TIPQP_MONITOR_OUT_U] = TIPQP_NS,
+                                                   [TIPQP_MONITOR_OUT_F_S] = 6,
+                                                   [TIPQP_MONITOR_OUT_ZMP] = 3,
+                                                   [TIPQP_MONITOR_OUT_V_C] = 6};
   const casadi_int fk_in[TIPQP_FK_N_IN] = {[TIPQP_FK_IN_Q] = TIPQP_NQ};
   const casadi_int fk_out[TIPQP_FK_N_OUT] = {[TIPQP_FK_OUT_EE_P] = 3 * TIPQP_NEE, [TIPQP_FK_OUT_EE_R] = 9 * TIPQP_NEE};
   const int none[] = {0, 0, 0, 0};
@@ -144,7 +145,9 @@ static int patterns_ok(void) {
  * is taken by init and freed by release. */
 static tipqp_planner *live = NULL;
 
-int TIPQP_API(priv_is_live)(const tipqp_planner *p) { return p && p == live && p->magic == TIPQP_MAGIC; }
+int TIPQP_API(priv_is_live)(const tipqp_planner *p) {
+  return p && p == live && p->magic == TIPQP_MAGIC;
+}
 
 tipqp_status TIPQP_API(init)(void *mem, size_t size, tipqp_planner **out) {
   tipqp_layout L;
@@ -156,8 +159,7 @@ tipqp_status TIPQP_API(init)(void *mem, size_t size, tipqp_planner **out) {
   unsigned char *base = (unsigned char *)mem + pad;
   /* the live planner's own block may be initialised again: that is a reset, not a second planner */
   if (live && (unsigned char *)live != base) return TIPQP_ERR_ALREADY_INITIALISED;
-  if (L.sz_arg[0] < 0 || L.sz_arg[1] < 0 || L.sz_arg[2] < 0 || !patterns_ok())
-    return TIPQP_ERR_PATTERN_MISMATCH;
+  if (L.sz_arg[0] < 0 || L.sz_arg[1] < 0 || L.sz_arg[2] < 0 || !patterns_ok()) return TIPQP_ERR_PATTERN_MISMATCH;
   memset(base, 0, L.bytes); /* all-zero bytes are 0.0 / NULL on the IEEE-754 targets we build for */
   tipqp_planner *p = (tipqp_planner *)base;
   cursor c = {.base = base, .off = 0};

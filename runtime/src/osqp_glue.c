@@ -35,7 +35,9 @@ void TIPQP_API(priv_osqp_reset)(void) {
   if (S.settings->rho != TIPQP_OSQP_RHO) (void)osqp_update_rho(&S, TIPQP_OSQP_RHO);
 }
 
-double TIPQP_API(priv_osqp_infty)(void) { return OSQP_INFTY; }
+double TIPQP_API(priv_osqp_infty)(void) {
+  return OSQP_INFTY;
+}
 
 void TIPQP_API(priv_osqp_eps)(double *eps_abs, double *eps_rel) {
   *eps_abs = S.settings->eps_abs;
@@ -46,8 +48,7 @@ void TIPQP_API(priv_osqp_eps)(double *eps_abs, double *eps_rel) {
  * OSQP's Ruiz scaling also looks at the stored q (cost scaling), which at that point is the
  * previous step's q passed through the old scaling: the solver state would then depend on the
  * history in its last bits. Zeroing q first makes every update a function of this step's data. */
-int TIPQP_API(priv_osqp_update)(const double *Px, const double *Ax, const double *q, const double *l,
-                                const double *u) {
+int TIPQP_API(priv_osqp_update)(const double *Px, const double *Ax, const double *q, const double *l, const double *u) {
   static const OSQPFloat zeros[TIPQP_QP_N] = {0.0};
   OSQPInt e = osqp_update_data_vec(&S, zeros, OSQP_NULL, OSQP_NULL);
   if (!e) e = osqp_update_data_mat(&S, Px, OSQP_NULL, TIPQP_P_NNZ, Ax, OSQP_NULL, TIPQP_A_NNZ);
@@ -69,13 +70,18 @@ void TIPQP_API(priv_osqp_solve)(double *x, tipqp_qp_result *r) {
 tipqp_status TIPQP_API(priv_osqp_status_map)(const tipqp_qp_result *r) {
   if (r->solve_flag != 0) return TIPQP_ERR_QP_OTHER;
   switch (r->status_val) {
-    case OSQP_SOLVED: return TIPQP_OK;
+    case OSQP_SOLVED:
+      return TIPQP_OK;
     case OSQP_SOLVED_INACCURATE:
-    case OSQP_MAX_ITER_REACHED: return TIPQP_ERR_QP_MAX_ITER;
+    case OSQP_MAX_ITER_REACHED:
+      return TIPQP_ERR_QP_MAX_ITER;
     case OSQP_PRIMAL_INFEASIBLE:
-    case OSQP_PRIMAL_INFEASIBLE_INACCURATE: return TIPQP_ERR_QP_PRIMAL_INFEASIBLE;
+    case OSQP_PRIMAL_INFEASIBLE_INACCURATE:
+      return TIPQP_ERR_QP_PRIMAL_INFEASIBLE;
     case OSQP_DUAL_INFEASIBLE:
-    case OSQP_DUAL_INFEASIBLE_INACCURATE: return TIPQP_ERR_QP_DUAL_INFEASIBLE;
-    default: return TIPQP_ERR_QP_OTHER;
+    case OSQP_DUAL_INFEASIBLE_INACCURATE:
+      return TIPQP_ERR_QP_DUAL_INFEASIBLE;
+    default:
+      return TIPQP_ERR_QP_OTHER;
   }
 }

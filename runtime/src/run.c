@@ -49,7 +49,9 @@ static void write_row(double *row, const row_ctx *c, const tipqp_step_output *o)
   row[j++] = o->margin;
 }
 
-size_t TIPQP_API(log_cols)(void) { return (size_t)TIPQP_LOG_COLS; }
+size_t TIPQP_API(log_cols)(void) {
+  return (size_t)TIPQP_LOG_COLS;
+}
 
 tipqp_status TIPQP_API(run)(tipqp_planner *p, const tipqp_scenario *sc, double *log, size_t log_rows,
                             size_t *rows_written) {
@@ -60,8 +62,8 @@ tipqp_status TIPQP_API(run)(tipqp_planner *p, const tipqp_scenario *sc, double *
   int i;
   tipqp_status result = TIPQP_OK;
   if (rows_written) *rows_written = 0;
-  if (!TIPQP_API(priv_is_live)(p) || !sc || !log || !rows_written || !sc->q0 || !sc->csp || !sc->lambda || !sc->ee_ref_p || !sc->ee_ref_R ||
-      (!sc->load && TIPQP_NLOAD > 0))
+  if (!TIPQP_API(priv_is_live)(p) || !sc || !log || !rows_written || !sc->q0 || !sc->csp || !sc->lambda ||
+      !sc->ee_ref_p || !sc->ee_ref_R || (!sc->load && TIPQP_NLOAD > 0))
     return TIPQP_ERR_NULL_ARG;
   if (log_rows < sc->n_steps) return TIPQP_ERR_MEM_TOO_SMALL;
   memcpy(q, sc->q0, sizeof(q));
@@ -70,20 +72,33 @@ tipqp_status TIPQP_API(run)(tipqp_planner *p, const tipqp_scenario *sc, double *
   tipqp_step_output out = {.qd = qd, .u = u, .zmp = zmp, .F_S = F_S, .V_C = V_C, .ee_p = ee_p, .ee_R = ee_R};
   for (k = 0; k < sc->n_steps; k++) {
     tipqp_step_input in = {
-        .q = q, .qd_prev = qd_prev, .base_pose = base, .g_C = sc->g_C,
-        .load = TIPQP_NLOAD > 0 ? sc->load + k * TIPQP_NLOAD : NULL, .csp = sc->csp,
+        .q = q,
+        .qd_prev = qd_prev,
+        .base_pose = base,
+        .g_C = sc->g_C,
+        .load = TIPQP_NLOAD > 0 ? sc->load + k * TIPQP_NLOAD : NULL,
+        .csp = sc->csp,
         .ee_ref_p = sc->ee_ref_p + (k + 1) * 3 * TIPQP_NEE,
         .ee_ref_R = sc->ee_ref_R + (k + 1) * 9 * TIPQP_NEE,
-        .lambda = sc->lambda[k], .tpc_on = sc->tpc_on, .task_gain = sc->task_gain,
-        .margin_threshold = sc->margin_threshold, .brake = sc->brake,
+        .lambda = sc->lambda[k],
+        .tpc_on = sc->tpc_on,
+        .task_gain = sc->task_gain,
+        .margin_threshold = sc->margin_threshold,
+        .brake = sc->brake,
         .task_relax_weight = sc->task_relax_weight,
-        .posture = sc->posture ? sc->posture : sc->q0, .posture_weight = sc->posture_weight,
+        .posture = sc->posture ? sc->posture : sc->q0,
+        .posture_weight = sc->posture_weight,
         .limit_weight = sc->limit_weight,
     };
     double t0 = now_us();
     tipqp_status st = TIPQP_API(step)(p, &in, &out);
-    row_ctx c = {.k = k, .q = q, .base = base, .ref_p = sc->ee_ref_p + k * 3 * TIPQP_NEE,
-                 .ref_R = sc->ee_ref_R + k * 9 * TIPQP_NEE, .status = st, .step_us = sc->no_timing ? 0.0 : now_us() - t0};
+    row_ctx c = {.k = k,
+                 .q = q,
+                 .base = base,
+                 .ref_p = sc->ee_ref_p + k * 3 * TIPQP_NEE,
+                 .ref_R = sc->ee_ref_R + k * 9 * TIPQP_NEE,
+                 .status = st,
+                 .step_us = sc->no_timing ? 0.0 : now_us() - t0};
     write_row(log + k * cols, &c, &out);
     *rows_written = k + 1;
     if (st == TIPQP_WARN_MARGIN_LOW || st == TIPQP_WARN_TASK_RELAXED) {

@@ -34,14 +34,18 @@ const char *TIPQP_API(status_str)(tipqp_status s) {
 
 const char *TIPQP_API(version)(void) {
   return "tipqp " TIPQP_VERSION " abi " TIPQP_STR(TIPQP_ABI_VERSION) " robot " TIPQP_ROBOT_NAME
-         " generated " TIPQP_MANIFEST_HASH;
+                                                                     " generated " TIPQP_MANIFEST_HASH;
 }
 
 tipqp_status TIPQP_API(abi)(tipqp_abi *out, size_t size) {
   const tipqp_abi a = {
-      .abi_version = TIPQP_ABI_VERSION, .status_count = TIPQP_STATUS_COUNT, .sizeof_abi = sizeof(tipqp_abi),
-      .sizeof_dims = sizeof(tipqp_dims), .sizeof_step_input = sizeof(tipqp_step_input),
-      .sizeof_step_output = sizeof(tipqp_step_output), .sizeof_scenario = sizeof(tipqp_scenario),
+      .abi_version = TIPQP_ABI_VERSION,
+      .status_count = TIPQP_STATUS_COUNT,
+      .sizeof_abi = sizeof(tipqp_abi),
+      .sizeof_dims = sizeof(tipqp_dims),
+      .sizeof_step_input = sizeof(tipqp_step_input),
+      .sizeof_step_output = sizeof(tipqp_step_output),
+      .sizeof_scenario = sizeof(tipqp_scenario),
   };
   if (!out) return TIPQP_ERR_NULL_ARG;
   if (size < sizeof(a.abi_version)) return TIPQP_ERR_MEM_TOO_SMALL;
@@ -52,10 +56,20 @@ tipqp_status TIPQP_API(abi)(tipqp_abi *out, size_t size) {
 tipqp_status TIPQP_API(dims)(tipqp_dims *out) {
   if (!out) return TIPQP_ERR_NULL_ARG;
   *out = (tipqp_dims){
-      .nq = TIPQP_NQ, .nwheel = TIPQP_NWHEEL, .ns = TIPQP_NS, .nee = TIPQP_NEE,
-      .ntask = TIPQP_NTASK, .nload = TIPQP_NLOAD, .qp_n = TIPQP_QP_N, .qp_m = TIPQP_QP_M,
-      .p_nnz = TIPQP_P_NNZ, .a_nnz = TIPQP_A_NNZ, .log_cols = TIPQP_LOG_COLS,
-      .dt = TIPQP_DT, .robot = TIPQP_ROBOT_NAME, .manifest_hash = TIPQP_MANIFEST_HASH,
+      .nq = TIPQP_NQ,
+      .nwheel = TIPQP_NWHEEL,
+      .ns = TIPQP_NS,
+      .nee = TIPQP_NEE,
+      .ntask = TIPQP_NTASK,
+      .nload = TIPQP_NLOAD,
+      .qp_n = TIPQP_QP_N,
+      .qp_m = TIPQP_QP_M,
+      .p_nnz = TIPQP_P_NNZ,
+      .a_nnz = TIPQP_A_NNZ,
+      .log_cols = TIPQP_LOG_COLS,
+      .dt = TIPQP_DT,
+      .robot = TIPQP_ROBOT_NAME,
+      .manifest_hash = TIPQP_MANIFEST_HASH,
   };
   return TIPQP_OK;
 }

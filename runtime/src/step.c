@@ -18,8 +18,8 @@ static int outputs_present(const tipqp_step_output *o) {
 }
 
 static int inputs_present(const tipqp_step_input *in) {
-  return in->q && in->qd_prev && in->base_pose && in->g_C && (in->load || TIPQP_NLOAD == 0) &&
-         in->csp && in->ee_ref_p && in->ee_ref_R && (in->posture || in->posture_weight == 0.0);
+  return in->q && in->qd_prev && in->base_pose && in->g_C && (in->load || TIPQP_NLOAD == 0) && in->csp &&
+         in->ee_ref_p && in->ee_ref_R && (in->posture || in->posture_weight == 0.0);
 }
 
 static void clear_outputs(tipqp_step_output *o) {
@@ -36,16 +36,16 @@ static void clear_outputs(tipqp_step_output *o) {
 
 static tipqp_status check_inputs(const tipqp_step_input *in) {
   int i;
-  if (!FIN(in->q, TIPQP_NQ) || !FIN(in->qd_prev, TIPQP_NQ) || !FIN(in->base_pose, 3) ||
-      !FIN(in->g_C, 3) || (TIPQP_NLOAD > 0 && !FIN(in->load, TIPQP_NLOAD)) || !FIN(in->csp, 3 * TIPQP_NS) ||
-      !FIN(in->ee_ref_p, 3 * TIPQP_NEE) || !FIN(in->ee_ref_R, 9 * TIPQP_NEE) ||
-      !isfinite(in->lambda) || !isfinite(in->task_gain) || !isfinite(in->margin_threshold) ||
-      !isfinite(in->task_relax_weight) || !isfinite(in->posture_weight) || !isfinite(in->limit_weight) ||
-      (in->posture && !FIN(in->posture, TIPQP_NQ)) || (in->brake && !FIN(in->brake, TIPQP_NQ)))
+  if (!FIN(in->q, TIPQP_NQ) || !FIN(in->qd_prev, TIPQP_NQ) || !FIN(in->base_pose, 3) || !FIN(in->g_C, 3) ||
+      (TIPQP_NLOAD > 0 && !FIN(in->load, TIPQP_NLOAD)) || !FIN(in->csp, 3 * TIPQP_NS) ||
+      !FIN(in->ee_ref_p, 3 * TIPQP_NEE) || !FIN(in->ee_ref_R, 9 * TIPQP_NEE) || !isfinite(in->lambda) ||
+      !isfinite(in->task_gain) || !isfinite(in->margin_threshold) || !isfinite(in->task_relax_weight) ||
+      !isfinite(in->posture_weight) || !isfinite(in->limit_weight) || (in->posture && !FIN(in->posture, TIPQP_NQ)) ||
+      (in->brake && !FIN(in->brake, TIPQP_NQ)))
     return TIPQP_ERR_NONFINITE_INPUT;
   if (!(in->task_gain > 0.0 && in->task_gain <= 1.0) || (in->tpc_on != 0 && in->tpc_on != 1) ||
-      in->margin_threshold < 0.0 || in->task_relax_weight < 0.0 || in->lambda < 0.0 ||
-      in->posture_weight < 0.0 || in->limit_weight < 0.0)
+      in->margin_threshold < 0.0 || in->task_relax_weight < 0.0 || in->lambda < 0.0 || in->posture_weight < 0.0 ||
+      in->limit_weight < 0.0)
     return TIPQP_ERR_INPUT_RANGE;
   for (i = 0; in->brake && i < TIPQP_NQ; i++)
     if (in->brake[i] < 0.0) return TIPQP_ERR_INPUT_RANGE;
@@ -87,17 +87,26 @@ static tipqp_status qp_data(tipqp_planner *p, const tipqp_step_input *in) {
   /* without a posture (weight 0) any finite angles do: q makes the term's data exactly zero */
   const double *posture = in->posture ? in->posture : in->q;
   const double *args[TIPQP_QP_N_IN] = {
-      [TIPQP_QP_IN_Q] = in->q,          [TIPQP_QP_IN_QD_PREV] = in->qd_prev,   [TIPQP_QP_IN_G_C] = in->g_C,
-      [TIPQP_QP_IN_LOAD] = in->load,    [TIPQP_QP_IN_TASK_VEL] = p->task_vel,  [TIPQP_QP_IN_LAMBDA] = &in->lambda,
-      [TIPQP_QP_IN_TPC_ON] = &tpc,      [TIPQP_QP_IN_CSP] = in->csp,           [TIPQP_QP_IN_POSTURE] = posture,
-      [TIPQP_QP_IN_POSTURE_WEIGHT] = &in->posture_weight, [TIPQP_QP_IN_LIMIT_WEIGHT] = &in->limit_weight,
+      [TIPQP_QP_IN_Q] = in->q,
+      [TIPQP_QP_IN_QD_PREV] = in->qd_prev,
+      [TIPQP_QP_IN_G_C] = in->g_C,
+      [TIPQP_QP_IN_LOAD] = in->load,
+      [TIPQP_QP_IN_TASK_VEL] = p->task_vel,
+      [TIPQP_QP_IN_LAMBDA] = &in->lambda,
+      [TIPQP_QP_IN_TPC_ON] = &tpc,
+      [TIPQP_QP_IN_CSP] = in->csp,
+      [TIPQP_QP_IN_POSTURE] = posture,
+      [TIPQP_QP_IN_POSTURE_WEIGHT] = &in->posture_weight,
+      [TIPQP_QP_IN_LIMIT_WEIGHT] = &in->limit_weight,
   };
-  double *res[TIPQP_QP_N_OUT] = {[TIPQP_QP_OUT_P] = p->Px, [TIPQP_QP_OUT_QLIN] = p->qlin, [TIPQP_QP_OUT_A] = p->Ax,
-                                 [TIPQP_QP_OUT_L] = p->qp_lo, [TIPQP_QP_OUT_U] = p->qp_hi};
+  double *res[TIPQP_QP_N_OUT] = {[TIPQP_QP_OUT_P] = p->Px,
+                                 [TIPQP_QP_OUT_QLIN] = p->qlin,
+                                 [TIPQP_QP_OUT_A] = p->Ax,
+                                 [TIPQP_QP_OUT_L] = p->qp_lo,
+                                 [TIPQP_QP_OUT_U] = p->qp_hi};
   int i;
   if (eval(&p->qp, args, res) != 0) return TIPQP_ERR_EVAL;
-  if (!FIN(p->Px, TIPQP_P_NNZ) || !FIN(p->qlin, TIPQP_QP_N) || !FIN(p->Ax, TIPQP_A_NNZ))
-    return TIPQP_ERR_EVAL;
+  if (!FIN(p->Px, TIPQP_P_NNZ) || !FIN(p->qlin, TIPQP_QP_N) || !FIN(p->Ax, TIPQP_A_NNZ)) return TIPQP_ERR_EVAL;
   for (i = 0; i < TIPQP_QP_M; i++) {
     if (isnan(p->qp_lo[i]) || isnan(p->qp_hi[i]) || p->qp_lo[i] == INFINITY || p->qp_hi[i] == -INFINITY)
       return TIPQP_ERR_EVAL;
@@ -215,10 +224,12 @@ static int monitor(tipqp_planner *p, const tipqp_step_input *in, tipqp_step_outp
       [TIPQP_MONITOR_IN_Q] = in->q,     [TIPQP_MONITOR_IN_QD_PREV] = in->qd_prev, [TIPQP_MONITOR_IN_QD] = out->qd,
       [TIPQP_MONITOR_IN_G_C] = in->g_C, [TIPQP_MONITOR_IN_LOAD] = in->load,       [TIPQP_MONITOR_IN_CSP] = in->csp,
   };
-  double *res[TIPQP_MONITOR_N_OUT] = {[TIPQP_MONITOR_OUT_U] = out->u, [TIPQP_MONITOR_OUT_F_S] = out->F_S,
-                                      [TIPQP_MONITOR_OUT_ZMP] = out->zmp, [TIPQP_MONITOR_OUT_V_C] = out->V_C};
-  return eval(&p->monitor, args, res) == 0 && FIN(out->u, TIPQP_NS) && FIN(out->F_S, 6) &&
-         FIN(out->zmp, 3) && FIN(out->V_C, 6);
+  double *res[TIPQP_MONITOR_N_OUT] = {[TIPQP_MONITOR_OUT_U] = out->u,
+                                      [TIPQP_MONITOR_OUT_F_S] = out->F_S,
+                                      [TIPQP_MONITOR_OUT_ZMP] = out->zmp,
+                                      [TIPQP_MONITOR_OUT_V_C] = out->V_C};
+  return eval(&p->monitor, args, res) == 0 && FIN(out->u, TIPQP_NS) && FIN(out->F_S, 6) && FIN(out->zmp, 3) &&
+         FIN(out->V_C, 6);
 }
 
 /* Distance of the worst tip-over indicator to its bound: -max_j u_j (the smallest |u_j| while all u_j <= 0). */
@@ -252,7 +263,8 @@ tipqp_status TIPQP_API(step)(tipqp_planner *p, const tipqp_step_input *in, tipqp
   /* the monitor reports what the output command does, also for the fallback command */
   if (monitor(p, in, out)) {
     out->margin = margin_of(out->u);
-    if (st == TIPQP_OK && in->tpc_on && in->margin_threshold > 0.0 && out->margin < in->margin_threshold) st = TIPQP_WARN_MARGIN_LOW;
+    if (st == TIPQP_OK && in->tpc_on && in->margin_threshold > 0.0 && out->margin < in->margin_threshold)
+      st = TIPQP_WARN_MARGIN_LOW;
   } else {
     memset(out->u, 0, TIPQP_NS * sizeof(double));
     memset(out->F_S, 0, 6 * sizeof(double));

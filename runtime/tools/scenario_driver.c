@@ -42,24 +42,34 @@ static int read_dump(const char *path, dump *d) {
   int64_t h[9];
   FILE *f = fopen(path, "rb");
   if (!f) return 0;
-  int ok = fread(h, sizeof(int64_t), 9, f) == 9 && h[0] == MAGIC && h[1] == 4 && h[2] > 0 &&
-           h[3] == TIPQP_NQ && h[4] == TIPQP_NS && h[5] == TIPQP_NEE && h[6] == TIPQP_NLOAD;
+  int ok = fread(h, sizeof(int64_t), 9, f) == 9 && h[0] == MAGIC && h[1] == 4 && h[2] > 0 && h[3] == TIPQP_NQ &&
+           h[4] == TIPQP_NS && h[5] == TIPQP_NEE && h[6] == TIPQP_NLOAD;
   if (!ok) {
     fclose(f);
     return 0;
   }
   d->n = h[2], d->tpc_on = h[7], d->continue_on_fault = h[8];
   size_t n = (size_t)d->n;
-  size_t sizes[] = {5, TIPQP_NQ, TIPQP_NQ, 3, 3, 3 * TIPQP_NS, n, n * TIPQP_NLOAD,
-                    (n + 1) * 3 * TIPQP_NEE, (n + 1) * 9 * TIPQP_NEE, TIPQP_NQ, TIPQP_NQ};
+  size_t sizes[] = {5,
+                    TIPQP_NQ,
+                    TIPQP_NQ,
+                    3,
+                    3,
+                    3 * TIPQP_NS,
+                    n,
+                    n * TIPQP_NLOAD,
+                    (n + 1) * 3 * TIPQP_NEE,
+                    (n + 1) * 9 * TIPQP_NEE,
+                    TIPQP_NQ,
+                    TIPQP_NQ};
   size_t total = 0, i, off = 0;
   for (i = 0; i < sizeof(sizes) / sizeof(sizes[0]); i++) total += sizes[i];
   d->block = malloc(total * sizeof(double));
   ok = d->block && fread(d->block, sizeof(double), total, f) == total && fgetc(f) == EOF;
   fclose(f);
   if (!ok) return 0;
-  double **ptr[] = {NULL, &d->q0, &d->qd0, &d->base0, &d->g_C, &d->csp, &d->lambda, &d->load,
-                    &d->ref_p, &d->ref_R, &d->brake, &d->posture};
+  double **ptr[] = {NULL,       &d->q0,   &d->qd0,   &d->base0, &d->g_C,   &d->csp,
+                    &d->lambda, &d->load, &d->ref_p, &d->ref_R, &d->brake, &d->posture};
   for (i = 0; i < sizeof(sizes) / sizeof(sizes[0]); i++) {
     if (ptr[i]) *ptr[i] = d->block + off;
     off += sizes[i];
@@ -71,11 +81,23 @@ static int read_dump(const char *path, dump *d) {
 
 static tipqp_scenario scenario_of(const dump *d, const double *q0, const double *qd0, const double *base0) {
   tipqp_scenario sc = {
-      .n_steps = (size_t)d->n, .q0 = q0, .qd0 = qd0, .csp = d->csp, .lambda = d->lambda, .load = d->load,
-      .ee_ref_p = d->ref_p, .ee_ref_R = d->ref_R, .tpc_on = (int)d->tpc_on, .task_gain = d->task_gain,
-      .margin_threshold = d->margin_threshold, .brake = d->brake,
-      .continue_on_fault = (int)d->continue_on_fault, .no_timing = 1, .task_relax_weight = d->task_relax_weight,
-      .posture = d->posture, .posture_weight = d->posture_weight, /* the scenario's, also for later soak chunks */
+      .n_steps = (size_t)d->n,
+      .q0 = q0,
+      .qd0 = qd0,
+      .csp = d->csp,
+      .lambda = d->lambda,
+      .load = d->load,
+      .ee_ref_p = d->ref_p,
+      .ee_ref_R = d->ref_R,
+      .tpc_on = (int)d->tpc_on,
+      .task_gain = d->task_gain,
+      .margin_threshold = d->margin_threshold,
+      .brake = d->brake,
+      .continue_on_fault = (int)d->continue_on_fault,
+      .no_timing = 1,
+      .task_relax_weight = d->task_relax_weight,
+      .posture = d->posture,
+      .posture_weight = d->posture_weight, /* the scenario's, also for later soak chunks */
       .limit_weight = d->limit_weight,
   };
   memcpy(sc.base0, base0, sizeof(sc.base0));
@@ -134,7 +156,8 @@ static int soak(const dump *d, tipqp_planner *p, long long total, const char *st
       const int s = r[C_STATUS] >= 0.0 && r[C_STATUS] < TIPQP_STATUS_COUNT ? (int)r[C_STATUS] : TIPQP_STATUS_COUNT;
       hist[s]++; /* last bin: a status the runtime does not define (never expected) */
       margin_low += s == TIPQP_WARN_MARGIN_LOW;
-      faults += s != TIPQP_OK && s != TIPQP_WARN_MARGIN_LOW && s != TIPQP_WARN_TASK_RELAXED; /* warnings: valid commands */
+      faults +=
+          s != TIPQP_OK && s != TIPQP_WARN_MARGIN_LOW && s != TIPQP_WARN_TASK_RELAXED; /* warnings: valid commands */
       for (i = 0; i < 2; i++)
         if (fabs(r[C_BASE + i] - d->base0[i]) > max_base) max_base = fabs(r[C_BASE + i] - d->base0[i]);
       for (i = 0; i < TIPQP_NEE; i++)
@@ -161,7 +184,9 @@ static int soak(const dump *d, tipqp_planner *p, long long total, const char *st
   if (code == 0) code = first_fault; /* faults were counted and the soak went on: still not a pass */
   FILE *f = fopen(stats_path, "w");
   if (f) {
-    fprintf(f, "steps %lld\nchunks %lld\nmargin_low_steps %lld\nfault_steps %lld\nrss_kb_after_first_chunk %ld\nrss_kb_at_end %ld\n",
+    fprintf(f,
+            "steps %lld\nchunks %lld\nmargin_low_steps %lld\nfault_steps %lld\nrss_kb_after_first_chunk "
+            "%ld\nrss_kb_at_end %ld\n",
             done, chunks, margin_low, faults, rss_first, rss_last);
     fprintf(f, "rss_kb_max_after_a_chunk %ld\nheap_bytes_in_use_after_first_chunk %zu\nheap_bytes_in_use_at_end %zu\n",
             rss_max, heap_first, heap_last);
@@ -169,8 +194,8 @@ static int soak(const dump *d, tipqp_planner *p, long long total, const char *st
     for (i = 0; i <= TIPQP_STATUS_COUNT; i++)
       if (hist[i]) fprintf(f, " %d:%lld", i, hist[i]);
     fprintf(f, "\n");
-    fprintf(f, "max_base_xy_offset_m %.6e\nfinal_base %.17g %.17g %.17g\nmax_ee_pos_err_m %.6e\nexit %d\n",
-            max_base, b0[0], b0[1], b0[2], max_pos_err, code);
+    fprintf(f, "max_base_xy_offset_m %.6e\nfinal_base %.17g %.17g %.17g\nmax_ee_pos_err_m %.6e\nexit %d\n", max_base,
+            b0[0], b0[1], b0[2], max_pos_err, code);
     fclose(f);
   }
   if (tf && fclose(tf) != 0) code = 2;
@@ -206,7 +231,8 @@ int main(int argc, char **argv) {
   dump d = {0};
   if (argc == 4 && strcmp(argv[1], "--se2") == 0) return se2_drift(atoll(argv[2]), argv[3]);
   if (argc < 3 || !read_dump(argv[1], &d)) {
-    fprintf(stderr, "usage: %s SCENARIO.bin LOG.bin | SCENARIO.bin --soak N STATS.txt (bad or mismatched file)\n", argv[0]);
+    fprintf(stderr, "usage: %s SCENARIO.bin LOG.bin | SCENARIO.bin --soak N STATS.txt (bad or mismatched file)\n",
+            argv[0]);
     free(d.block);
     return 2;
   }

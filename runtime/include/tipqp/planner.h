@@ -63,18 +63,18 @@ typedef struct tipqp_planner tipqp_planner; /* opaque; lives inside the caller's
 
 /* Sizes of this build (robot.h), for bindings that cannot read the macros. */
 typedef struct tipqp_dims {
-  int nq;       /* TIPQP_NQ joints */
-  int nwheel;   /* TIPQP_NWHEEL wheel joints (the first ones) */
-  int ns;       /* TIPQP_NS CSP edges = tip-over indicators */
-  int nee;      /* TIPQP_NEE end-effectors */
-  int ntask;    /* TIPQP_NTASK task rows */
-  int nload;    /* TIPQP_NLOAD load parameters */
-  int qp_n;     /* TIPQP_QP_N QP variables */
-  int qp_m;     /* TIPQP_QP_M QP constraint rows */
-  int p_nnz;    /* TIPQP_P_NNZ nonzeros of P */
-  int a_nnz;    /* TIPQP_A_NNZ nonzeros of A */
-  int log_cols; /* doubles per row of run()'s log (tools.h) */
-  double dt;    /* TIPQP_DT control period (s) */
+  int nq;                    /* TIPQP_NQ joints */
+  int nwheel;                /* TIPQP_NWHEEL wheel joints (the first ones) */
+  int ns;                    /* TIPQP_NS CSP edges = tip-over indicators */
+  int nee;                   /* TIPQP_NEE end-effectors */
+  int ntask;                 /* TIPQP_NTASK task rows */
+  int nload;                 /* TIPQP_NLOAD load parameters */
+  int qp_n;                  /* TIPQP_QP_N QP variables */
+  int qp_m;                  /* TIPQP_QP_M QP constraint rows */
+  int p_nnz;                 /* TIPQP_P_NNZ nonzeros of P */
+  int a_nnz;                 /* TIPQP_A_NNZ nonzeros of A */
+  int log_cols;              /* doubles per row of run()'s log (tools.h) */
+  double dt;                 /* TIPQP_DT control period (s) */
   const char *robot;         /* TIPQP_ROBOT_NAME */
   const char *manifest_hash; /* TIPQP_MANIFEST_HASH: input hash of the generated code built in */
 } tipqp_dims;
@@ -93,45 +93,45 @@ typedef struct tipqp_abi {
 
 /* One control step at t_k. Arrays are caller-owned; sizes in brackets. */
 typedef struct tipqp_step_input {
-  const double *q;         /* [TIPQP_NQ] joint angles at t_k */
-  const double *qd_prev;   /* [TIPQP_NQ] rates applied over [t_{k-1}, t_k] */
-  const double *base_pose; /* [3] x, y, yaw of frame C in the world (odometry) */
-  const double *g_C;       /* [3] gravity expressed in C */
-  const double *load;      /* [TIPQP_NLOAD] load parameters (may be NULL when TIPQP_NLOAD == 0) */
-  const double *csp;       /* [3*TIPQP_NS] support polygon vertices in C, counter-clockwise from the normal */
-  const double *ee_ref_p;  /* [3*TIPQP_NEE] world EE positions wanted at t_{k+1} */
-  const double *ee_ref_R;  /* [9*TIPQP_NEE] world EE rotations wanted at t_{k+1}, column-major */
-  double lambda;           /* cost weight passed to the generated qp function */
-  int tpc_on;              /* 1: tip-over constraint rows active, 0: off */
-  double task_gain;        /* in (0, 1]; 1 = deadbeat: reach the reference in one step */
-  double margin_threshold; /* >= 0 (N m s); with tpc_on, margin < threshold -> TIPQP_WARN_MARGIN_LOW; 0 = off */
-  const double *brake;     /* [TIPQP_NQ] >= 0, largest rate change per step (rad/s) the fallback may apply,
-                              normally gamma * qdd_max * dt; NULL: the fallback stops every joint at once */
+  const double *q;          /* [TIPQP_NQ] joint angles at t_k */
+  const double *qd_prev;    /* [TIPQP_NQ] rates applied over [t_{k-1}, t_k] */
+  const double *base_pose;  /* [3] x, y, yaw of frame C in the world (odometry) */
+  const double *g_C;        /* [3] gravity expressed in C */
+  const double *load;       /* [TIPQP_NLOAD] load parameters (may be NULL when TIPQP_NLOAD == 0) */
+  const double *csp;        /* [3*TIPQP_NS] support polygon vertices in C, counter-clockwise from the normal */
+  const double *ee_ref_p;   /* [3*TIPQP_NEE] world EE positions wanted at t_{k+1} */
+  const double *ee_ref_R;   /* [9*TIPQP_NEE] world EE rotations wanted at t_{k+1}, column-major */
+  double lambda;            /* cost weight passed to the generated qp function */
+  int tpc_on;               /* 1: tip-over constraint rows active, 0: off */
+  double task_gain;         /* in (0, 1]; 1 = deadbeat: reach the reference in one step */
+  double margin_threshold;  /* >= 0 (N m s); with tpc_on, margin < threshold -> TIPQP_WARN_MARGIN_LOW; 0 = off */
+  const double *brake;      /* [TIPQP_NQ] >= 0, largest rate change per step (rad/s) the fallback may apply,
+                               normally gamma * qdd_max * dt; NULL: the fallback stops every joint at once */
   double task_relax_weight; /* >= 0; > 0: a primal-infeasible QP is solved again with the task rows replaced by
                                the penalty weight * |J qd - task|^2 -> TIPQP_WARN_TASK_RELAXED; 0 = off */
-  const double *posture;   /* [TIPQP_NQ] nominal joint angles of the posture term; may be NULL when posture_weight == 0 */
-  double posture_weight;   /* >= 0; cost + weight * sum_j ((q_j + dt qd_j - posture_j) / h_j)^2 over joints with a
-                              finite range (h_j half the scaled range); keeps lambda from walking the arms onto their
-                              limits (docs/model.md M13); 0 = the paper's cost */
-  double limit_weight;     /* >= 0; cost + weight * sum_j W_j w_j qd_j^2, w_j = min(|dH/dq_j|, 1e3) for a joint whose
-                              qd_prev points towards its nearer limit (weighted least norm, docs/model.md M14); 0 = off */
+  const double *posture; /* [TIPQP_NQ] nominal joint angles of the posture term; may be NULL when posture_weight == 0 */
+  double posture_weight; /* >= 0; cost + weight * sum_j ((q_j + dt qd_j - posture_j) / h_j)^2 over joints with a
+                            finite range (h_j half the scaled range); keeps lambda from walking the arms onto their
+                            limits (docs/model.md M13); 0 = the paper's cost */
+  double limit_weight;   /* >= 0; cost + weight * sum_j W_j w_j qd_j^2, w_j = min(|dH/dq_j|, 1e3) for a joint whose
+                            qd_prev points towards its nearer limit (weighted least norm, docs/model.md M14); 0 = off */
 } tipqp_step_input;
 
 /* Results of one step; every array must be caller-provided (sizes in brackets). */
 typedef struct tipqp_step_output {
-  double *qd;   /* [TIPQP_NQ] command over [t_k, t_{k+1}] (fallback command on failure) */
-  double *u;    /* [TIPQP_NS] tip-over indicators A_T qd - B_T */
-  double *zmp;  /* [3] ZMP on the support plane, in C */
-  double *F_S;  /* [6] support wrench in C (linear first) */
-  double *V_C;  /* [6] trunk body twist produced by qd (linear first) */
-  double *ee_p; /* [3*TIPQP_NEE] world EE positions at t_k */
-  double *ee_R; /* [9*TIPQP_NEE] world EE rotations at t_k, column-major */
-  int qp_iter;      /* OSQP iterations (0 if the QP was not solved) */
-  int osqp_status;  /* raw OSQP status_val (0 if the QP was not solved) */
-  double prim_res;  /* OSQP primal residual (unscaled) */
-  double dual_res;  /* OSQP dual residual (unscaled) */
-  double max_viol;  /* max over rows of violation of l <= A qd <= u, on the CasADi data */
-  double margin;    /* -max_j u_j for the output command (> 0: ZMP strictly inside the CSP); 0 when unknown */
+  double *qd;      /* [TIPQP_NQ] command over [t_k, t_{k+1}] (fallback command on failure) */
+  double *u;       /* [TIPQP_NS] tip-over indicators A_T qd - B_T */
+  double *zmp;     /* [3] ZMP on the support plane, in C */
+  double *F_S;     /* [6] support wrench in C (linear first) */
+  double *V_C;     /* [6] trunk body twist produced by qd (linear first) */
+  double *ee_p;    /* [3*TIPQP_NEE] world EE positions at t_k */
+  double *ee_R;    /* [9*TIPQP_NEE] world EE rotations at t_k, column-major */
+  int qp_iter;     /* OSQP iterations (0 if the QP was not solved) */
+  int osqp_status; /* raw OSQP status_val (0 if the QP was not solved) */
+  double prim_res; /* OSQP primal residual (unscaled) */
+  double dual_res; /* OSQP dual residual (unscaled) */
+  double max_viol; /* max over rows of violation of l <= A qd <= u, on the CasADi data */
+  double margin;   /* -max_j u_j for the output command (> 0: ZMP strictly inside the CSP); 0 when unknown */
 } tipqp_step_output;
 
 /**

@@ -21,26 +21,26 @@ extern "C" {
 
 /* A whole scenario for run(); per-step arrays are row-major, one row per step or time. */
 typedef struct tipqp_scenario {
-  size_t n_steps;          /* number of steps n */
-  const double *q0;        /* [TIPQP_NQ] angles at t_0 */
-  const double *qd0;       /* [TIPQP_NQ] rates before t_0; NULL = at rest */
-  double base0[3];         /* x, y, yaw of C at t_0 */
-  double g_C[3];           /* gravity in C (constant over the scenario) */
-  const double *csp;       /* [3*TIPQP_NS] support polygon vertices in C (constant over the scenario) */
-  const double *lambda;    /* [n] */
-  const double *load;      /* [n*TIPQP_NLOAD] (may be NULL when TIPQP_NLOAD == 0) */
-  const double *ee_ref_p;  /* [(n+1)*3*TIPQP_NEE] reference at t_0..t_n */
-  const double *ee_ref_R;  /* [(n+1)*9*TIPQP_NEE] reference at t_0..t_n, column-major */
-  int tpc_on;              /* for every step */
-  double task_gain;        /* for every step */
-  double margin_threshold; /* for every step (see tipqp_step_input) */
-  const double *brake;     /* [TIPQP_NQ] for every step, or NULL (see tipqp_step_input) */
-  int continue_on_fault;   /* 0: stop after the first failing step; 1: apply the fallback command and go on */
-  int no_timing;           /* 1: write 0 in the step_us column (byte-identical logs across runs) */
+  size_t n_steps;           /* number of steps n */
+  const double *q0;         /* [TIPQP_NQ] angles at t_0 */
+  const double *qd0;        /* [TIPQP_NQ] rates before t_0; NULL = at rest */
+  double base0[3];          /* x, y, yaw of C at t_0 */
+  double g_C[3];            /* gravity in C (constant over the scenario) */
+  const double *csp;        /* [3*TIPQP_NS] support polygon vertices in C (constant over the scenario) */
+  const double *lambda;     /* [n] */
+  const double *load;       /* [n*TIPQP_NLOAD] (may be NULL when TIPQP_NLOAD == 0) */
+  const double *ee_ref_p;   /* [(n+1)*3*TIPQP_NEE] reference at t_0..t_n */
+  const double *ee_ref_R;   /* [(n+1)*9*TIPQP_NEE] reference at t_0..t_n, column-major */
+  int tpc_on;               /* for every step */
+  double task_gain;         /* for every step */
+  double margin_threshold;  /* for every step (see tipqp_step_input) */
+  const double *brake;      /* [TIPQP_NQ] for every step, or NULL (see tipqp_step_input) */
+  int continue_on_fault;    /* 0: stop after the first failing step; 1: apply the fallback command and go on */
+  int no_timing;            /* 1: write 0 in the step_us column (byte-identical logs across runs) */
   double task_relax_weight; /* for every step (see tipqp_step_input) */
-  const double *posture;   /* [TIPQP_NQ] for every step; NULL = q0 (see tipqp_step_input) */
-  double posture_weight;   /* for every step (see tipqp_step_input) */
-  double limit_weight;     /* for every step (see tipqp_step_input) */
+  const double *posture;    /* [TIPQP_NQ] for every step; NULL = q0 (see tipqp_step_input) */
+  double posture_weight;    /* for every step (see tipqp_step_input) */
+  double limit_weight;      /* for every step (see tipqp_step_input) */
 } tipqp_scenario;
 
 /* Row k of run()'s log (t_k = k dt), in this order (codegen/tipqp/interface.py log_columns):
