@@ -17,7 +17,7 @@ import pytest
 
 from tipqp import folder_swap
 from tipqp.generate import pipeline
-from tipqp.paths import build_dir, repo_root
+from tipqp.paths import repo_root, work_dir
 
 FIG7 = repo_root() / "scenarios" / "fig7.toml"
 
@@ -58,7 +58,7 @@ def test_parallel_runs_all_succeed_and_each_folder_is_whole(tmp_path):
     assert sorted(os.listdir(tmp_path)) == sorted([f"own{i}" for i in range(4)] + ["shared"])
     # each run's export scratch is gone
     pids = {str(r[0]) for r in results}
-    left = [n for n in os.listdir(build_dir()) if n.startswith("export-") and n.split("-")[2] in pids]
+    left = [n for n in os.listdir(work_dir()) if n.startswith("export-") and n.split("-")[2] in pids]
     assert not left, left
 
 
@@ -76,14 +76,14 @@ def test_symbolic_model_exports_into_its_own_scratch_and_removes_it(omms_cfg, mo
     sym = model.load_symbolic_model(omms_cfg)
     assert sym.functions["qp"] is not None
     (d,) = seen
-    assert d.parent == build_dir() and d.name.startswith(f"export-{omms_cfg.robot}-{os.getpid()}-")
-    assert d != build_dir() / "export" / omms_cfg.robot and not d.exists()
+    assert d.parent == work_dir() and d.name.startswith(f"export-{omms_cfg.robot}-{os.getpid()}-")
+    assert d != work_dir() / "export" / omms_cfg.robot and not d.exists()
 
 
 def test_stale_export_scratch_of_a_dead_run_is_removed(omms_cfg, monkeypatch):
     from tipqp.symbolic import model
 
-    stale = build_dir() / f"export-{omms_cfg.robot}-{_dead_pid()}-zzzzzzzz"
+    stale = work_dir() / f"export-{omms_cfg.robot}-{_dead_pid()}-zzzzzzzz"
     stale.mkdir(parents=True)
 
     def stop(*a, **k):

@@ -150,8 +150,7 @@ class ReferencePlanner:
             qd = np.array(res.x, dtype=float)
             if not is_solved(status) or not np.all(np.isfinite(qd)):
                 # The runtime's documented fallback: brake towards rest within the acceleration limits.
-                brake = cfg.gamma * cfg.qdd_max * dt
-                qd = np.sign(qd_prev) * np.maximum(np.abs(qd_prev) - brake, 0.0)
+                qd = np.sign(qd_prev) * np.maximum(np.abs(qd_prev) - cfg.brake, 0.0)
             mon = self.f["monitor"](q, qd_prev, qd, sc.g_C, sc.load[k], csp)
             u, zmp, V_C = (np.array(x).ravel() for x in (mon[0], mon[2], mon[3]))
             margin = -float(np.max(u))
