@@ -74,13 +74,18 @@ def test_verify_counts_the_active_tpc_rows_of_the_static_binding_scenario(tmp_pa
     from tipqp.scenario.scenario import load_scenario
 
     out = tmp_path / "verify.json"
-    subprocess.run([sys.executable, "-m", "tipqp", "verify", "--samples", "5", "--c-samples", "5",
-                    "--scenario", str(repo_root() / "scenarios" / "binding_static_tpc.toml"),
-                    "--steps", "120", "--json", str(out), "--work", str(tmp_path / "work")], check=True,
-                   capture_output=True, text=True)
+    # exit 1 is verify's verdict "a check does not hold", not a tool failure: which one is asserted below
+    proc = subprocess.run([sys.executable, "-m", "tipqp", "verify", "--samples", "5", "--c-samples", "5",
+                           "--scenario", str(repo_root() / "scenarios" / "binding_static_tpc.toml"),
+                           "--steps", "120", "--json", str(out), "--work", str(tmp_path / "work")],
+                          capture_output=True, text=True)
+    assert proc.returncode in (0, 1), proc.stdout + proc.stderr
     rows = json.loads(out.read_text())
     rows = rows["results"] if isinstance(rows, dict) else rows
+    assert proc.returncode == (0 if all(r["holds"] or r.get("skipped") for r in rows) else 1)
     by = {r["name"]: r for r in rows}
+    check6 = [r for r in rows if r["name"].startswith(("closed loop binding_static_tpc", "QP solutions binding_static_tpc"))]
+    assert len(check6) == 9 and all(r["holds"] for r in check6), [r for r in check6 if not r["holds"]]
     tpc = by["QP solutions binding_static_tpc: TPC rows, max(A_T qd - B_T, 0)"]
     active = int(tpc["detail"].split("active in ")[1].split()[0])
     sc = load_scenario(repo_root() / "scenarios" / "binding_static_tpc.toml", fk=omms_sym.fk, n_steps=120)
