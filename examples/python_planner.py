@@ -46,9 +46,20 @@ def main() -> None:
     solved, margins, ee_err = 0, [], []
     with tipqp.Planner(a.lib) as planner:  # leaving the block frees the library's planner slot
         for k in range(sc.n_steps):
-            r = planner.step(q=q, qd_prev=qd_prev, base_pose=pose, g_C=sc.g_C, load=sc.load[k], csp=sc.csp,
-                             ee_ref_p=sc.ee_ref_p[k + 1], ee_ref_R=sc.ee_ref_R[k + 1].transpose(0, 2, 1),
-                             lam=sc.lam[k], tpc_on=bool(sc.tpc_on), task_gain=sc.task_gain, brake=brake)
+            r = planner.step(
+                q=q,
+                qd_prev=qd_prev,
+                base_pose=pose,
+                g_C=sc.g_C,
+                load=sc.load[k],
+                csp=sc.csp,
+                ee_ref_p=sc.ee_ref_p[k + 1],
+                ee_ref_R=sc.ee_ref_R[k + 1].transpose(0, 2, 1),
+                lam=sc.lam[k],
+                tpc_on=bool(sc.tpc_on),
+                task_gain=sc.task_gain,
+                brake=brake,
+            )
             ee_err.append(float(np.max(np.linalg.norm(r.ee_p.reshape(-1, 3) - sc.ee_ref_p[k], axis=1))))
             margins.append(r.margin)
             if not r.solved:

@@ -73,7 +73,9 @@ def omms_sanitize_lib(omms_cfg, tmp_path_factory):
     from tipqp.runtime_build import generated_dir, require_fresh
 
     require_fresh(omms_cfg)
-    return build_runtime(generated_dir(omms_cfg), tmp_path_factory.mktemp("runtime_sanitize"), omms_cfg.robot, sanitize=True)
+    return build_runtime(
+        generated_dir(omms_cfg), tmp_path_factory.mktemp("runtime_sanitize"), omms_cfg.robot, sanitize=True
+    )
 
 
 @pytest.fixture(scope="session", autouse=True)

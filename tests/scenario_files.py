@@ -13,7 +13,11 @@ SCEN = repo_root() / "scenarios"
 
 def fig7_plus(tmp_path: Path, extra: str) -> Path:
     """scenarios/fig7.toml with its model path made absolute and `extra` appended."""
-    text = (SCEN / "fig7.toml").read_text().replace('model = "omms/planner.toml"', f'model = "{SCEN / "omms" / "planner.toml"}"')
+    text = (
+        (SCEN / "fig7.toml")
+        .read_text()
+        .replace('model = "omms/planner.toml"', f'model = "{SCEN / "omms" / "planner.toml"}"')
+    )
     path = tmp_path / "s.toml"
     path.write_text(text + "\n" + extra)
     return path

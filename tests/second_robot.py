@@ -26,30 +26,44 @@ ARM = [
 
 
 def _inertial(m, c, I):
-    return (f'    <inertial><origin xyz="{c[0]!r} {c[1]!r} {c[2]!r}" rpy="0 0 0"/><mass value="{m!r}"/>'
-            f'<inertia ixx="{I[0]!r}" ixy="0" ixz="0" iyy="{I[1]!r}" iyz="0" izz="{I[2]!r}"/></inertial>\n')
+    return (
+        f'    <inertial><origin xyz="{c[0]!r} {c[1]!r} {c[2]!r}" rpy="0 0 0"/><mass value="{m!r}"/>'
+        f'<inertia ixx="{I[0]!r}" ixy="0" ixz="0" iyy="{I[1]!r}" iyz="0" izz="{I[2]!r}"/></inertial>\n'
+    )
 
 
 def urdf_text() -> str:
-    out = ['<?xml version="1.0"?>\n<robot name="quad">\n',
-           '  <link name="trunk">\n' + _inertial(20.0, (0.02, -0.01, 0.10), (0.4, 0.5, 0.6)) + "  </link>\n"]
+    out = [
+        '<?xml version="1.0"?>\n<robot name="quad">\n',
+        '  <link name="trunk">\n' + _inertial(20.0, (0.02, -0.01, 0.10), (0.4, 0.5, 0.6)) + "  </link>\n",
+    ]
     for i, a in enumerate(WHEEL_ANGLES, start=1):
         th = np.radians(a)
         ax = (float(np.cos(th)), float(np.sin(th)), 0.0)
         p = tuple(CONTACT_RADIUS * v for v in ax)
-        out.append(f'  <link name="wheel_{i}">\n' + _inertial(1.0, (0.0, 0.0, 0.0), (0.002, 0.001, 0.001)) + "  </link>\n")
-        out.append(f'  <joint name="wheel_{i}_joint" type="continuous"><parent link="trunk"/><child link="wheel_{i}"/>'
-                   f'<origin xyz="{p[0]!r} {p[1]!r} 0" rpy="0 0 0"/><axis xyz="{ax[0]!r} {ax[1]!r} 0"/>'
-                   '<limit effort="50" velocity="10"/></joint>\n')
+        out.append(
+            f'  <link name="wheel_{i}">\n' + _inertial(1.0, (0.0, 0.0, 0.0), (0.002, 0.001, 0.001)) + "  </link>\n"
+        )
+        out.append(
+            f'  <joint name="wheel_{i}_joint" type="continuous"><parent link="trunk"/><child link="wheel_{i}"/>'
+            f'<origin xyz="{p[0]!r} {p[1]!r} 0" rpy="0 0 0"/><axis xyz="{ax[0]!r} {ax[1]!r} 0"/>'
+            '<limit effort="50" velocity="10"/></joint>\n'
+        )
     for k, (name, parent, xyz, axis, (lo, hi), m, c, I) in enumerate(ARM, start=1):
         out.append(f'  <link name="link_{k}">\n' + _inertial(m, c, I) + "  </link>\n")
-        out.append(f'  <joint name="{name}" type="revolute"><parent link="{parent}"/><child link="link_{k}"/>'
-                   f'<origin xyz="{xyz[0]!r} {xyz[1]!r} {xyz[2]!r}" rpy="0 0 0"/><axis xyz="{axis[0]} {axis[1]} {axis[2]}"/>'
-                   f'<limit lower="{lo!r}" upper="{hi!r}" effort="20" velocity="1.5"/></joint>\n')
-    out.append('  <link name="tool"/>\n  <joint name="tool_joint" type="fixed"><parent link="link_5"/><child link="tool"/>'
-               '<origin xyz="0.08 0 0.02" rpy="0 0.3 0.1"/></joint>\n')
-    out.append('  <link name="payload"/>\n  <joint name="payload_joint" type="fixed"><parent link="link_5"/>'
-               '<child link="payload"/><origin xyz="0.05 0.01 0" rpy="0 0 0"/></joint>\n')
+        out.append(
+            f'  <joint name="{name}" type="revolute"><parent link="{parent}"/><child link="link_{k}"/>'
+            f'<origin xyz="{xyz[0]!r} {xyz[1]!r} {xyz[2]!r}" rpy="0 0 0"/><axis xyz="{axis[0]} {axis[1]} {axis[2]}"/>'
+            f'<limit lower="{lo!r}" upper="{hi!r}" effort="20" velocity="1.5"/></joint>\n'
+        )
+    out.append(
+        '  <link name="tool"/>\n  <joint name="tool_joint" type="fixed"><parent link="link_5"/><child link="tool"/>'
+        '<origin xyz="0.08 0 0.02" rpy="0 0.3 0.1"/></joint>\n'
+    )
+    out.append(
+        '  <link name="payload"/>\n  <joint name="payload_joint" type="fixed"><parent link="link_5"/>'
+        '<child link="payload"/><origin xyz="0.05 0.01 0" rpy="0 0 0"/></joint>\n'
+    )
     out.append("</robot>\n")
     return "".join(out)
 

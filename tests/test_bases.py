@@ -15,14 +15,18 @@ R = 0.05
 
 def _wheeled_urdf(path, centres, axes):
     """Trunk 'base' + continuous wheels with centres (x, y, 0) and the given spin axes."""
-    parts = ['<?xml version="1.0"?>\n<robot name="b">\n<link name="base"><inertial><mass value="10"/>'
-             '<inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>\n']
+    parts = [
+        '<?xml version="1.0"?>\n<robot name="b">\n<link name="base"><inertial><mass value="10"/>'
+        '<inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>\n'
+    ]
     for i, (c, a) in enumerate(zip(centres, axes)):
-        parts.append(f'<joint name="w{i}" type="continuous"><parent link="base"/><child link="l{i}"/>'
-                     f'<origin xyz="{c[0]} {c[1]} 0"/><axis xyz="{a[0]} {a[1]} {a[2]}"/>'
-                     f'<limit effort="1" velocity="10"/></joint>\n'
-                     f'<link name="l{i}"><inertial><mass value="1"/>'
-                     f'<inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>\n')
+        parts.append(
+            f'<joint name="w{i}" type="continuous"><parent link="base"/><child link="l{i}"/>'
+            f'<origin xyz="{c[0]} {c[1]} 0"/><axis xyz="{a[0]} {a[1]} {a[2]}"/>'
+            f'<limit effort="1" velocity="10"/></joint>\n'
+            f'<link name="l{i}"><inertial><mass value="1"/>'
+            f'<inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>\n'
+        )
     path.write_text("".join(parts) + "</robot>\n")
     return path
 
@@ -45,7 +49,7 @@ def _contact_velocities(urdf, P, qdot_w, angles):
     for n in names:
         j = model.getJointId(n)
         oMi = data.oMi[j]
-        contact = np.array(oMi.translation) + np.array([0.0, 0.0, -R])   # right below the centre
+        contact = np.array(oMi.translation) + np.array([0.0, 0.0, -R])  # right below the centre
         # velocity of the joint's body point that is at `contact` (spatial velocity in world frame)
         vw = oMi.act(data.v[j])
         out.append(np.array(vw.linear) + np.cross(np.array(vw.angular), contact))
@@ -64,15 +68,18 @@ def test_omni_any_layout_rolls_without_slip(tmp_path, n_wheels):
     P = bk.omni_wheel_P(np.degrees(ang), R, d)
     A = bk.roller_wheel_rows(axes, np.hstack([d * axes[:, :2], np.full((n_wheels, 1), -R)]), R, np.full(n_wheels, 90.0))
     if n_wheels == 3:
-        np.testing.assert_allclose(bk.roller_wheel_P(axes, np.hstack([d * axes[:, :2], np.full((3, 1), -R)]), R,
-                                                     np.full(3, 90.0)), P, atol=1e-15)
+        np.testing.assert_allclose(
+            bk.roller_wheel_P(axes, np.hstack([d * axes[:, :2], np.full((3, 1), -R)]), R, np.full(3, 90.0)),
+            P,
+            atol=1e-15,
+        )
     for _ in range(20):
         # A realisable wheel-rate vector: the rates produced by some base twist.
         qd = A @ rng.normal(size=3)
         vc = _contact_velocities(urdf, P, qd, rng.uniform(-np.pi, np.pi, n_wheels))
         t = np.stack([-np.sin(ang), np.cos(ang), 0 * ang], axis=1)
-        np.testing.assert_allclose(np.sum(vc * t, axis=1), 0.0, atol=1e-12)   # no slip along the rolling direction
-        np.testing.assert_allclose(vc[:, 2], 0.0, atol=1e-12)                 # stays on the ground
+        np.testing.assert_allclose(np.sum(vc * t, axis=1), 0.0, atol=1e-12)  # no slip along the rolling direction
+        np.testing.assert_allclose(vc[:, 2], 0.0, atol=1e-12)  # stays on the ground
 
 
 def test_mecanum_rolls_without_slip_along_rollers(tmp_path):
@@ -87,7 +94,7 @@ def test_mecanum_rolls_without_slip_along_rollers(tmp_path):
     s = np.stack([-np.sin(alpha), np.cos(alpha), 0 * alpha], axis=1)
     for _ in range(20):
         V = rng.normal(size=3)
-        qd = np.linalg.pinv(P[[0, 1, 5]]) @ V          # the rates that realise V
+        qd = np.linalg.pinv(P[[0, 1, 5]]) @ V  # the rates that realise V
         np.testing.assert_allclose(P[[0, 1, 5]] @ qd, V, atol=1e-12)
         vc = _contact_velocities(urdf, P, qd, rng.uniform(-np.pi, np.pi, 4))
         np.testing.assert_allclose(np.sum(vc * s, axis=1), 0.0, atol=1e-12)
@@ -103,7 +110,7 @@ def test_differential_drive_is_nonholonomic_and_rolls(tmp_path):
     P = bk.differential_P(w, R, axle_x=0.1)
     assert P.shape == (6, 2)
     for _ in range(20):
-        qd = rng.uniform(-5, 5, size=2)     # any pair of rates is realisable
+        qd = rng.uniform(-5, 5, size=2)  # any pair of rates is realisable
         V = P @ qd
         # A conventional wheel does not slip in any direction: the full contact velocity is zero.
         vc = _contact_velocities(urdf, P, qd, rng.uniform(-np.pi, np.pi, 2))
@@ -128,8 +135,8 @@ def test_csp_from_contacts_with_margin():
     np.testing.assert_allclose(np.abs(csp[:, 1]), [0.18] * 4, atol=1e-15)
     np.testing.assert_allclose(csp[:, 2], -0.05, atol=1e-15)
     area = sum(np.cross(csp[k], csp[(k + 1) % 4])[2] for k in range(4))
-    assert area > 0                                   # counter-clockwise about +z
+    assert area > 0  # counter-clockwise about +z
     with pytest.raises(TipqpError):
         bk.shrink_polygon(pts, np.array([0.0, 0.0, 1.0]), 0.25, None, "m")
     with pytest.raises(TipqpError):
-        bk.shrink_polygon(pts[:2], np.array([0.0, 0.0, 1.0]), 0.0, None, "m")   # two wheels span no area
+        bk.shrink_polygon(pts[:2], np.array([0.0, 0.0, 1.0]), 0.0, None, "m")  # two wheels span no area

@@ -27,8 +27,10 @@ WHEELS = ["wheel_fl_joint", "wheel_fr_joint", "wheel_rl_joint", "wheel_rr_joint"
 def _write(tmp_path, base: str, names: list[str], locked: dict, tasks=("pose",), support=None):
     shutil.copy(SRC / "mecanum6.urdf", tmp_path / "mecanum6.urdf")
     n = len(names)
-    ees = "".join(f'[[end_effector]]\nframe = "{f}"\nsuffix = "e{k}"\ntask = "{t}"\n\n'
-                  for k, (f, t) in enumerate(zip(["tool", "link_4"], tasks)))
+    ees = "".join(
+        f'[[end_effector]]\nframe = "{f}"\nsuffix = "e{k}"\ntask = "{t}"\n\n'
+        for k, (f, t) in enumerate(zip(["tool", "link_4"], tasks))
+    )
     lock = "{ " + ", ".join(f"{k} = {v!r}" for k, v in locked.items()) + " }"
     text = f"""[robot]
 name = "variant"
@@ -53,7 +55,7 @@ W = {[1.0] * n!r}
 
 [support]
 normal = [0.0, 0.0, 1.0]
-{support or 'csp = [[0.19, -0.16, -0.05], [0.19, 0.16, -0.05], [-0.19, 0.16, -0.05], [-0.19, -0.16, -0.05]]'}
+{support or "csp = [[0.19, -0.16, -0.05], [0.19, 0.16, -0.05], [-0.19, 0.16, -0.05], [-0.19, -0.16, -0.05]]"}
 
 [control]
 sample_time = 0.025
@@ -77,11 +79,17 @@ def _full_model_state(locked: dict, values: dict):
 
 def test_locked_joints_match_the_full_model(tmp_path):
     locked = {"joint_6": 0.7, "wheel_rl_joint": 1.3, "wheel_rr_joint": -0.4}
-    cfg = load_planner_config(_write(
-        tmp_path, 'type = "differential"\nwheel_joints = ["wheel_fl_joint", "wheel_fr_joint"]\n'
-                  'wheel_radius = 0.05\ntrack_width = 0.38\naxle_x = 0.22',
-        WHEELS[:2] + ARM[:5], locked, tasks=("position",),
-        support='csp = "wheels"\nextra_contacts = [[-0.22, 0.19, -0.05], [-0.22, -0.19, -0.05]]   # the locked rear wheels as casters\ncsp_margin = 0.03'))
+    cfg = load_planner_config(
+        _write(
+            tmp_path,
+            'type = "differential"\nwheel_joints = ["wheel_fl_joint", "wheel_fr_joint"]\n'
+            "wheel_radius = 0.05\ntrack_width = 0.38\naxle_x = 0.22",
+            WHEELS[:2] + ARM[:5],
+            locked,
+            tasks=("position",),
+            support='csp = "wheels"\nextra_contacts = [[-0.22, 0.19, -0.05], [-0.22, -0.19, -0.05]]   # the locked rear wheels as casters\ncsp_margin = 0.03',
+        )
+    )
     assert cfg.locked == locked and cfg.nq == 7 and cfg.ntask == 3
     np.testing.assert_allclose(cfg.P, bk.differential_P(0.38, 0.05, 0.22), atol=0)
     np.testing.assert_allclose(np.abs(cfg.csp), [[0.19, 0.16, 0.05]] * 4, atol=1e-15)
@@ -107,9 +115,15 @@ def test_locked_joints_match_the_full_model(tmp_path):
 
 
 def test_planar_base_rates_are_the_trunk_twist(tmp_path):
-    cfg = load_planner_config(_write(
-        tmp_path, 'type = "planar"\nvelocity_limits = [0.8, 0.6, 1.2]',
-        ["base_vx", "base_vy", "base_wz"] + ARM, {w: 0.0 for w in WHEELS}, tasks=("pose", "none")))
+    cfg = load_planner_config(
+        _write(
+            tmp_path,
+            'type = "planar"\nvelocity_limits = [0.8, 0.6, 1.2]',
+            ["base_vx", "base_vy", "base_wz"] + ARM,
+            {w: 0.0 for w in WHEELS},
+            tasks=("pose", "none"),
+        )
+    )
     assert cfg.wheel_joints == ["base_vx", "base_vy", "base_wz"] and cfg.nq == 9 and cfg.ntask == 6
     np.testing.assert_allclose(cfg.qd_max[:3], [0.8, 0.6, 1.2])
     assert np.all(np.isinf(cfg.q_lo[:3]))
@@ -120,7 +134,7 @@ def test_planar_base_rates_are_the_trunk_twist(tmp_path):
     J = np.array(ca.Function("J", [qs], [rb.frame_jacobian(qs, "tool")])(q))
     p, _ = sym.fk(q)
     p = p[0]
-    np.testing.assert_allclose(J[:, 0], [1, 0, 0, 0, 0, 0], atol=1e-15)      # vx moves the tool along x
+    np.testing.assert_allclose(J[:, 0], [1, 0, 0, 0, 0, 0], atol=1e-15)  # vx moves the tool along x
     np.testing.assert_allclose(J[:, 1], [0, 1, 0, 0, 0, 0], atol=1e-15)
     np.testing.assert_allclose(J[:, 2], [-p[1], p[0], 0, 0, 0, 1], atol=1e-12)  # wz: e_z x p
     # the base-rate entries of q are not joint angles: the kinematics ignore them
@@ -131,7 +145,7 @@ def test_planar_base_rates_are_the_trunk_twist(tmp_path):
     qd = np.concatenate([[0.2, -0.1, 0.3], np.zeros(6)])
     V_C = np.array(sym.functions["monitor"](q, z, qd, [0, 0, -9.81], np.zeros(1), cfg.csp.ravel())[3]).ravel()
     np.testing.assert_allclose(V_C, [0.2, -0.1, 0, 0, 0, 0.3], atol=0)
-    assert sym.functions["qp"].size1_out("A") == 6 + cfg.ns + cfg.nq     # the "none" task adds no rows
+    assert sym.functions["qp"].size1_out("A") == 6 + cfg.ns + cfg.nq  # the "none" task adds no rows
 
 
 def test_fixed_base_has_no_base_rates(tmp_path):
@@ -149,18 +163,54 @@ def test_fixed_base_has_no_base_rates(tmp_path):
     assert sym.functions["qp"].size1_out("A") == 6 + cfg.ns + 6
 
 
-@pytest.mark.parametrize("base, names, locked, support, field", [
-    ('type = "planar"\nvelocity_limits = [1, 1, 1]', ARM + ["base_vx", "base_vy", "base_wz"], {w: 0.0 for w in WHEELS}, None, "joints.names"),
-    ('type = "fixed"', ARM, {"wheel_fl_joint": 0.0}, None, "joints.names"),                      # wheels neither planned nor locked
-    ('type = "fixed"', ARM, {**{w: 0.0 for w in WHEELS}, "no_joint": 1.0}, None, "joints.locked.no_joint"),
-    ('type = "fixed"', ARM, {**{w: 0.0 for w in WHEELS}, "joint_1": 1.0}, None, "joints.names[0]"),  # planned and locked
-    ('type = "differential"\nwheel_joints = ["wheel_fl_joint", "wheel_fr_joint"]\nwheel_radius = 0.05\ntrack_width = 0.38',
-     WHEELS[:2] + ARM, {"wheel_rl_joint": 0.0, "wheel_rr_joint": 0.0}, 'csp = "wheels"', "support.csp_margin"),  # 2 contacts: no area
-    ('type = "mecanum"\nwheel_joints = ' + repr(WHEELS) + '\nwheel_positions = [[0.22, 0.19], [0.22, -0.19], [-0.22, 0.19], [-0.22, -0.19]]\n'
-     'roller_angles_deg = [45.0, 45.0, 45.0, 45.0]\nwheel_radius = 0.05', WHEELS + ARM, {}, None, "base.roller_angles_deg"),  # rank 2
-    ('type = "mecanum"\nwheel_joints = ' + repr(WHEELS) + '\nwheel_positions = [[0.22, 0.19], [0.22, -0.19], [-0.22, 0.19], [-0.22, -0.19]]\n'
-     'roller_angles_deg = [45.0, -45.0, -45.0, 45.0]\nwheel_radius = 0.05', WHEELS + ARM, {}, 'csp = "wheels"\ncsp_margin = 0.5', "support.csp_margin"),
-])
+@pytest.mark.parametrize(
+    "base, names, locked, support, field",
+    [
+        (
+            'type = "planar"\nvelocity_limits = [1, 1, 1]',
+            ARM + ["base_vx", "base_vy", "base_wz"],
+            {w: 0.0 for w in WHEELS},
+            None,
+            "joints.names",
+        ),
+        ('type = "fixed"', ARM, {"wheel_fl_joint": 0.0}, None, "joints.names"),  # wheels neither planned nor locked
+        ('type = "fixed"', ARM, {**{w: 0.0 for w in WHEELS}, "no_joint": 1.0}, None, "joints.locked.no_joint"),
+        (
+            'type = "fixed"',
+            ARM,
+            {**{w: 0.0 for w in WHEELS}, "joint_1": 1.0},
+            None,
+            "joints.names[0]",
+        ),  # planned and locked
+        (
+            'type = "differential"\nwheel_joints = ["wheel_fl_joint", "wheel_fr_joint"]\nwheel_radius = 0.05\ntrack_width = 0.38',
+            WHEELS[:2] + ARM,
+            {"wheel_rl_joint": 0.0, "wheel_rr_joint": 0.0},
+            'csp = "wheels"',
+            "support.csp_margin",
+        ),  # 2 contacts: no area
+        (
+            'type = "mecanum"\nwheel_joints = '
+            + repr(WHEELS)
+            + "\nwheel_positions = [[0.22, 0.19], [0.22, -0.19], [-0.22, 0.19], [-0.22, -0.19]]\n"
+            "roller_angles_deg = [45.0, 45.0, 45.0, 45.0]\nwheel_radius = 0.05",
+            WHEELS + ARM,
+            {},
+            None,
+            "base.roller_angles_deg",
+        ),  # rank 2
+        (
+            'type = "mecanum"\nwheel_joints = '
+            + repr(WHEELS)
+            + "\nwheel_positions = [[0.22, 0.19], [0.22, -0.19], [-0.22, 0.19], [-0.22, -0.19]]\n"
+            "roller_angles_deg = [45.0, -45.0, -45.0, 45.0]\nwheel_radius = 0.05",
+            WHEELS + ARM,
+            {},
+            'csp = "wheels"\ncsp_margin = 0.5',
+            "support.csp_margin",
+        ),
+    ],
+)
 def test_config_mistakes_name_the_field(tmp_path, base, names, locked, support, field):
     path = _write(tmp_path, base, names, locked, support=support)
     with pytest.raises(TipqpError) as e:
@@ -177,10 +227,14 @@ def test_planar_and_fixed_bases_run_compiled(tmp_path, kind):
     from tipqp.scenario.scenario import load_scenario
 
     if kind == "planar":
-        base, names, q0, target = ('type = "planar"\nvelocity_limits = [0.8, 0.6, 1.2]',
-                                   ["base_vx", "base_vy", "base_wz"] + ARM, [0.0] * 3, 1.35)
+        base, names, q0, target = (
+            'type = "planar"\nvelocity_limits = [0.8, 0.6, 1.2]',
+            ["base_vx", "base_vy", "base_wz"] + ARM,
+            [0.0] * 3,
+            1.35,
+        )
     else:
-        base, names, q0, target = 'type = "fixed"', ARM, [], 0.45    # within the arm's own reach
+        base, names, q0, target = 'type = "fixed"', ARM, [], 0.45  # within the arm's own reach
     config = _write(tmp_path, base, names, {w: 0.0 for w in WHEELS})
     res = pipeline.generate(config, tmp_path / "gen")
     lib = build_runtime(res.outdir, tmp_path / "build", "variant")
@@ -198,6 +252,6 @@ def test_planar_and_fixed_bases_run_compiled(tmp_path, kind):
     assert log[:, [c[f"u_{i + 1}"] for i in range(cfg.ns)]].max() <= 1e-6
     assert log[:, c["ee_pos_err_e0"]].max() < 1e-3
     if kind == "planar":
-        assert log[-1, c["base_x"]] > 0.25          # the arm alone cannot reach x = 1.35 m
+        assert log[-1, c["base_x"]] > 0.25  # the arm alone cannot reach x = 1.35 m
     else:
         assert np.all(log[:, c["base_x"]] == 0.0) and np.all(log[:, c["base_y"]] == 0.0)

@@ -35,7 +35,7 @@ def test_compiled_step_records_and_allocations(quick_bench):
             _stat_ok(s[part], n)
         assert s["qp_iter_median"] >= 1 and s["max_row_violation"] < 1e-6
         assert sum(s["iter_histogram"].values()) == n
-    for name, r in res["reference_python"].items():
+    for r in res["reference_python"].values():
         _stat_ok(r, 30)
 
 
@@ -80,7 +80,10 @@ def test_bench_cli_rejects_a_missing_output_folder(tmp_path):
     import subprocess
     import sys
 
-    proc = subprocess.run([sys.executable, "-m", "tipqp", "bench", "--quick", "--json", str(tmp_path / "no" / "x.json")],
-                          capture_output=True, text=True)
+    proc = subprocess.run(
+        [sys.executable, "-m", "tipqp", "bench", "--quick", "--json", str(tmp_path / "no" / "x.json")],
+        capture_output=True,
+        text=True,
+    )
     assert proc.returncode == 2
     assert "--json" in proc.stderr and "Traceback" not in proc.stderr

@@ -8,8 +8,8 @@ import pytest
 from tipqp.interface import is_solved
 from tipqp.paths import repo_root
 from tipqp.scenario import claims as cl
-from tipqp.scenario.log_view import margin
 from tipqp.scenario import report as rp
+from tipqp.scenario.log_view import margin
 
 BINDING = ("static_no_tpc", "static_tpc", "reach_no_tpc", "reach_tpc")
 
@@ -53,26 +53,30 @@ def test_static_without_tpc_crosses_p1_when_the_independent_model_says(runs, cla
     c = _claim(claims, "static binding, no TPC (own)", "without the TPC")
     assert c.holds, c.measured
     k, t_cross, zmp, edge = cl.zmp_exit(runs["static_no_tpc"])
-    assert abs(t_cross - 1.702) < 2e-3      # measured 1.702 s (interpolated between steps 68 and 69)
+    assert abs(t_cross - 1.702) < 2e-3  # measured 1.702 s (interpolated between steps 68 and 69)
     assert k == 69 and zmp[0] == pytest.approx(0.15, abs=2e-3)
 
 
 def test_static_with_tpc_binds_on_p1_for_the_whole_run(runs, claims):
     r = runs["static_tpc"]
-    for start in ("with the TPC a tip-over row binds", "the hands stay on their path", "the planner keeps the ZMP inside"):
+    for start in (
+        "with the TPC a tip-over row binds",
+        "the hands stay on their path",
+        "the planner keeps the ZMP inside",
+    ):
         c = _claim(claims, "static binding, TPC (own)", start)
         assert c.holds, (start, c.measured)
     act = cl.tpc_active(r.u) & is_solved(r.col("qp_status"))
     first = int(np.flatnonzero(act)[0])
-    assert r.t[first] == pytest.approx(1.725)      # the step the no-TPC run first logs the ZMP outside
-    assert act.sum() >= 250                       # measured 260 of the 331 steps after it
+    assert r.t[first] == pytest.approx(1.725)  # the step the no-TPC run first logs the ZMP outside
+    assert act.sum() >= 250  # measured 260 of the 331 steps after it
     assert r.completed and r.u.max() <= cl.TOL_U
     # the ZMP sits on the vertex p1: both edges through it are active rows at some step
     assert {0, 2} <= {int(j) for k in np.flatnonzero(act) for j in np.flatnonzero(r.u[k] >= -cl.DELTA)}
     assert np.abs(margin(r.zmp_xy, r.sc.csp)[act]).max() < 1e-9
     err = r.cols_of([f"ee_pos_err_{e.suffix}" for e in r.sc.cfg.end_effectors])
-    assert err.max() < 1e-4                       # measured 1.15e-5 m
-    assert np.abs(r.col("base_x")[-1]) > 0.05     # the base moved under the held hands (0.11 m)
+    assert err.max() < 1e-4  # measured 1.15e-5 m
+    assert np.abs(r.col("base_x")[-1]) > 0.05  # the base moved under the held hands (0.11 m)
 
 
 def test_dynamic_without_tpc_is_pushed_out_by_the_braking(runs, claims):
@@ -81,8 +85,8 @@ def test_dynamic_without_tpc_is_pushed_out_by_the_braking(runs, claims):
         assert c.holds, (start, c.measured)
     r = runs["reach_no_tpc"]
     k, t_cross, _, _ = cl.zmp_exit(r)
-    assert 5.9 < t_cross < 6.1 and r.completed     # measured 5.989 s; all 280 steps solved
-    assert r.col("zmp_x").max() > 0.1505           # measured 0.1511 m
+    assert 5.9 < t_cross < 6.1 and r.completed  # measured 5.989 s; all 280 steps solved
+    assert r.col("zmp_x").max() > 0.1505  # measured 0.1511 m
 
 
 def test_dynamic_with_tpc_binds_where_the_run_without_it_left(runs, claims):
@@ -95,8 +99,11 @@ def test_dynamic_with_tpc_binds_where_the_run_without_it_left(runs, claims):
     assert c.holds, c.measured
 
 
-@pytest.mark.xfail(strict=True, reason="issue 14 item 2 (task scaling): today the hard task and the TPC "
-                   "cannot both hold 3 steps after the TPC binds (step 243, status 8), the fallback then tips")
+@pytest.mark.xfail(
+    strict=True,
+    reason="issue 14 item 2 (task scaling): today the hard task and the TPC "
+    "cannot both hold 3 steps after the TPC binds (step 243, status 8), the fallback then tips",
+)
 def test_dynamic_with_tpc_keeps_the_zmp_inside_to_the_end(claims):
     for start in ("with the TPC a tip-over row binds", "the planner keeps the ZMP inside"):
         c = _claim(claims, "dynamic binding, TPC (own)", start)

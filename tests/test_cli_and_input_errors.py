@@ -57,14 +57,21 @@ def _edited_config(tmp_path, old, new):
         (
             "csp = [[0.15, 0.0, -0.06], [-0.147, 0.2546, -0.06], [-0.147, -0.2546, -0.06]]",
             "csp = [[0.15, 0.0, -0.06], [-0.147, -0.2546, -0.06], [-0.147, 0.2546, -0.06]]",
-            "support.csp", "counter-clockwise",
+            "support.csp",
+            "counter-clockwise",
         ),
         (
             "csp = [[0.15, 0.0, -0.06], [-0.147, 0.2546, -0.06], [-0.147, -0.2546, -0.06]]",
             "csp = [[0.15, 0.0, -0.06], [-0.147, 0.2546, -0.06], [-0.147, -0.2546, 0.1]]",
-            "support.csp[2]", "on one plane",
+            "support.csp[2]",
+            "on one plane",
         ),
-        ('"wheel_1_joint", "wheel_2_joint", "wheel_3_joint",\n  "left', '"wheel_1_joint", "wheel_2_joint", "wheel_9_joint",\n  "left', "joints.names[2]", "a joint of omms.urdf"),
+        (
+            '"wheel_1_joint", "wheel_2_joint", "wheel_3_joint",\n  "left',
+            '"wheel_1_joint", "wheel_2_joint", "wheel_9_joint",\n  "left',
+            "joints.names[2]",
+            "a joint of omms.urdf",
+        ),
     ],
 )
 def test_bad_planner_config_names_file_field_expected_found(tmp_path, old, new, field, expected):

@@ -20,7 +20,9 @@ def test_compiled_matches_reference_on_fig7(omms_sym, omms_runtime_lib):
 
 
 def test_left_invariance_of_the_compiled_planner(omms_sym, omms_runtime_lib):
-    r = left_invariance(repo_root() / "scenarios" / "fig7.toml", omms_runtime_lib, omms_sym, steps=60, yaw=-0.7, offset=(-4.0, 2.5))
+    r = left_invariance(
+        repo_root() / "scenarios" / "fig7.toml", omms_runtime_lib, omms_sym, steps=60, yaw=-0.7, offset=(-4.0, 2.5)
+    )
     assert r.samples == 60 and r.max_error < 1e-8, r
 
 
@@ -75,16 +77,36 @@ def test_verify_counts_the_active_tpc_rows_of_the_static_binding_scenario(tmp_pa
 
     out = tmp_path / "verify.json"
     # exit 1 is verify's verdict "a check does not hold", not a tool failure: which one is asserted below
-    proc = subprocess.run([sys.executable, "-m", "tipqp", "verify", "--samples", "5", "--c-samples", "5",
-                           "--scenario", str(repo_root() / "scenarios" / "binding_static_tpc.toml"),
-                           "--steps", "120", "--json", str(out), "--work", str(tmp_path / "work")],
-                          capture_output=True, text=True)
+    proc = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "tipqp",
+            "verify",
+            "--samples",
+            "5",
+            "--c-samples",
+            "5",
+            "--scenario",
+            str(repo_root() / "scenarios" / "binding_static_tpc.toml"),
+            "--steps",
+            "120",
+            "--json",
+            str(out),
+            "--work",
+            str(tmp_path / "work"),
+        ],
+        capture_output=True,
+        text=True,
+    )
     assert proc.returncode in (0, 1), proc.stdout + proc.stderr
     rows = json.loads(out.read_text())
     rows = rows["results"] if isinstance(rows, dict) else rows
     assert proc.returncode == (0 if all(r["holds"] or r.get("skipped") for r in rows) else 1)
     by = {r["name"]: r for r in rows}
-    check6 = [r for r in rows if r["name"].startswith(("closed loop binding_static_tpc", "QP solutions binding_static_tpc"))]
+    check6 = [
+        r for r in rows if r["name"].startswith(("closed loop binding_static_tpc", "QP solutions binding_static_tpc"))
+    ]
     assert len(check6) == 9 and all(r["holds"] for r in check6), [r for r in check6 if not r["holds"]]
     tpc = by["QP solutions binding_static_tpc: TPC rows, max(A_T qd - B_T, 0)"]
     active = int(tpc["detail"].split("active in ")[1].split()[0])
@@ -92,11 +114,13 @@ def test_verify_counts_the_active_tpc_rows_of_the_static_binding_scenario(tmp_pa
     _, log, cols = run_compiled(sc, omms_runtime_lib)
     u = log[:, [cols.index(f"u_{j + 1}") for j in range(sc.cfg.ns)]]
     # from step 69 (t = 1.725 s) the ZMP sits on p1, apart from a withdrawal of up to 8.5 mm around t = 2.7 s
-    assert active == int(np.sum(u.max(axis=1) >= -1e-9)) >= 30     # measured 36 of the first 120 steps
+    assert active == int(np.sum(u.max(axis=1) >= -1e-9)) >= 30  # measured 36 of the first 120 steps
     signed = by["QP solutions binding_static_tpc: active TPC rows, KKT with y >= 0 imposed (relative)"]
     assert signed["holds"] and signed["samples"] == active and signed["max_error"] < 1e-9, signed
-    assert "0 multipliers of the wrong sign" in by["QP solutions binding_static_tpc: KKT stationarity "
-                                                 "|Px + q + A'y| (relative, y fitted)"]["detail"]
+    assert (
+        "0 multipliers of the wrong sign"
+        in by["QP solutions binding_static_tpc: KKT stationarity |Px + q + A'y| (relative, y fitted)"]["detail"]
+    )
 
 
 def test_check_6_compares_margin_low_steps(omms_sym, omms_runtime_lib, tmp_path):
@@ -110,14 +134,16 @@ def test_check_6_compares_margin_low_steps(omms_sym, omms_runtime_lib, tmp_path)
         assert r.samples > 0, r
     by = {r.name.split(": ", 1)[1]: r for r in results}
     assert by["steps not solved by both planners"].max_error == 0
-    assert all(by[f"compiled vs reference, max |{q}| deviation ({u})"].samples == 100
-               for q, u in (("qd", "rad/s"), ("u", "N m s"), ("ZMP", "m")))
+    assert all(
+        by[f"compiled vs reference, max |{q}| deviation ({u})"].samples == 100
+        for q, u in (("qd", "rad/s"), ("u", "N m s"), ("ZMP", "m"))
+    )
     task = by["task equality residual |J qd - xdot|"]
     n_low = int(task.detail.split(" MARGIN_LOW")[0].split()[-1])
-    assert n_low >= 31                             # the 31 binding steps and those approaching p1
+    assert n_low >= 31  # the 31 binding steps and those approaching p1
     assert "a TPC row active in 31 steps" in by["TPC rows, max(A_T qd - B_T, 0)"].detail
     signed = by["active TPC rows, KKT with y >= 0 imposed (relative)"]
-    assert signed.samples == 31 and "62 positive" in signed.detail   # both edges through p1, y > 0
+    assert signed.samples == 31 and "62 positive" in signed.detail  # both edges through p1, y > 0
 
 
 def test_signed_multiplier_fit_catches_a_wrong_sign():
@@ -127,7 +153,9 @@ def test_signed_multiplier_fit_catches_a_wrong_sign():
     from tipqp.verify.qp_solutions import signed_multipliers
 
     P, A, l, u = np.array([[2.0]]), np.array([[1.0]]), np.array([-1e30]), np.array([0.0])
-    res_ok, y_ok, _ = signed_multipliers(P, np.array([-2.0]), A, l, u, np.array([0.0]))   # min (x-1)^2: pushes on x <= 0
+    res_ok, y_ok, _ = signed_multipliers(P, np.array([-2.0]), A, l, u, np.array([0.0]))  # min (x-1)^2: pushes on x <= 0
     assert res_ok < 1e-12 and y_ok[0] == pytest.approx(2.0)
-    res_bad, y_bad, act = signed_multipliers(P, np.array([2.0]), A, l, u, np.array([0.0]))  # min (x+1)^2: x = 0 is wrong
+    res_bad, y_bad, act = signed_multipliers(
+        P, np.array([2.0]), A, l, u, np.array([0.0])
+    )  # min (x+1)^2: x = 0 is wrong
     assert act[0] and y_bad[0] == 0.0 and res_bad == pytest.approx(1.0)

@@ -44,12 +44,19 @@ def test_parallel_runs_all_succeed_and_each_folder_is_whole(tmp_path):
     the two would show), all at once: every run exits 0, every folder is one run's."""
     shared = tmp_path / "shared"
     jobs = [(tmp_path / f"own{i}", 20, False) for i in range(4)] + [(shared, 20, True), (shared, 23, True)]
-    procs = [subprocess.Popen([sys.executable, "-m", "tipqp", "run", str(FIG7), "--steps", str(n), "--out", str(out),
-                               "--no-timing"] + (["--force"] if force else []),
-                              cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-             for out, n, force in jobs]
+    procs = [
+        subprocess.Popen(
+            [sys.executable, "-m", "tipqp", "run", str(FIG7), "--steps", str(n), "--out", str(out), "--no-timing"]
+            + (["--force"] if force else []),
+            cwd=tmp_path,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        for out, n, force in jobs
+    ]
     results = [(p.pid, *p.communicate(timeout=600), p.returncode) for p in procs]
-    for pid, out, err, rc in results:
+    for _pid, _out, err, rc in results:
         assert rc == 0, err
         assert "Traceback" not in err
     for i in range(4):
@@ -120,6 +127,7 @@ def test_runtime_build_waits_for_the_lock(omms_runtime_lib):
 
 # --- generate: _swap_in and the cleanup of stale folders ---------------------------------------
 
+
 def _copy(folder: Path, tag: str) -> Path:
     folder.mkdir()
     for i in range(20):
@@ -131,8 +139,10 @@ def _copy(folder: Path, tag: str) -> Path:
 @pytest.mark.parametrize("exchange", [True, False])
 def test_swap_in_replaces_whole_and_leaves_nothing(tmp_path, monkeypatch, exchange):
     if not exchange:
+
         def unsupported(*a, **k):
             raise folder_swap.Unsupported(22, "not here")
+
         monkeypatch.setattr(folder_swap, "renameat2", unsupported)
     target = _copy(tmp_path / "omms", "old")
     new = _copy(tmp_path / f".omms.tmp-{os.getpid()}-abcdefgh", "new")
@@ -147,15 +157,26 @@ def test_swap_in_never_leaves_a_moment_without_a_copy(tmp_path):
     """A second process stats generated/<robot>/manifest.json as fast as it can while 300
     generates swap in; with two renames it finds the window, with RENAME_EXCHANGE never."""
     target = _copy(tmp_path / "omms", "0")
-    watcher = subprocess.Popen([sys.executable, "-c", (
-        "import os, sys\n"
-        "p = sys.argv[1]; stop = sys.argv[2]; missing = 0\n"
-        "open(sys.argv[3], 'w').close()\n"
-        "while not os.path.exists(stop):\n"
-        "    for _ in range(1000):\n"
-        "        if not os.path.exists(p): missing += 1\n"
-        "print(missing)\n"), str(target / "manifest.json"), str(tmp_path / "stop"), str(tmp_path / "ready")],
-        stdout=subprocess.PIPE, text=True)
+    watcher = subprocess.Popen(
+        [
+            sys.executable,
+            "-c",
+            (
+                "import os, sys\n"
+                "p = sys.argv[1]; stop = sys.argv[2]; missing = 0\n"
+                "open(sys.argv[3], 'w').close()\n"
+                "while not os.path.exists(stop):\n"
+                "    for _ in range(1000):\n"
+                "        if not os.path.exists(p): missing += 1\n"
+                "print(missing)\n"
+            ),
+            str(target / "manifest.json"),
+            str(tmp_path / "stop"),
+            str(tmp_path / "ready"),
+        ],
+        stdout=subprocess.PIPE,
+        text=True,
+    )
     while not (tmp_path / "ready").exists():
         time.sleep(0.01)
     for i in range(300):
@@ -169,12 +190,15 @@ def test_swap_in_never_leaves_a_moment_without_a_copy(tmp_path):
 def test_generate_removes_stale_temp_old_and_export_folders(tmp_path, monkeypatch):
     dead, live = _dead_pid(), os.getpid()
     names = {
-        f".omms.tmp-{dead}-abcdefgh": False, f".omms.tmp-{dead}-abcdefgh.export": False,
-        f".omms.old-{dead}-abcdefgh": False, f".omms.old-{dead}": False,
-        f".omms.tmp-{live}-abcdefgh": True, f".omms.tmp-{live}-abcdefgh.export": True,
-        ".omms.tmp-k2j_x9az": True,                   # no pid (older tipqp), recent: kept
-        ".omms.tmp-q1w_e2rt": False,                  # no pid, two hours old: removed
-        f".mecanum6.tmp-{dead}-abcdefgh": True,       # another robot's: its own generate cleans it
+        f".omms.tmp-{dead}-abcdefgh": False,
+        f".omms.tmp-{dead}-abcdefgh.export": False,
+        f".omms.old-{dead}-abcdefgh": False,
+        f".omms.old-{dead}": False,
+        f".omms.tmp-{live}-abcdefgh": True,
+        f".omms.tmp-{live}-abcdefgh.export": True,
+        ".omms.tmp-k2j_x9az": True,  # no pid (older tipqp), recent: kept
+        ".omms.tmp-q1w_e2rt": False,  # no pid, two hours old: removed
+        f".mecanum6.tmp-{dead}-abcdefgh": True,  # another robot's: its own generate cleans it
     }
     (tmp_path / "omms").mkdir()
     for n in names:

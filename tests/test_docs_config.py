@@ -15,7 +15,7 @@ def _reference() -> str:
     """The two configuration tables of docs/model.md (the OMMS file and the fields for other robots)."""
     doc = (ROOT / "docs" / "model.md").read_text()
     start = doc.index("## Planner configuration")
-    return doc[start:doc.index("### M11", start)]
+    return doc[start : doc.index("### M11", start)]
 
 
 def test_every_key_the_committed_configs_read_is_documented(monkeypatch):
@@ -35,17 +35,30 @@ def test_every_key_the_committed_configs_read_is_documented(monkeypatch):
     assert {"robot.urdf", "joints.suffixes", "end_effector.frame", "load.suffix"} <= read
     doc = _reference()
     # a table read as a whole (`robot`, `solver`) is documented by any of its fields
-    missing = sorted(k for k in read if f"`{k}`" not in doc and f"`{k}." not in doc
-                     and f"`{k}.*`" not in doc and not re.search(rf"`{re.escape(k)} =", doc))
+    missing = sorted(
+        k
+        for k in read
+        if f"`{k}`" not in doc
+        and f"`{k}." not in doc
+        and f"`{k}.*`" not in doc
+        and not re.search(rf"`{re.escape(k)} =", doc)
+    )
     assert not missing, f"add these keys to docs/model.md's configuration reference: {missing}"
 
 
 def test_every_key_named_in_the_reader_is_documented():
     """Also the keys of base types no committed robot uses (differential, planar, fixed)."""
     tree = ast.parse(open(planner_config.__file__).read())
-    keys = {node.args[0].value for node in ast.walk(tree)
-            if isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute) and node.func.attr in READERS
-            and node.args and isinstance(node.args[0], ast.Constant) and isinstance(node.args[0].value, str)}
+    keys = {
+        node.args[0].value
+        for node in ast.walk(tree)
+        if isinstance(node, ast.Call)
+        and isinstance(node.func, ast.Attribute)
+        and node.func.attr in READERS
+        and node.args
+        and isinstance(node.args[0], ast.Constant)
+        and isinstance(node.args[0].value, str)
+    }
     assert {"track_width", "rate_names", "csp_margin", "urdf"} <= keys
     doc = _reference()
     missing = sorted(k for k in keys if not re.search(rf"`(?:[a-z_]+\.)?{re.escape(k)}(?:[.`]| =)", doc))

@@ -30,8 +30,17 @@ def _c_inputs(sc):
     """A fixed reference 2 cm ahead of each end-effector's start pose, approached at gain 0.02."""
     ref_p = sc.ee_ref_p[0] + np.array([0.02, 0.0, 0.0])
     ref_R = sc.ee_ref_R[0].transpose(0, 2, 1)  # column-major per end-effector
-    return dict(q=sc.q0, base_pose=sc.base0, g_C=sc.g_C, load=sc.load[0], csp=sc.csp, ee_ref_p=ref_p,
-                ee_ref_R=ref_R, lam=float(sc.lam[0]), task_gain=0.02)
+    return dict(
+        q=sc.q0,
+        base_pose=sc.base0,
+        g_C=sc.g_C,
+        load=sc.load[0],
+        csp=sc.csp,
+        ee_ref_p=ref_p,
+        ee_ref_R=ref_R,
+        lam=float(sc.lam[0]),
+        task_gain=0.02,
+    )
 
 
 def _python_loop(lib, inp, dt, steps):
@@ -41,32 +50,70 @@ def _python_loop(lib, inp, dt, steps):
     rows = []
     with Planner(lib) as p:
         for k in range(steps):
-            r = p.step(q=q, qd_prev=qd_prev, base_pose=base, g_C=inp["g_C"], load=inp["load"], csp=inp["csp"],
-                       ee_ref_p=inp["ee_ref_p"], ee_ref_R=inp["ee_ref_R"], lam=inp["lam"], tpc_on=True,
-                       task_gain=inp["task_gain"], brake=brake)
+            r = p.step(
+                q=q,
+                qd_prev=qd_prev,
+                base_pose=base,
+                g_C=inp["g_C"],
+                load=inp["load"],
+                csp=inp["csp"],
+                ee_ref_p=inp["ee_ref_p"],
+                ee_ref_R=inp["ee_ref_R"],
+                lam=inp["lam"],
+                tpc_on=True,
+                task_gain=inp["task_gain"],
+                brake=brake,
+            )
             rows.append((k, r.status, r.margin))
             c, s = math.cos(base[2]), math.sin(base[2])
             q, qd_prev = q + dt * r.qd, r.qd
-            base = [base[0] + dt * (c * r.V_C[0] - s * r.V_C[1]), base[1] + dt * (s * r.V_C[0] + c * r.V_C[1]),
-                    base[2] + dt * r.V_C[5]]
+            base = [
+                base[0] + dt * (c * r.V_C[0] - s * r.V_C[1]),
+                base[1] + dt * (s * r.V_C[0] + c * r.V_C[1]),
+                base[2] + dt * r.V_C[5],
+            ]
     return rows, q
 
 
 def test_c_loop_example_matches_the_python_binding(fig7, omms_cfg, omms_runtime_lib, tmp_path):
     build = tmp_path / "build"
     lib = omms_runtime_lib
-    for cmd in (["cmake", "-S", str(EXAMPLES / "c_loop"), "-B", str(build), "-DTIPQP_ROBOT=omms",
-                 f"-DTIPQP_GENERATED_DIR={generated_dir(omms_cfg)}", f"-DTIPQP_LIBRARY_DIR={lib.parent}"],
-                ["cmake", "--build", str(build)]):
+    for cmd in (
+        [
+            "cmake",
+            "-S",
+            str(EXAMPLES / "c_loop"),
+            "-B",
+            str(build),
+            "-DTIPQP_ROBOT=omms",
+            f"-DTIPQP_GENERATED_DIR={generated_dir(omms_cfg)}",
+            f"-DTIPQP_LIBRARY_DIR={lib.parent}",
+        ],
+        ["cmake", "--build", str(build)],
+    ):
         r = subprocess.run(cmd, capture_output=True, text=True)
         assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
     inp = _c_inputs(fig7)
-    numbers = [inp["q"], inp["base_pose"], inp["g_C"], inp["load"], inp["csp"], inp["ee_ref_p"], inp["ee_ref_R"],
-               [inp["lam"]], [inp["task_gain"]]]
+    numbers = [
+        inp["q"],
+        inp["base_pose"],
+        inp["g_C"],
+        inp["load"],
+        inp["csp"],
+        inp["ee_ref_p"],
+        inp["ee_ref_R"],
+        [inp["lam"]],
+        [inp["task_gain"]],
+    ]
     (tmp_path / "inputs.txt").write_text(
-        "\n".join(" ".join(repr(float(x)) for x in np.ravel(a)) for a in numbers) + "\n")
-    run = subprocess.run([str(build / "c_loop"), str(tmp_path / "inputs.txt"), str(STEPS), "0"],
-                         capture_output=True, text=True, timeout=300)
+        "\n".join(" ".join(repr(float(x)) for x in np.ravel(a)) for a in numbers) + "\n"
+    )
+    run = subprocess.run(
+        [str(build / "c_loop"), str(tmp_path / "inputs.txt"), str(STEPS), "0"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert run.returncode == 0, run.stdout[-2000:] + run.stderr[-2000:]
     lines = run.stdout.splitlines()
     assert lines[0].startswith("# tipqp ") and "robot omms" in lines[0]
@@ -87,9 +134,22 @@ def test_c_loop_example_matches_the_python_binding(fig7, omms_cfg, omms_runtime_
 
 def test_python_example_matches_the_compiled_run(omms_sym, omms_runtime_lib, tmp_path):
     steps = 80
-    r = subprocess.run([sys.executable, str(EXAMPLES / "python_planner.py"), "--steps", str(steps),
-                        "--lib", str(omms_runtime_lib), "--export-dir", str(tmp_path / "export")],
-                       capture_output=True, text=True, timeout=600, cwd=tmp_path)
+    r = subprocess.run(
+        [
+            sys.executable,
+            str(EXAMPLES / "python_planner.py"),
+            "--steps",
+            str(steps),
+            "--lib",
+            str(omms_runtime_lib),
+            "--export-dir",
+            str(tmp_path / "export"),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=600,
+        cwd=tmp_path,
+    )
     assert r.returncode == 0, r.stderr[-3000:]
     words = r.stdout.split()
     got = dict(zip(words[0::2], words[1::2]))

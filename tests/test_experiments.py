@@ -50,8 +50,8 @@ def test_experiment_1_arms_stop_and_u_flattens(runs, claims):
     r = runs["fig6"]
     arm = np.abs(r.qd("arm")).max(axis=1)
     k = int(np.flatnonzero(arm >= cl.STILL)[-1]) + 1
-    assert 5.0 < r.t[k] < 9.0                      # the arms stop well before T
-    assert np.abs(r.qd("wheel")[k:]).max() > 1.0     # while the base still drives
+    assert 5.0 < r.t[k] < 9.0  # the arms stop well before T
+    assert np.abs(r.qd("wheel")[k:]).max() > 1.0  # while the base still drives
     tail = r.col("u_norm")[k:]
     assert (tail.max() - tail.min()) / tail.mean() < 0.05
 
@@ -72,7 +72,7 @@ def test_experiment_3_static_robot_zmp_tends_to_the_load(runs, claims, omms_sym)
     zx = r.col("zmp_x")
     assert np.diff(zx).min() >= 0.0
     x7 = load_point_x(omms_sym, r.sc.q0)
-    assert x7 == pytest.approx(0.2903, abs=1.5e-3)   # section 5's link-7 mass centres
+    assert x7 == pytest.approx(0.2903, abs=1.5e-3)  # section 5's link-7 mass centres
     # The paper's "approaches 0.2903 at t = 10 s" does not hold: the static balance puts it at 0.245.
     c = _claim(claims, "3 (fig. 8)", "at t = 10 s")
     assert not c.holds and "asymptote" in c.note
@@ -107,7 +107,7 @@ def test_experiment_4_suppresses_u_but_stops_at_a_joint_limit(runs, claims):
 def test_experiment_4_with_the_posture_term_completes_with_the_task_hard(runs, claims):
     """The same hold under the growing load with the posture term (docs/model.md M13): every QP
     solved with the task as an equality, and the stability term still beats experiment 3."""
-    rp, r3, r4 = runs["fig9_posture"], runs["fig8"], runs["fig9"]
+    rp, r4 = runs["fig9_posture"], runs["fig9"]
     assert rp.sc.posture_weight == 100.0 and rp.sc.task_relax_weight == 0.0
     for start in ("with the posture term", "the stability term still suppresses u"):
         assert _claim(claims, "4 + posture term (own addition)", start).holds
@@ -115,7 +115,7 @@ def test_experiment_4_with_the_posture_term_completes_with_the_task_hard(runs, c
     cfg = rp.sc.cfg
     q = rp.cols_of([f"q_{s}" for s in cfg.suffixes])
     j = cfg.suffixes.index("l1")
-    assert cfg.q_hi[j] - q[:, j].max() > np.radians(2.0)      # the shoulder stays off its limit
+    assert cfg.q_hi[j] - q[:, j].max() > np.radians(2.0)  # the shoulder stays off its limit
     # without the term the same shoulder is within half a degree of it when experiment 4 stops
     assert np.max(r4.cols_of([f"q_{s}" for s in cfg.suffixes])[: r4.ok_rows + 1, j]) > cfg.q_hi[j] - np.radians(0.5)
     # the term costs part of lambda's effect: less margin than the paper's run had when it stopped
@@ -225,7 +225,10 @@ def test_run_cli_progress_bar_and_six_panel_figure(tmp_path, capsys):
     from tipqp.cli import main
 
     out = tmp_path / "fig8"
-    assert main(["run", str(repo_root() / "scenarios" / "fig8.toml"), "--out", str(out), "--steps", "40", "--progress"]) == 0
+    assert (
+        main(["run", str(repo_root() / "scenarios" / "fig8.toml"), "--out", str(out), "--steps", "40", "--progress"])
+        == 0
+    )
     err = capsys.readouterr().err
     assert err.rstrip().endswith("40/40") and "[" in err
     from tipqp.scenario.figure import read_csv

@@ -9,7 +9,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from tipqp.symbolic.exporter import FUNCTIONS, exporter_binary, export_rigid_body
+from tipqp.symbolic.exporter import FUNCTIONS, export_rigid_body, exporter_binary
 
 # Free-floating base with two branches: a revolute chain (one aligned, one unaligned axis,
 # offset COMs, full inertias) and a continuous wheel carrying a fixed child link.
@@ -87,7 +87,7 @@ def pin_config(model, q):
         if j.nq == 1:
             qp[j.idx_q] = angle
         else:  # continuous joint stored as (cos, sin)
-            qp[j.idx_q:j.idx_q + 2] = [math.cos(angle), math.sin(angle)]
+            qp[j.idx_q : j.idx_q + 2] = [math.cos(angle), math.sin(angle)]
     return qp
 
 
@@ -95,8 +95,12 @@ def states(model):
     rng = np.random.default_rng(20240601)
     for _ in range(N_STATES):
         g_dir = rng.normal(size=3)
-        yield (rng.uniform(-math.pi, math.pi, model.nv - 6), rng.normal(size=model.nv),
-               rng.normal(size=model.nv), 9.81 * g_dir / np.linalg.norm(g_dir))
+        yield (
+            rng.uniform(-math.pi, math.pi, model.nv - 6),
+            rng.normal(size=model.nv),
+            rng.normal(size=model.nv),
+            9.81 * g_dir / np.linalg.norm(g_dir),
+        )
 
 
 def assert_close(actual, expected):
@@ -164,7 +168,10 @@ def test_model_info(exported, model):
     assert [j["idx_v"] for j in info["joints"]] == [6, 7, 8]
     assert [j["idx_q"] for j in info["joints"]] == [0, 1, 2]
     assert [(j["lower"], j["upper"], j["velocity"], j["effort"]) for j in info["joints"]] == [
-        (-2.5, 2.0, 1.5, 40), (-1.0, 1.2, 2.0, 20), (None, None, 10.0, 5)]
+        (-2.5, 2.0, 1.5, 40),
+        (-1.0, 1.2, 2.0, 20),
+        (None, None, 10.0, 5),
+    ]
     assert [j["continuous"] for j in info["joints"]] == [False, False, True]
     assert info["total_mass"] == pytest.approx(12.0 + 2.0 + 1.2 + 0.8 + 0.3, rel=1e-14)
 

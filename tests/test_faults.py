@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from tipqp.errors import TipqpError
-from tipqp.paths import repo_root
 from tipqp.interface import is_solved
+from tipqp.paths import repo_root
 from tipqp.runtime.binding import STATUS, Planner, StaleLibraryError
 from tipqp.scenario.run import run_compiled, run_scenario
 from tipqp.scenario.scenario import load_scenario
@@ -27,8 +27,16 @@ def overload(omms_sym, omms_runtime_lib):
 
 
 def _args(sc, k=0):
-    return dict(q=sc.q0, qd_prev=np.zeros(sc.cfg.nq), base_pose=sc.base0, g_C=sc.g_C, load=sc.load[k], csp=sc.csp,
-                ee_ref_p=sc.ee_ref_p[k + 1].reshape(-1), ee_ref_R=sc.ee_ref_R[k + 1].transpose(0, 2, 1).reshape(-1))
+    return dict(
+        q=sc.q0,
+        qd_prev=np.zeros(sc.cfg.nq),
+        base_pose=sc.base0,
+        g_C=sc.g_C,
+        load=sc.load[k],
+        csp=sc.csp,
+        ee_ref_p=sc.ee_ref_p[k + 1].reshape(-1),
+        ee_ref_R=sc.ee_ref_R[k + 1].transpose(0, 2, 1).reshape(-1),
+    )
 
 
 def _brake(cfg):
@@ -121,7 +129,7 @@ def test_margin_trigger_fires_before_the_zmp_leaves_the_csp(overload):
     assert low[0] < fault[0] <= outside[0], (low[0], fault[0], outside[0])
     assert fault[0] - low[0] >= 3  # at least 75 ms of warning at 40 Hz
     assert np.all(status[: low[0]] == 0) and np.all(log[: low[0], c["margin"]] >= sc.margin_threshold)
-    assert np.all(log[low[0]: fault[0], c["margin"]] < sc.margin_threshold)
+    assert np.all(log[low[0] : fault[0], c["margin"]] < sc.margin_threshold)
     # while solved the ZMP is inside (u <= 0 to OSQP's tolerance)
     assert np.all(u[: fault[0]] <= 1e-6)
     # the run went on after the fault (continue_on_fault) with the braking fallback
@@ -142,7 +150,11 @@ def test_margin_trigger_needs_tpc_and_a_positive_threshold(fig7, omms_runtime_li
 
 
 def test_scenario_margin_threshold_is_validated(tmp_path, omms_sym):
-    text = (SCEN / "overload.toml").read_text().replace('model = "omms/planner.toml"', f'model = "{SCEN / "omms" / "planner.toml"}"')
+    text = (
+        (SCEN / "overload.toml")
+        .read_text()
+        .replace('model = "omms/planner.toml"', f'model = "{SCEN / "omms" / "planner.toml"}"')
+    )
     for bad, expected in (("-0.5", "a number >= 0.0"), ("nan", "a finite number"), ('"high"', "a number")):
         p = tmp_path / "s.toml"
         p.write_text(text.replace("margin_threshold = 0.5", f"margin_threshold = {bad}"))

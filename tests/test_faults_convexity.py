@@ -60,16 +60,16 @@ def test_generated_hessian_is_positive_definite_on_random_states(omms_sym, omms_
         task = rng.uniform(-1, 1, cfg.ntask)
         lam = 0.0 if k < 20 else 10.0 ** rng.uniform(-3, 3)
         tpc = float(rng.integers(0, 2))
-        mu = 0.0 if k < 40 else 10.0 ** rng.uniform(-2, 4)   # the posture term only adds to the diagonal
-        kl = 0.0 if k < 40 else 10.0 ** rng.uniform(-2, 2)   # so does the limit weighting (>= 0)
+        mu = 0.0 if k < 40 else 10.0 ** rng.uniform(-2, 4)  # the posture term only adds to the diagonal
+        kl = 0.0 if k < 40 else 10.0 ** rng.uniform(-2, 2)  # so does the limit weighting (>= 0)
         nz, _, nzA, l, u = cf(q, qd, g, load, task, lam, tpc, cfg.csp.reshape(-1), rng.uniform(lo, hi), mu, kl)
         U = np.array(ca.DM(f.sparsity_out(0), nz).full())
-        assert np.all(np.tril(U, -1) == 0.0)          # OSQP's upper-triangular form
+        assert np.all(np.tril(U, -1) == 0.0)  # OSQP's upper-triangular form
         P = U + np.triu(U, 1).T
         A = np.array(ca.DM(f.sparsity_out(2), nzA).full())
-        np.testing.assert_array_equal(A[-cfg.nq:], np.eye(cfg.nq))
-        assert np.all(np.isfinite(l[-cfg.nq:])) and np.all(np.isfinite(u[-cfg.nq:]))
-        assert np.all(u[-cfg.nq:] - l[-cfg.nq:] < 1e3)     # far from OSQP's infinity (1e30)
+        np.testing.assert_array_equal(A[-cfg.nq :], np.eye(cfg.nq))
+        assert np.all(np.isfinite(l[-cfg.nq :])) and np.all(np.isfinite(u[-cfg.nq :]))
+        assert np.all(u[-cfg.nq :] - l[-cfg.nq :] < 1e3)  # far from OSQP's infinity (1e30)
         if lam == 0.0:
             np.testing.assert_array_equal(P, 2.0 * np.diag(W))
         ev = np.linalg.eigvalsh(P)

@@ -18,8 +18,16 @@ NAME = {v: k for k, v in STATUS.items()}
 @pytest.fixture(scope="module")
 def start(omms_sym):
     sc = load_scenario(repo_root() / "scenarios" / "fig7.toml", fk=omms_sym.fk, n_steps=2)
-    args = dict(q=sc.q0, qd_prev=np.zeros(sc.cfg.nq), base_pose=sc.base0, g_C=sc.g_C, load=sc.load[0], csp=sc.csp,
-                ee_ref_p=sc.ee_ref_p[1].reshape(-1), ee_ref_R=sc.ee_ref_R[1].transpose(0, 2, 1).reshape(-1))
+    args = dict(
+        q=sc.q0,
+        qd_prev=np.zeros(sc.cfg.nq),
+        base_pose=sc.base0,
+        g_C=sc.g_C,
+        load=sc.load[0],
+        csp=sc.csp,
+        ee_ref_p=sc.ee_ref_p[1].reshape(-1),
+        ee_ref_R=sc.ee_ref_R[1].transpose(0, 2, 1).reshape(-1),
+    )
     return sc.cfg, {k: np.asarray(v, dtype=float) for k, v in args.items()}
 
 
@@ -36,7 +44,7 @@ def test_overflow_inside_the_generated_code_is_eval(start, omms_runtime_lib):
     qd_prev = np.full(cfg.nq, 0.05)
     r = p.step(**{**a, "qd_prev": qd_prev, "load": np.full(len(cfg.loads), 1e308)}, brake=brake)
     assert r.status == STATUS["EVAL"], r.status_str
-    assert _finite(r) and np.all(np.abs(r.qd) < np.abs(qd_prev))     # braking fallback
+    assert _finite(r) and np.all(np.abs(r.qd) < np.abs(qd_prev))  # braking fallback
     # the same load at 1e300 is still finite in the generated code: OSQP sees it and refuses
     r = p.step(**{**a, "load": np.full(len(cfg.loads), 1e300)}, lam=1.0, tpc_on=False, brake=brake)
     assert r.status == STATUS["QP_OTHER"] and _finite(r), r.status_str

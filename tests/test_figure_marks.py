@@ -43,13 +43,13 @@ def _spans_drawn(fig):
 def test_marks_sit_on_the_steps_of_the_log(omms_cfg):
     log, cols = _log(omms_cfg, 40, task_scale=True)
     u1, st, s = cols.index("u_1"), cols.index("qp_status"), cols.index("task_scale")
-    log[5:9, u1] = -3e-7            # binding: steps 5-8
-    log[20, u1] = 0.0               # binding: step 20
-    log[30:32, u1] = 0.2            # outside, and a fault there: steps 30-31
+    log[5:9, u1] = -3e-7  # binding: steps 5-8
+    log[20, u1] = 0.0  # binding: step 20
+    log[30:32, u1] = 0.2  # outside, and a fault there: steps 30-31
     log[30:32, st] = STATUS["QP_PRIMAL_INFEASIBLE"]
     log[12:15, st] = STATUS["TASK_RELAXED"]
-    log[16:19, s] = 0.4             # scaled: steps 16-18
-    log[25, u1] = -2e-6             # just off the edge: not marked
+    log[16:19, s] = 0.4  # scaled: steps 16-18
+    log[25, u1] = -2e-6  # just off the edge: not marked
     want = {
         "binding": [(5 * DT, 9 * DT), (20 * DT, 21 * DT)],
         "outside": [(30 * DT, 32 * DT)],
@@ -65,7 +65,7 @@ def test_marks_sit_on_the_steps_of_the_log(omms_cfg):
         drawn = _spans_drawn(fig)
         for kind, spans in want.items():
             axes = [k for k in drawn if k[1] == kind]
-            assert len(axes) == 2, kind                    # panels (d) and (e)
+            assert len(axes) == 2, kind  # panels (d) and (e)
             for k in axes:
                 assert np.allclose(sorted(drawn[k]), spans, rtol=0, atol=1e-12) and len(drawn[k]) == len(spans), kind
         labels = [t.get_text() for ax in fig.axes if ax.get_legend() for t in ax.get_legend().get_texts()]
@@ -94,7 +94,7 @@ def test_the_static_binding_run_is_marked_where_the_tpc_binds(omms_sym, omms_run
     sc = load_scenario(repo_root() / "scenarios" / "binding_static_tpc.toml", fk=omms_sym.fk, n_steps=100)
     _, log, cols = run_compiled(sc, omms_runtime_lib)
     spans = marked_spans(log, cols)
-    assert spans["binding"] and spans["binding"][0][0] == pytest.approx(1.725)   # step 69, as the claims say
+    assert spans["binding"] and spans["binding"][0][0] == pytest.approx(1.725)  # step 69, as the claims say
     assert not spans["outside"] and not spans["fault"]
     draw_figure(log, cols, sc.csp, tmp_path / "f.png")
     assert (tmp_path / "f.png").stat().st_size > 20000

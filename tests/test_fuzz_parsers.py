@@ -15,7 +15,6 @@ import json
 import math
 import os
 import random
-import re
 import time
 import tomllib
 import xml.etree.ElementTree as ET
@@ -34,13 +33,82 @@ CONFIG_TEXT = (OMMS / "planner.toml").read_text()
 ITERS = int(os.environ.get("TIPQP_FUZZ_PARSER_ITERS", "400"))
 SEED = int(os.environ.get("TIPQP_FUZZ_PARSER_SEED", "12"))
 
-NUMBERS = [0, -1, 1, 2, 10**10, 2**63 - 1, -(2**63), 0.0, -0.0, 1e-300, 5e-324, 1e308, -1e308, 1e6, 1e9,
-           math.nan, math.inf, -math.inf, 0.025, 4000]
-STRINGS = ["", "abc", "ömms", "omms_", "a__b", "a,b", 'q"x', "l\n1", "*/", "$\\frac$", "x" * 300, "0.025", "nan",
-           "left_ee", "trunk", "wheels", "pose", "none", "omni", "fixed", "planar"]
-ATTRS = ["", "abc", "nan", "inf", "-inf", "-1", "0", "-0", "1e308", "-1e308", "1e-320", "1 2", "0 0 0 0", " 60.0 ",
-         "6_0", "0x10", "1e", ".5", "5.", "+3", "1,5", "\u00e9", "0 0 nan", "1e3 0 0", "continuous", "fixed",
-         "trunk", "left_ee", "x" * 300]
+NUMBERS = [
+    0,
+    -1,
+    1,
+    2,
+    10**10,
+    2**63 - 1,
+    -(2**63),
+    0.0,
+    -0.0,
+    1e-300,
+    5e-324,
+    1e308,
+    -1e308,
+    1e6,
+    1e9,
+    math.nan,
+    math.inf,
+    -math.inf,
+    0.025,
+    4000,
+]
+STRINGS = [
+    "",
+    "abc",
+    "ömms",
+    "omms_",
+    "a__b",
+    "a,b",
+    'q"x',
+    "l\n1",
+    "*/",
+    "$\\frac$",
+    "x" * 300,
+    "0.025",
+    "nan",
+    "left_ee",
+    "trunk",
+    "wheels",
+    "pose",
+    "none",
+    "omni",
+    "fixed",
+    "planar",
+]
+ATTRS = [
+    "",
+    "abc",
+    "nan",
+    "inf",
+    "-inf",
+    "-1",
+    "0",
+    "-0",
+    "1e308",
+    "-1e308",
+    "1e-320",
+    "1 2",
+    "0 0 0 0",
+    " 60.0 ",
+    "6_0",
+    "0x10",
+    "1e",
+    ".5",
+    "5.",
+    "+3",
+    "1,5",
+    "\u00e9",
+    "0 0 nan",
+    "1e3 0 0",
+    "continuous",
+    "fixed",
+    "trunk",
+    "left_ee",
+    "x" * 300,
+]
 
 
 def _toml_value(v) -> str:
@@ -62,8 +130,11 @@ def _toml_value(v) -> str:
 def _toml(data: dict) -> str:
     """A small TOML writer: scalars first, then tables and arrays of tables."""
     out = []
-    plain = {k: v for k, v in data.items()
-             if not isinstance(v, dict) and not (isinstance(v, list) and v and all(isinstance(x, dict) for x in v))}
+    plain = {
+        k: v
+        for k, v in data.items()
+        if not isinstance(v, dict) and not (isinstance(v, list) and v and all(isinstance(x, dict) for x in v))
+    }
     out += [f"{json.dumps(k)} = {_toml_value(v)}" for k, v in plain.items()]
     for k, v in data.items():
         if k in plain:
@@ -111,7 +182,7 @@ def mutate_config(rng, data: dict) -> dict:
             elif not v:
                 v.append(_random_value(rng))
             else:
-                del v[rng.randrange(len(v)):]  # truncated array
+                del v[rng.randrange(len(v)) :]  # truncated array
         elif isinstance(node, dict):
             node[rng.choice(["extra", "sampel", key + "_"])] = _random_value(rng)
         else:
@@ -131,8 +202,11 @@ def mutate_text(rng, text: str) -> str:
     b = bytearray(text.encode())
     for _ in range(rng.randint(1, 4)):
         b[rng.randrange(len(b))] = rng.randrange(256)
-    return b.decode("utf-8", errors="surrogateescape").encode("utf-8", errors="surrogateescape").decode(
-        "utf-8", errors="replace")
+    return (
+        b.decode("utf-8", errors="surrogateescape")
+        .encode("utf-8", errors="surrogateescape")
+        .decode("utf-8", errors="replace")
+    )
 
 
 def mutate_urdf(rng, root: ET.Element) -> ET.Element:
@@ -198,7 +272,8 @@ def test_config_and_urdf_parsers_raise_only_tipqp_errors(tmp_path):
             ours = sum(check_urdf_inertials(urdf, ET.fromstring(urdf_text)).values())
             theirs = _pinocchio_mass(urdf)
             assert theirs is None or math.isclose(theirs, ours, rel_tol=1e-12), (
-                f"seed {SEED} iteration {it}: Pinocchio sees {theirs} kg, tipqp {ours} kg (inputs in {tmp_path})")
+                f"seed {SEED} iteration {it}: Pinocchio sees {theirs} kg, tipqp {ours} kg (inputs in {tmp_path})"
+            )
     elapsed = time.perf_counter() - t0
     print(f"parser fuzz: seed {SEED}, {ITERS} iterations in {elapsed:.1f} s: {counts}")
     # Both outcomes must occur, or the mutations are not reaching the checks.

@@ -35,7 +35,19 @@ def test_manifest_records_inputs_and_signatures(generated_copy, omms_cfg):
     assert man["input_hash"] == generated_copy.input_hash
     assert set(man["functions"]) == {"fk", "monitor", "qp"}
     qp = man["functions"]["qp"]
-    assert [p["name"] for p in qp["inputs"]] == ["q", "qd_prev", "g_C", "load", "task_vel", "lambda", "tpc_on", "csp", "posture", "posture_weight", "limit_weight"]
+    assert [p["name"] for p in qp["inputs"]] == [
+        "q",
+        "qd_prev",
+        "g_C",
+        "load",
+        "task_vel",
+        "lambda",
+        "tpc_on",
+        "csp",
+        "posture",
+        "posture_weight",
+        "limit_weight",
+    ]
     assert qp["outputs"][0]["rows"] == omms_cfg.nq
     assert man["tools"]["casadi"] and man["urdf"]["sha256"] and man["planner_config"]["sha256"]
     for rel, digest in man["files"].items():
@@ -61,7 +73,9 @@ def test_failure_at_any_stage_leaves_previous_code_intact(generated_copy, omms_c
     def boom(*a, **k):
         raise RuntimeError(f"injected failure in {stage}")
 
-    target = {"write_osqp": "write_osqp", "build_functions": "build_functions", "rigid_body": "export_rigid_body"}[stage]
+    target = {"write_osqp": "write_osqp", "build_functions": "build_functions", "rigid_body": "export_rigid_body"}[
+        stage
+    ]
     monkeypatch.setattr(pipeline, target, boom)
     with pytest.raises(RuntimeError, match="injected"):
         pipeline.generate(omms_cfg.file, generated_copy.outdir.parent, force=True)

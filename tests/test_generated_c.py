@@ -50,7 +50,11 @@ def test_generated_c_matches_casadi_on_drawn_inputs(omms_sym, omms_casadi_lib, d
     kl = data.draw(st.floats(0.0, 100.0))
     csp = cfg.csp.reshape(-1)
     lib = ctypes.CDLL(str(omms_casadi_lib))
-    inputs = {"qp": [q, qd_prev, g, load, task, lam, tpc, csp, posture, mu, kl], "monitor": [q, qd_prev, qd, g, load, csp], "fk": [q]}
+    inputs = {
+        "qp": [q, qd_prev, g, load, task, lam, tpc, csp, posture, mu, kl],
+        "monitor": [q, qd_prev, qd, g, load, csp],
+        "fk": [q],
+    }
     for key, f in omms_sym.functions.items():
         cf = CFunction(lib, f)
         assert cf.patterns_equal
@@ -73,7 +77,7 @@ def test_corrupted_generated_code_is_caught(omms_sym, tmp_path):
         None,
     )
     assert m, "no non-zero floating constant found to corrupt"
-    corrupted = text[: m.start(1)] + repr(float(m.group(1)) * (1 + 1e-6)) + text[m.end(1):]
+    corrupted = text[: m.start(1)] + repr(float(m.group(1)) * (1 + 1e-6)) + text[m.end(1) :]
     c.write_text(corrupted)
     lib = compile_generated(dst, tmp_path / "build", "omms")
     results = checks.generated_vs_casadi(omms_sym, lib, n=20)

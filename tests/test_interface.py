@@ -63,6 +63,7 @@ def _robot_dims(gen: Path) -> dict[str, int]:
 
 # ---------- the headers against the description ----------
 
+
 def test_status_enum_matches_the_description():
     body = _strip_comments(_enum_body(HEADERS, "tipqp_status"))
     found = [(name, int(num)) for name, num in re.findall(r"(TIPQP_\w+)\s*=\s*(\d+)", body)]
@@ -106,9 +107,13 @@ def test_generated_function_ports_match_internal_h_and_every_manifest():
 
 
 def test_binding_structures_are_the_description():
-    for struct, cls in (("tipqp_dims", binding.Dims), ("tipqp_abi", binding.Abi),
-                        ("tipqp_step_input", binding._StepInput), ("tipqp_step_output", binding._StepOutput),
-                        ("tipqp_scenario", binding._Scenario)):
+    for struct, cls in (
+        ("tipqp_dims", binding.Dims),
+        ("tipqp_abi", binding.Abi),
+        ("tipqp_step_input", binding._StepInput),
+        ("tipqp_step_output", binding._StepOutput),
+        ("tipqp_scenario", binding._Scenario),
+    ):
         assert [n for n, _ in cls._fields_] == [f.py_name for f in itf.STRUCTS[struct]]
     assert binding.STATUS["ALREADY_INITIALISED"] == 14 and binding.STATUS_NAMES[0] == "OK"
 
@@ -117,8 +122,9 @@ def test_is_solved():
     assert itf.SOLVED == tuple(s.number for s in itf.STATUSES if s.solved)
     assert itf.is_solved(0) and itf.is_solved(12.0) and itf.is_solved(np.int64(13))
     assert not any(itf.is_solved(s) for s in (1, 4, 6, 11, 14, 12.5, -1))
-    np.testing.assert_array_equal(itf.is_solved(np.array([0.0, 6.0, 12.0, 13.0, 14.0])),
-                                  [True, False, True, True, False])
+    np.testing.assert_array_equal(
+        itf.is_solved(np.array([0.0, 6.0, 12.0, 13.0, 14.0])), [True, False, True, True, False]
+    )
 
 
 def test_size_expressions():
@@ -129,6 +135,7 @@ def test_size_expressions():
 
 
 # ---------- the library against the description ----------
+
 
 def test_library_reports_the_binding_abi_and_the_log_width(omms_runtime_lib, omms_cfg):
     p = Planner(omms_runtime_lib)
@@ -147,8 +154,9 @@ def test_library_reports_the_binding_abi_and_the_log_width(omms_runtime_lib, omm
     for s in itf.STATUSES:
         assert p.status_str(s.number) != "unknown status"
     assert p.status_str(itf.STATUS_COUNT) == "unknown status"
-    assert p.version == (f"tipqp {tipqp.__version__} abi {itf.ABI_VERSION} robot omms generated "
-                         f"{d.manifest_hash.decode()}")
+    assert p.version == (
+        f"tipqp {tipqp.__version__} abi {itf.ABI_VERSION} robot omms generated {d.manifest_hash.decode()}"
+    )
     p.release()
 
 
@@ -180,12 +188,22 @@ def test_reference_planner_log_has_the_compiled_columns(omms_cfg, omms_runtime_l
 
 # ---------- one planner per library ----------
 
+
 def _fig7_args(cfg, sym):
     from tipqp.scenario.scenario import load_scenario
 
     sc = load_scenario(repo_root() / "scenarios" / "fig7.toml", fk=sym.fk, n_steps=2)
-    return dict(q=sc.q0, qd_prev=np.zeros(cfg.nq), base_pose=sc.base0, g_C=sc.g_C, load=sc.load[0], csp=sc.csp,
-                ee_ref_p=sc.ee_ref_p[1], ee_ref_R=sc.ee_ref_R[1].transpose(0, 2, 1), lam=sc.lam[0])
+    return dict(
+        q=sc.q0,
+        qd_prev=np.zeros(cfg.nq),
+        base_pose=sc.base0,
+        g_C=sc.g_C,
+        load=sc.load[0],
+        csp=sc.csp,
+        ee_ref_p=sc.ee_ref_p[1],
+        ee_ref_R=sc.ee_ref_R[1].transpose(0, 2, 1),
+        lam=sc.lam[0],
+    )
 
 
 def test_second_planner_is_refused_until_the_first_is_released(omms_runtime_lib, omms_cfg, omms_sym):
@@ -238,10 +256,37 @@ def test_second_init_from_c(omms_runtime_lib, omms_cfg, tmp_path):
     src.write_text(SECOND_INIT_C)
     exe = tmp_path / "second_init"
     lib = Path(omms_runtime_lib)
-    subprocess.run(["gcc", "-std=c99", "-Wall", "-Wextra", "-Werror", f"-I{INCLUDE}",
-                    f"-I{generated_dir(omms_cfg)}", str(src), "-o", str(exe), f"-L{lib.parent}", "-ltipqp_omms",
-                    f"-Wl,-rpath,{lib.parent}"], check=True, capture_output=True, text=True)
+    subprocess.run(
+        [
+            "gcc",
+            "-std=c99",
+            "-Wall",
+            "-Wextra",
+            "-Werror",
+            f"-I{INCLUDE}",
+            f"-I{generated_dir(omms_cfg)}",
+            str(src),
+            "-o",
+            str(exe),
+            f"-L{lib.parent}",
+            "-ltipqp_omms",
+            f"-Wl,-rpath,{lib.parent}",
+        ],
+        check=True,
+        capture_output=True,
+        text=True,
+    )
     out = subprocess.run([str(exe)], check=True, capture_output=True, text=True).stdout.split()
     S = itf.STATUS
-    assert [int(x) for x in out] == [S["OK"], S["ALREADY_INITIALISED"], 1, S["OK"], S["NULL_ARG"], S["OK"],
-                                     S["NULL_ARG"], S["OK"], S["NULL_ARG"], S["OK"]]
+    assert [int(x) for x in out] == [
+        S["OK"],
+        S["ALREADY_INITIALISED"],
+        1,
+        S["OK"],
+        S["NULL_ARG"],
+        S["OK"],
+        S["NULL_ARG"],
+        S["OK"],
+        S["NULL_ARG"],
+        S["OK"],
+    ]

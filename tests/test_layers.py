@@ -15,14 +15,24 @@ PACKAGE_DIRS = {"tipqp": ROOT / "codegen" / "tipqp", "tipqp.runtime": ROOT / "ru
 # Parts of one rank above 0 are independent of each other (verify, bench and sim do not
 # import each other); rank 0 holds helpers every layer may use.
 RANK = {
-    "": 0, "paths": 0, "errors": 0, "folder_swap": 0, "interface": 0, "cmake_build": 0,
+    "": 0,
+    "paths": 0,
+    "errors": 0,
+    "folder_swap": 0,
+    "interface": 0,
+    "cmake_build": 0,
     "model": 1,
     "symbolic": 2,
     "generate": 3,
-    "runtime": 4, "build": 4, "runtime_build": 4,
+    "runtime": 4,
+    "build": 4,
+    "runtime_build": 4,
     "scenario": 5,
-    "verify": 6, "bench": 6, "sim": 6,
-    "cli": 7, "__main__": 7,
+    "verify": 6,
+    "bench": 6,
+    "sim": 6,
+    "cli": 7,
+    "__main__": 7,
 }
 # parts of one rank that form one layer (the runtime's Python side and its two build helpers)
 SAME_LAYER = [{"runtime", "build", "runtime_build"}, {"cli", "__main__"}]
@@ -87,9 +97,14 @@ def violations(module: str, source: str, is_package: bool, known: set[str]) -> l
                     if not may_import(module, a.name):
                         out.append(f"{module}:{node.lineno} imports {a.name} from a higher layer")
     for node in ast.walk(ast.parse(source)):
-        if (isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name) and node.value.id in aliases
-                and node.attr.startswith("_") and not node.attr.startswith("__")
-                and aliases[node.value.id] != module):
+        if (
+            isinstance(node, ast.Attribute)
+            and isinstance(node.value, ast.Name)
+            and node.value.id in aliases
+            and node.attr.startswith("_")
+            and not node.attr.startswith("__")
+            and aliases[node.value.id] != module
+        ):
             out.append(f"{module}:{node.lineno} uses the private name {aliases[node.value.id]}.{node.attr}")
     return out
 
@@ -108,19 +123,29 @@ def test_imports_go_one_way_and_private_names_stay_home():
 
 
 def test_the_walker_sees_what_it_must_refuse():
-    known = {"tipqp.scenario", "tipqp.scenario.snapshots", "tipqp.verify", "tipqp.verify.numeric_model",
-             "tipqp.build", "tipqp.scenario.sweep", "tipqp.scenario.report"}
+    known = {
+        "tipqp.scenario",
+        "tipqp.scenario.snapshots",
+        "tipqp.verify",
+        "tipqp.verify.numeric_model",
+        "tipqp.build",
+        "tipqp.scenario.sweep",
+        "tipqp.scenario.report",
+    }
     up = "def f():\n    from ..verify.numeric_model import build_reduced_model\n"
     assert violations("tipqp.scenario.snapshots", up, False, known) == [
-        "tipqp.scenario.snapshots:2 imports tipqp.verify.numeric_model from a higher layer"]
+        "tipqp.scenario.snapshots:2 imports tipqp.verify.numeric_model from a higher layer"
+    ]
     assert violations("tipqp.scenario.snapshots", "from .. import verify\n", False, known)
     assert violations("tipqp.scenario.snapshots", "import tipqp.verify.numeric_model\n", False, known)
     private = "from .sweep import _stop\n"
     assert violations("tipqp.scenario.report", private, False, known) == [
-        "tipqp.scenario.report:1 imports the private name tipqp.scenario.sweep._stop"]
+        "tipqp.scenario.report:1 imports the private name tipqp.scenario.sweep._stop"
+    ]
     attr = "from . import sweep\nx = sweep._stop\n"
     assert violations("tipqp.scenario.report", attr, False, known) == [
-        "tipqp.scenario.report:2 uses the private name tipqp.scenario.sweep._stop"]
+        "tipqp.scenario.report:2 uses the private name tipqp.scenario.sweep._stop"
+    ]
     allowed = "from ..build import generated_sources\nfrom .sweep import table_rows\nfrom ..model import exact\n"
     assert violations("tipqp.scenario.report", allowed, False, known) == []
     assert violations("tipqp.verify.checks", "from ..scenario.run import run_scenario\n", False, known) == []
@@ -129,7 +154,7 @@ def test_the_walker_sees_what_it_must_refuse():
 
 def test_architecture_md_draws_every_part():
     doc = (ROOT / "docs" / "architecture.md").read_text()
-    section = doc[doc.index("## Layers"):doc.index("## Conventions fixed here")]
+    section = doc[doc.index("## Layers") : doc.index("## Conventions fixed here")]
     names = {p: (f"{p}/" if (PACKAGE_DIRS["tipqp"] / p).is_dir() else f"{p}.py") for p in RANK if p}
     names["runtime"] = "runtime/python"
     missing = sorted(n for n in names.values() if n not in section)

@@ -9,6 +9,7 @@ from dataclasses import replace
 import casadi as ca
 import numpy as np
 import pytest
+from scenario_files import assert_refused, fig7_plus
 
 from tipqp.generate.manifest import read_manifest
 from tipqp.paths import repo_root
@@ -19,16 +20,25 @@ from tipqp.scenario.reference_planner import ReferencePlanner
 from tipqp.scenario.scenario import load_scenario
 from tipqp.symbolic.quantities import LIMIT_GRADIENT_CAP, LIMIT_RATE_RAMP
 
-from scenario_files import assert_refused, fig7_plus
-
 SCEN = repo_root() / "scenarios"
 STATUS = {n: i for i, n in enumerate(STATUS_NAMES)}
 
 
 def _qp(sym, q, qd_prev, k):
     cfg = sym.cfg
-    out = sym.functions["qp"](q, qd_prev, [0.0, 0.0, -9.81], np.zeros(len(cfg.loads)), np.zeros(cfg.ntask), 0.2,
-                              1.0, cfg.csp.reshape(-1), q, 0.0, k)
+    out = sym.functions["qp"](
+        q,
+        qd_prev,
+        [0.0, 0.0, -9.81],
+        np.zeros(len(cfg.loads)),
+        np.zeros(cfg.ntask),
+        0.2,
+        1.0,
+        cfg.csp.reshape(-1),
+        q,
+        0.0,
+        k,
+    )
     return [np.array(ca.densify(x)) for x in out]
 
 
@@ -73,12 +83,12 @@ def test_qp_data_add_the_weighted_least_norm_factors(omms_sym):
         P1, q1, A1, l1, u1 = _qp(omms_sym, q, qd_prev, k)
         P0, q0, A0, l0, u0 = _qp(omms_sym, q, qd_prev, 0.0)
         for a, b in ((q1, q0), (A1, A0), (l1, l0), (u1, u0)):
-            np.testing.assert_array_equal(a, b)          # only P changes
+            np.testing.assert_array_equal(a, b)  # only P changes
         w = _expected_factors(cfg, q, qd_prev)
         np.testing.assert_allclose(P1 - P0, np.diag(2 * k * W * w), rtol=1e-12, atol=1e-9)
         assert np.all(w[: len(cfg.wheel_joints)] == 0.0)
         seen_cap += int(np.sum(w == LIMIT_GRADIENT_CAP))
-        seen_zero += int(np.sum(w[len(cfg.wheel_joints):] == 0.0))
+        seen_zero += int(np.sum(w[len(cfg.wheel_joints) :] == 0.0))
         seen_mid += int(np.sum((w > 0) & (w < LIMIT_GRADIENT_CAP)))
     assert seen_cap and seen_zero and seen_mid
 
@@ -86,7 +96,7 @@ def test_qp_data_add_the_weighted_least_norm_factors(omms_sym):
 def test_a_joint_on_its_limit_gets_the_cap_only_when_pushing_into_it(omms_sym):
     cfg = omms_sym.cfg
     q = np.clip(np.zeros(cfg.nq), cfg.q_lo, cfg.q_hi)
-    j = cfg.suffixes.index("l2")                          # range [0, 114] deg: q = 0 is its lower limit
+    j = cfg.suffixes.index("l2")  # range [0, 114] deg: q = 0 is its lower limit
     assert q[j] == cfg.q_lo[j] == 0.0
     W = np.asarray(cfg.W)
     base = _qp(omms_sym, q, np.zeros(cfg.nq), 0.0)[0]
@@ -105,7 +115,7 @@ def test_zero_weight_is_the_papers_qp_bit_for_bit(omms_sym):
     ref = _qp(omms_sym, q, np.zeros(cfg.nq), 0.0)
     for qd_prev in (rng.uniform(-1, 1, cfg.nq), -rng.uniform(-1, 1, cfg.nq)):
         P = _qp(omms_sym, q, qd_prev, 0.0)[0]
-        np.testing.assert_array_equal(P, ref[0])          # qd_prev enters P only through the term
+        np.testing.assert_array_equal(P, ref[0])  # qd_prev enters P only through the term
 
 
 @pytest.fixture(scope="module")
@@ -156,19 +166,30 @@ def test_weights_over_three_decades_keep_the_cycle_and_lambdas_effect(reach, omm
 def test_step_checks_the_limit_weight(omms_sym, omms_runtime_lib):
     sc = load_scenario(SCEN / "fig7.toml", fk=omms_sym.fk, n_steps=2)
     p = Planner(omms_runtime_lib)
-    a = dict(q=sc.q0, qd_prev=np.zeros(sc.cfg.nq), base_pose=sc.base0, g_C=sc.g_C, load=sc.load[0], csp=sc.csp,
-             ee_ref_p=sc.ee_ref_p[1].reshape(-1), ee_ref_R=sc.ee_ref_R[1].transpose(0, 2, 1).reshape(-1))
+    a = dict(
+        q=sc.q0,
+        qd_prev=np.zeros(sc.cfg.nq),
+        base_pose=sc.base0,
+        g_C=sc.g_C,
+        load=sc.load[0],
+        csp=sc.csp,
+        ee_ref_p=sc.ee_ref_p[1].reshape(-1),
+        ee_ref_R=sc.ee_ref_R[1].transpose(0, 2, 1).reshape(-1),
+    )
     assert p.step(**a, limit_weight=5.0).status == STATUS["OK"]
     assert p.step(**a, limit_weight=-1e-3).status == STATUS["INPUT_RANGE"]
     assert p.step(**a, limit_weight=np.nan).status == STATUS["NONFINITE_INPUT"]
 
 
-@pytest.mark.parametrize("table, field, expected", [
-    ("[limit_avoidance]\nweight = -1.0\n", "limit_avoidance.weight", "a number >= 0.0"),
-    ("[limit_avoidance]\nweight = inf\n", "limit_avoidance.weight", "a finite number"),
-    ("[limit_avoidance]\n", "limit_avoidance.weight", "expected this key to be present"),
-    ("[limit_avoidance]\nweight = 1.0\ncap = 10.0\n", "limit_avoidance.cap", "unknown"),
-])
+@pytest.mark.parametrize(
+    "table, field, expected",
+    [
+        ("[limit_avoidance]\nweight = -1.0\n", "limit_avoidance.weight", "a number >= 0.0"),
+        ("[limit_avoidance]\nweight = inf\n", "limit_avoidance.weight", "a finite number"),
+        ("[limit_avoidance]\n", "limit_avoidance.weight", "expected this key to be present"),
+        ("[limit_avoidance]\nweight = 1.0\ncap = 10.0\n", "limit_avoidance.cap", "unknown"),
+    ],
+)
 def test_scenario_limit_table_is_validated(table, field, expected, tmp_path, omms_sym):
     assert_refused(fig7_plus(tmp_path, table), omms_sym, field, expected)
 
@@ -188,13 +209,32 @@ def _hold_chunks(p, sc, chunks):
     brake = cfg.brake
     q0, qd0, base0 = sc.q0, None, sc.base0
     statuses, gaps = [], []
-    ref_p, ref_R = sc.ee_ref_p.reshape(sc.n_steps + 1, -1), sc.ee_ref_R.transpose(0, 1, 3, 2).reshape(sc.n_steps + 1, -1)
+    ref_p, ref_R = (
+        sc.ee_ref_p.reshape(sc.n_steps + 1, -1),
+        sc.ee_ref_R.transpose(0, 1, 3, 2).reshape(sc.n_steps + 1, -1),
+    )
     j3 = [cfg.suffixes.index(s) for s in ("l3", "r3")]
     for _ in range(chunks):
         p.init()
-        st, log, cols = p.run(q0, base0, sc.g_C, sc.csp.reshape(-1), sc.lam, sc.load, ref_p, ref_R, task_gain=sc.task_gain,
-                              qd0=qd0, joint_suffixes=cfg.suffixes, brake=brake, continue_on_fault=True, no_timing=True,
-                              posture=sc.q0, posture_weight=sc.posture_weight, limit_weight=sc.limit_weight)
+        st, log, cols = p.run(
+            q0,
+            base0,
+            sc.g_C,
+            sc.csp.reshape(-1),
+            sc.lam,
+            sc.load,
+            ref_p,
+            ref_R,
+            task_gain=sc.task_gain,
+            qd0=qd0,
+            joint_suffixes=cfg.suffixes,
+            brake=brake,
+            continue_on_fault=True,
+            no_timing=True,
+            posture=sc.q0,
+            posture_weight=sc.posture_weight,
+            limit_weight=sc.limit_weight,
+        )
         c = {n: i for i, n in enumerate(cols)}
         qcols, qdcols = [c[f"q_{s}"] for s in cfg.suffixes], [c[f"qd_{s}"] for s in cfg.suffixes]
         statuses.append(log[:-1, c["qp_status"]])
@@ -222,14 +262,14 @@ def test_round_off_in_the_rate_does_not_switch_the_weighting(omms_sym):
     factor must not jump with that sign (the old switch gave 0 or the cap, 1e3)."""
     cfg = omms_sym.cfg
     q = np.clip(np.zeros(cfg.nq), cfg.q_lo, cfg.q_hi)
-    j = cfg.suffixes.index("l2")                          # on its lower limit, gradient capped
+    j = cfg.suffixes.index("l2")  # on its lower limit, gradient capped
     diag = []
     for rate in (-3e-13, 3e-13, 0.0, -LIMIT_RATE_RAMP / 2, -LIMIT_RATE_RAMP, -2 * LIMIT_RATE_RAMP):
         qd_prev = np.zeros(cfg.nq)
         qd_prev[j] = rate
         diag.append(_qp(omms_sym, q, qd_prev, 1.0)[0][j, j] - _qp(omms_sym, q, qd_prev, 0.0)[0][j, j])
     full = 2 * cfg.W[j] * LIMIT_GRADIENT_CAP
-    assert max(abs(d) for d in diag[:3]) < 1e-12 * full    # smoothstep: ~3 (3e-10)^2 of the full factor
+    assert max(abs(d) for d in diag[:3]) < 1e-12 * full  # smoothstep: ~3 (3e-10)^2 of the full factor
     assert diag[3] == pytest.approx(0.5 * full, rel=1e-12) and diag[4] == diag[5] == pytest.approx(full, rel=1e-12)
 
 
@@ -247,9 +287,9 @@ def test_planners_agree_with_joints_resting_on_a_limit(omms_sym, omms_runtime_li
         j = sc.cfg.suffixes.index(s)
         q, qd = log_c[:, c[f"q_{s}"]], log_c[:, c[f"qd_{s}"]]
         on = (np.abs(q - (sc.cfg.q_lo[j] if s == "l2" else sc.cfg.q_hi[j])) < 1e-6) & (np.abs(qd) < 1e-9)
-        assert on.sum() >= 50 and np.any(qd[on] > 0) and np.any(qd[on] < 0), s   # measured 89 steps, 10+ each sign
+        assert on.sum() >= 50 and np.any(qd[on] > 0) and np.any(qd[on] < 0), s  # measured 89 steps, 10+ each sign
     for prefix in ("qd_", "u_", "zmp_"):
         idx = [i for i, n in enumerate(cols) if n.startswith(prefix)]
-        assert np.max(np.abs(log_c[:, idx] - log_r[:, idx])) < 1e-6, prefix       # measured 2.5e-10 rad/s for qd
+        assert np.max(np.abs(log_c[:, idx] - log_r[:, idx])) < 1e-6, prefix  # measured 2.5e-10 rad/s for qd
     u = log_c[:, [c[f"u_{i + 1}"] for i in range(sc.cfg.ns)]]
-    assert np.sum(u.max(axis=1) >= -1e-6) >= 200                               # the TPC binds here too (264)
+    assert np.sum(u.max(axis=1) >= -1e-6) >= 200  # the TPC binds here too (264)

@@ -72,7 +72,7 @@ def test_one_changed_digit_is_refused(omms_cfg, omms_copy):
     text = c.read_text()
     m = re.search(r"\d\.\d{16}e[+-]\d\d", text)
     digit = text[m.start()]
-    c.write_text(text[: m.start()] + ("1" if digit != "1" else "2") + text[m.start() + 1:])
+    c.write_text(text[: m.start()] + ("1" if digit != "1" else "2") + text[m.start() + 1 :])
     assert check_generated(omms_cfg, omms_copy).state == MODIFIED
     with pytest.raises(TipqpError, match="modified since generation: tipqp_omms_casadi.c"):
         runtime_build.build_for_config(omms_cfg.file)
@@ -109,7 +109,7 @@ def test_check_says_noise_or_structure(tmp_path):
     # the 16th significant digit: a change there is always a different double (the 17th may not be)
     m = re.search(r"(\d\.\d{14})(\d)(\de[+-]\d\d)", text)
     last = int(m.group(2))
-    noisy = text[: m.start(2)] + str((last + 1) % 10) + text[m.end(2):]
+    noisy = text[: m.start(2)] + str((last + 1) % 10) + text[m.end(2) :]
     (tmp_path / "noise.c").write_text(noisy)
     why = diagnose(tmp_path / "noise.c", committed)
     assert why.startswith("floating-point noise only: 1 of ")

@@ -27,7 +27,12 @@ _spec = importlib.util.spec_from_file_location("omms_make_urdf", MAKE_URDF)
 make_urdf = importlib.util.module_from_spec(_spec)
 sys.modules[_spec.name] = make_urdf  # its dataclasses look their module up there
 _spec.loader.exec_module(make_urdf)
-build_urdf, load_table1, main, write_urdf = make_urdf.build_urdf, make_urdf.load_table1, make_urdf.main, make_urdf.write_urdf
+build_urdf, load_table1, main, write_urdf = (
+    make_urdf.build_urdf,
+    make_urdf.load_table1,
+    make_urdf.main,
+    make_urdf.write_urdf,
+)
 
 Q_L0_DEG = [5.0, 0.0, 0.0, -90.0, 0.0, 0.0, -45.0]
 Q_R0_DEG = [-5.0, 0.0, 0.0, 90.0, 0.0, 0.0, 45.0]
@@ -177,8 +182,9 @@ def test_writer_is_deterministic(tmp_path):
     write_urdf(TABLE1, b)
     assert a.read_bytes() == b.read_bytes()
     assert a.read_bytes() == URDF.read_bytes(), "scenarios/omms/omms.urdf is stale: regenerate it"
-    r = subprocess.run([sys.executable, str(MAKE_URDF), str(TABLE1), str(c)],
-                       cwd=tmp_path, capture_output=True, text=True)
+    r = subprocess.run(
+        [sys.executable, str(MAKE_URDF), str(TABLE1), str(c)], cwd=tmp_path, capture_output=True, text=True
+    )
     assert r.returncode == 0, r.stderr
     assert c.read_bytes() == URDF.read_bytes()
 
@@ -194,19 +200,39 @@ def _edit(tmp_path, old, new, count=1):
 @pytest.mark.parametrize(
     "old, new, field, words",
     [
-        ("mass = [2.7, 2.472, 2.376, 2.304, 1.536, 1.08, 0.768]\ninertia_diag = [\n  [0.019",
-         "inertia_diag = [\n  [0.019", "left_arm.mass", "missing"),
+        (
+            "mass = [2.7, 2.472, 2.376, 2.304, 1.536, 1.08, 0.768]\ninertia_diag = [\n  [0.019",
+            "inertia_diag = [\n  [0.019",
+            "left_arm.mass",
+            "missing",
+        ),
         ("wheel_radius = 0.06", "wheel_radius = -0.06", "model_decisions.wheel_radius", "positive"),
-        ("xi_l3 = [0.0, 0.0, 0.0, 0.0, 0.0, -1.0]", "xi_l3 = [0.0, 0.0, 0.0, 0.0, -1.0]",
-         "left_arm.xi_l3", "6 finite numbers"),
-        ("xi_l2 = [0.0, 0.495, 0.0, 1.0, 0.0, 0.0]", "xi_l2 = [0.0, -0.495, 0.0, 1.0, 0.0, 0.0]",
-         "left_arm.xi_l2", "spherical shoulder"),
+        (
+            "xi_l3 = [0.0, 0.0, 0.0, 0.0, 0.0, -1.0]",
+            "xi_l3 = [0.0, 0.0, 0.0, 0.0, -1.0]",
+            "left_arm.xi_l3",
+            "6 finite numbers",
+        ),
+        (
+            "xi_l2 = [0.0, 0.495, 0.0, 1.0, 0.0, 0.0]",
+            "xi_l2 = [0.0, -0.495, 0.0, 1.0, 0.0, 0.0]",
+            "left_arm.xi_l2",
+            "spherical shoulder",
+        ),
         ("q_low_deg = [-30.0, -120.0", "q_low_deg = [30.0, -120.0", "initial_configuration.q_r_deg[0]", "within"),
-        ("xi_r5 = [0.0, 0.0, 0.0, 0.0, 0.0, -1.0]", "xi_r5 = [0.0, 0.0, 0.0, 0.0, 0.0, -2.0]",
-         "right_arm.xi_r5", "unit axis"),
+        (
+            "xi_r5 = [0.0, 0.0, 0.0, 0.0, 0.0, -1.0]",
+            "xi_r5 = [0.0, 0.0, 0.0, 0.0, 0.0, -2.0]",
+            "right_arm.xi_r5",
+            "unit axis",
+        ),
         ("g_cl0_yaw_deg = -20.0", "g_cl0_yaw_deg = 20.0", "left_arm.g_cl0_yaw_deg", "E9"),
-        ("contact_radius = 0.30", "contact_radius = 0.30\nwheel_radiu = 0.06", "model_decisions.wheel_radiu",
-         "unknown"),
+        (
+            "contact_radius = 0.30",
+            "contact_radius = 0.30\nwheel_radiu = 0.06",
+            "model_decisions.wheel_radiu",
+            "unknown",
+        ),
         ('format = "tipqp-table1/1"', 'format = "tipqp-table1/2"', "format", "tipqp-table1/1"),
         ('"section5"]', '"wrist"]', "model_decisions.link_com[6]", "section5"),
     ],
@@ -289,8 +315,12 @@ def test_base_kinematics_rolling(model, table):
     rng = np.random.default_rng(3)
     for _ in range(20):
         q_w = rng.uniform(-np.pi, np.pi, 3)
-        q = full_q(model, q_w, rng.uniform(table.left.q_low, table.left.q_high),
-                   rng.uniform(table.right.q_low, table.right.q_high))
+        q = full_q(
+            model,
+            q_w,
+            rng.uniform(table.left.q_low, table.left.q_high),
+            rng.uniform(table.right.q_low, table.right.q_high),
+        )
         qd_w = rng.normal(size=3)
         v = np.zeros(model.nv)
         v[:6] = P @ qd_w
@@ -300,7 +330,7 @@ def test_base_kinematics_rolling(model, table):
         for i in range(3):
             j = model.getJointId(f"wheel_{i + 1}_joint")
             vw = pin.getVelocity(model, data, j, pin.ReferenceFrame.WORLD)  # spatial, at the origin of C
-            c = np.array([d * np.cos(th[i]), d * np.sin(th[i]), -r])     # contact point
+            c = np.array([d * np.cos(th[i]), d * np.sin(th[i]), -r])  # contact point
             v_c = vw.linear + np.cross(vw.angular, c)
             t = np.array([-np.sin(th[i]), np.cos(th[i]), 0.0])
             assert abs(t @ v_c) < 1e-12

@@ -19,8 +19,20 @@ OMMS = repo_root() / "scenarios" / "omms"
 CONFIG = (OMMS / "planner.toml").read_text().replace('urdf = "omms.urdf"', f'urdf = "{OMMS / "omms.urdf"}"')
 
 GOOD_NAMES = ["omms", "mecanum6", "quad", "a", "arm2_base_v3", "x" * ROBOT_NAME_MAX]
-BAD_NAMES = ["ömms", "omms_", "a__b", "_omms", "1omms", "Omms", "om-ms", "om ms", "", "omms\n", "a" * 300,
-             "x" * (ROBOT_NAME_MAX + 1)]
+BAD_NAMES = [
+    "ömms",
+    "omms_",
+    "a__b",
+    "_omms",
+    "1omms",
+    "Omms",
+    "om-ms",
+    "om ms",
+    "",
+    "omms\n",
+    "a" * 300,
+    "x" * (ROBOT_NAME_MAX + 1),
+]
 
 
 def _config(tmp_path, old, new):
@@ -62,14 +74,19 @@ def test_accepted_names_pass_casadi_and_compile(tmp_path):
     for name in GOOD_NAMES:
         assert check_robot_name(name, "f") == name
         base = f"tipqp_{name}_casadi"
-        cg = ca.CodeGenerator(base + ".c", {"with_header": True, "casadi_real": "double", "casadi_int": "long long int"})
+        cg = ca.CodeGenerator(
+            base + ".c", {"with_header": True, "casadi_real": "double", "casadi_int": "long long int"}
+        )
         for fn in ("qp", "monitor", "fk"):
             cg.add(ca.Function(f"tipqp_{name}_{fn}", [x], [ca.sin(x) * x[0]], ["q"], ["y"]))
         out = tmp_path / name
         out.mkdir()
         cg.generate(str(out) + "/")
-        subprocess.run([cc, "-std=c99", "-Wall", "-Werror", "-c", str(out / (base + ".c")), "-o", str(out / "f.o")],
-                       check=True, capture_output=True)
+        subprocess.run(
+            [cc, "-std=c99", "-Wall", "-Werror", "-c", str(out / (base + ".c")), "-o", str(out / "f.o")],
+            check=True,
+            capture_output=True,
+        )
 
 
 def test_shipped_names_pass():
@@ -79,8 +96,11 @@ def test_shipped_names_pass():
 
 def test_cli_bad_robot_name_exit_2_one_line(tmp_path):
     p = _config(tmp_path, 'name = "omms"', 'name = "ömms"')
-    r = subprocess.run([sys.executable, "-m", "tipqp", "generate", "--config", str(p), "--out", str(tmp_path / "g")],
-                       capture_output=True, text=True)
+    r = subprocess.run(
+        [sys.executable, "-m", "tipqp", "generate", "--config", str(p), "--out", str(tmp_path / "g")],
+        capture_output=True,
+        text=True,
+    )
     assert r.returncode == 2 and "Traceback" not in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
     assert "field 'robot.name'" in r.stderr and "'ömms'" in r.stderr
 
@@ -97,14 +117,30 @@ SUFFIX_CASES = [
     ("non-ASCII", ('"l2", "l3"', '"l2", "lé"'), "joints.suffixes[5]", "a suffix of"),
     ("too long", ('"l2", "l3"', f'"l2", "{"l" * 40}"'), "joints.suffixes[5]", "a suffix of"),
     ("duplicate joint suffix", ('"l2", "l3"', '"l2", "l2"'), "joints.suffixes[5]", "distinct from joints.suffixes[4]"),
-    ("duplicate end-effector suffix", ('suffix = "r"\ntask = "pose"', 'suffix = "l"\ntask = "pose"'),
-     "end_effector[1].suffix", "distinct from end_effector[0].suffix"),
-    ("bad end-effector suffix", ('suffix = "r"\ntask = "pose"', 'suffix = "r,x"\ntask = "pose"'),
-     "end_effector[1].suffix", "a suffix of"),
-    ("duplicate load suffix", ('frame = "right_load"\nsuffix = "r"', 'frame = "right_load"\nsuffix = "l"'),
-     "load[1].suffix", "distinct from load[0].suffix"),
-    ("bad load suffix", ('frame = "right_load"\nsuffix = "r"', 'frame = "right_load"\nsuffix = "r\\\\"'),
-     "load[1].suffix", "a suffix of"),
+    (
+        "duplicate end-effector suffix",
+        ('suffix = "r"\ntask = "pose"', 'suffix = "l"\ntask = "pose"'),
+        "end_effector[1].suffix",
+        "distinct from end_effector[0].suffix",
+    ),
+    (
+        "bad end-effector suffix",
+        ('suffix = "r"\ntask = "pose"', 'suffix = "r,x"\ntask = "pose"'),
+        "end_effector[1].suffix",
+        "a suffix of",
+    ),
+    (
+        "duplicate load suffix",
+        ('frame = "right_load"\nsuffix = "r"', 'frame = "right_load"\nsuffix = "l"'),
+        "load[1].suffix",
+        "distinct from load[0].suffix",
+    ),
+    (
+        "bad load suffix",
+        ('frame = "right_load"\nsuffix = "r"', 'frame = "right_load"\nsuffix = "r\\\\"'),
+        "load[1].suffix",
+        "a suffix of",
+    ),
 ]
 
 
@@ -121,8 +157,18 @@ def test_suffix_rule_accepts_the_shipped_style():
         assert check_suffix(s, "f", "x") == s
 
 
-@pytest.mark.parametrize("value,ok", [("4000", True), ("1000000", True), ("1000001", False),
-                                      ("2147483648", False), ("10000000000", False), ("0", False), ("4000.0", False)])
+@pytest.mark.parametrize(
+    "value,ok",
+    [
+        ("4000", True),
+        ("1000000", True),
+        ("1000001", False),
+        ("2147483648", False),
+        ("10000000000", False),
+        ("0", False),
+        ("4000.0", False),
+    ],
+)
 def test_max_iter_is_bounded_by_what_osqp_holds(tmp_path, value, ok):
     p = _config(tmp_path, "max_iter = 4000", f"max_iter = {value}")
     if ok:

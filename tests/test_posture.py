@@ -11,18 +11,17 @@ from dataclasses import replace
 import casadi as ca
 import numpy as np
 import pytest
+from scenario_files import assert_refused, fig7_plus
 
+from tipqp.generate.manifest import read_manifest
 from tipqp.paths import repo_root
 from tipqp.runtime.binding import STATUS_NAMES, Planner
 from tipqp.runtime.scenario_dump import write_scenario_dump
+from tipqp.runtime_build import generated_dir
 from tipqp.scenario.log_view import margin
 from tipqp.scenario.reference_planner import ReferencePlanner
 from tipqp.scenario.scenario import load_scenario
-from tipqp.generate.manifest import read_manifest
-from tipqp.runtime_build import generated_dir
 from tipqp.symbolic.quantities import posture_scales
-
-from scenario_files import assert_refused, fig7_plus
 
 ROOT = repo_root()
 SCEN = ROOT / "scenarios"
@@ -39,8 +38,9 @@ def _qp(sym, q, qd_prev, lam, posture, mu, seed=0):
     cfg = sym.cfg
     rng = np.random.default_rng(seed)
     task = rng.uniform(-0.2, 0.2, cfg.ntask)
-    out = sym.functions["qp"](q, qd_prev, [0.0, 0.0, -9.81], np.zeros(len(cfg.loads)), task, lam, 1.0,
-                              cfg.csp.reshape(-1), posture, mu, 0.0)
+    out = sym.functions["qp"](
+        q, qd_prev, [0.0, 0.0, -9.81], np.zeros(len(cfg.loads)), task, lam, 1.0, cfg.csp.reshape(-1), posture, mu, 0.0
+    )
     return [np.array(ca.densify(x)) for x in out]
 
 
@@ -51,7 +51,7 @@ def _ranges(cfg):
 def test_scales_are_inverse_squared_half_ranges_and_zero_for_wheels(omms_cfg):
     c = posture_scales(omms_cfg)
     nw = len(omms_cfg.wheel_joints)
-    assert np.all(c[:nw] == 0.0)                                  # continuous wheels: free
+    assert np.all(c[:nw] == 0.0)  # continuous wheels: free
     half = 0.5 * (omms_cfg.q_hi[nw:] - omms_cfg.q_lo[nw:])
     np.testing.assert_allclose(c[nw:], 1.0 / half**2, rtol=1e-15)
     # left joint 1: scaled range [-171, 28.5] deg
@@ -71,14 +71,14 @@ def test_qp_data_add_exactly_the_posture_cost(omms_sym):
         lam, mu = rng.uniform(0, 0.5), 10.0 ** rng.uniform(-1, 4)
         P1, q1, A1, l1, u1 = _qp(omms_sym, q, qd_prev, lam, posture, mu, k)
         P0, q0, A0, l0, u0 = _qp(omms_sym, q, qd_prev, lam, posture, 0.0, k)
-        for a, b in ((A1, A0), (l1, l0), (u1, u0)):           # constraints untouched
+        for a, b in ((A1, A0), (l1, l0), (u1, u0)):  # constraints untouched
             np.testing.assert_array_equal(a, b)
         dP, dq = P1 - P0, (q1 - q0).ravel()
         np.testing.assert_allclose(dP, np.diag(2 * mu * cfg.dt**2 * c), rtol=1e-12, atol=1e-12 * mu)
         np.testing.assert_allclose(dq, 2 * mu * cfg.dt * c * (q - posture), rtol=1e-12, atol=1e-12 * mu)
         for _ in range(5):
             x = rng.uniform(-1, 1, cfg.nq)
-            got = 0.5 * x @ dP @ x + dq @ x                       # dP is diagonal: triu = full
+            got = 0.5 * x @ dP @ x + dq @ x  # dP is diagonal: triu = full
             want = mu * np.sum(c * ((q + cfg.dt * x - posture) ** 2 - (q - posture) ** 2))
             assert got == pytest.approx(want, rel=1e-10, abs=1e-10 * mu)
 
@@ -108,7 +108,7 @@ def one_cycle(omms_sym, omms_runtime_lib):
 
 def test_compiled_planner_matches_the_reference_with_the_posture_term(one_cycle):
     sc, (st_c, log_c, cols), (st_r, log_r, cols_r) = one_cycle
-    assert sc.posture_weight == 1000.0 and sc.posture is None   # target: the initial configuration
+    assert sc.posture_weight == 1000.0 and sc.posture is None  # target: the initial configuration
     assert st_c == st_r == 0 and cols[: len(cols_r)] == cols_r and len(log_c) == len(log_r) == sc.n_steps
     c = {n: i for i, n in enumerate(cols)}
     qd = [c[f"qd_{s}"] for s in sc.cfg.suffixes]
@@ -128,7 +128,7 @@ def test_the_cycle_fails_without_the_posture_term_and_holds_with_it(one_cycle, o
     zero = _reach(omms_sym, posture_weight=0.0, continue_on_fault=False)
     st0, log0, _ = p.run_scenario(zero, no_timing=True)
     assert st0 == STATUS["QP_PRIMAL_INFEASIBLE"] and len(log0) < sc.n_steps
-    assert np.all(log0[:-1, c["qp_status"]] == 0) and len(log0) > sc.n_steps // 2   # on the way back
+    assert np.all(log0[:-1, c["qp_status"]] == 0) and len(log0) > sc.n_steps // 2  # on the way back
     shoulders = [c["q_l1"], c["q_r1"]]
     assert np.max(np.abs(log0[-1, shoulders])) == pytest.approx(np.radians(28.5), abs=np.radians(1.5))
 
@@ -162,22 +162,42 @@ def test_soak_with_the_stability_term_solves_every_step(name, steps, term, omms_
         sc = replace(sc, posture_weight=1000.0, limit_weight=0.0)
     dump = write_scenario_dump(sc, tmp_path / f"{name}.bin")
     driver = omms_runtime_lib.parent / "tipqp_scenario_driver"
-    subprocess.run([str(driver), str(dump), "--soak", str(steps), str(tmp_path / "stats.txt"),
-                    str(tmp_path / "trace.bin")], check=True)
+    subprocess.run(
+        [str(driver), str(dump), "--soak", str(steps), str(tmp_path / "stats.txt"), str(tmp_path / "trace.bin")],
+        check=True,
+    )
     st = _stats(tmp_path / "stats.txt")
     assert st["status_histogram"] == f"0:{steps}" and int(st["fault_steps"]) == 0
     assert int(st["heap_bytes_in_use_after_first_chunk"]) == int(st["heap_bytes_in_use_at_end"]) > 0
     assert float(st["max_ee_pos_err_m"]) < 1e-4
-    subprocess.run([sys.executable, str(ROOT / "runtime" / "tools" / "soak_drift.py"), str(sc.cfg.file),
-                    str(tmp_path / "trace.bin"), str(tmp_path / "stats.txt"), "--json", str(tmp_path / "d.json")],
-                   check=True, capture_output=True)
+    subprocess.run(
+        [
+            sys.executable,
+            str(ROOT / "runtime" / "tools" / "soak_drift.py"),
+            str(sc.cfg.file),
+            str(tmp_path / "trace.bin"),
+            str(tmp_path / "stats.txt"),
+            "--json",
+            str(tmp_path / "d.json"),
+        ],
+        check=True,
+        capture_output=True,
+    )
     drift = json.loads((tmp_path / "d.json").read_text())
     assert drift["steps"] == steps and drift["max_position_error_m"] < 1e-12
 
 
 def _args(sc):
-    return dict(q=sc.q0, qd_prev=np.zeros(sc.cfg.nq), base_pose=sc.base0, g_C=sc.g_C, load=sc.load[0], csp=sc.csp,
-                ee_ref_p=sc.ee_ref_p[1].reshape(-1), ee_ref_R=sc.ee_ref_R[1].transpose(0, 2, 1).reshape(-1))
+    return dict(
+        q=sc.q0,
+        qd_prev=np.zeros(sc.cfg.nq),
+        base_pose=sc.base0,
+        g_C=sc.g_C,
+        load=sc.load[0],
+        csp=sc.csp,
+        ee_ref_p=sc.ee_ref_p[1].reshape(-1),
+        ee_ref_R=sc.ee_ref_R[1].transpose(0, 2, 1).reshape(-1),
+    )
 
 
 def test_step_checks_the_posture_inputs(omms_sym, omms_runtime_lib):
@@ -196,15 +216,21 @@ def test_step_checks_the_posture_inputs(omms_sym, omms_runtime_lib):
     assert p.step(**a, posture=bad, posture_weight=0.0, brake=brake).status == STATUS["NONFINITE_INPUT"]
 
 
-@pytest.mark.parametrize("table, field, expected", [
-    ("[posture]\nweight = -1.0\n", "posture.weight", "a number >= 0.0"),
-    ("[posture]\nweight = nan\n", "posture.weight", "a finite number"),
-    ("[posture]\n", "posture.weight", "expected this key to be present"),
-    ("[posture]\nweight = 1.0\ntarget_deg = [0.0, 1.0]\n", "posture.target_deg", "17"),
-    ("[posture]\nweight = 1.0\ntarget_deg = [0.0, 0.0, 0.0, 90.0, 0.0, 0.0, -90.0, 0.0, 0.0, -45.0, -5.0, 0.0, 0.0, 90.0, 0.0, 0.0, 45.0]\n",
-     "posture.target_deg[3]", "within its scaled range"),
-    ("[posture]\nweight = 1.0\ngain = 2.0\n", "posture.gain", "unknown"),
-])
+@pytest.mark.parametrize(
+    "table, field, expected",
+    [
+        ("[posture]\nweight = -1.0\n", "posture.weight", "a number >= 0.0"),
+        ("[posture]\nweight = nan\n", "posture.weight", "a finite number"),
+        ("[posture]\n", "posture.weight", "expected this key to be present"),
+        ("[posture]\nweight = 1.0\ntarget_deg = [0.0, 1.0]\n", "posture.target_deg", "17"),
+        (
+            "[posture]\nweight = 1.0\ntarget_deg = [0.0, 0.0, 0.0, 90.0, 0.0, 0.0, -90.0, 0.0, 0.0, -45.0, -5.0, 0.0, 0.0, 90.0, 0.0, 0.0, 45.0]\n",
+            "posture.target_deg[3]",
+            "within its scaled range",
+        ),
+        ("[posture]\nweight = 1.0\ngain = 2.0\n", "posture.gain", "unknown"),
+    ],
+)
 def test_scenario_posture_table_is_validated(table, field, expected, tmp_path, omms_sym):
     assert_refused(fig7_plus(tmp_path, table), omms_sym, field, expected)
 
@@ -223,11 +249,16 @@ def test_sweep_with_the_posture_term_keeps_every_lambda_running(omms_sym, omms_r
     from tipqp.scenario.sweep import run_sweep
 
     sc = _reach(omms_sym, n_steps=500)
-    free, held = (run_sweep(replace(sc, posture_weight=w), omms_runtime_lib, [0.0, 0.36], processes=2)
-                  for w in (0.0, 1000.0))
-    assert free[0].steps_solved == 500 and free[1].steps_solved < 500 and free[1].stop_status == STATUS["QP_PRIMAL_INFEASIBLE"]
+    free, held = (
+        run_sweep(replace(sc, posture_weight=w), omms_runtime_lib, [0.0, 0.36], processes=2) for w in (0.0, 1000.0)
+    )
+    assert (
+        free[0].steps_solved == 500
+        and free[1].steps_solved < 500
+        and free[1].stop_status == STATUS["QP_PRIMAL_INFEASIBLE"]
+    )
     assert held[0].steps_solved == held[1].steps_solved == 500
-    assert held[1].u_mean < held[0].u_mean                # lambda still lowers |u| under the term
+    assert held[1].u_mean < held[0].u_mean  # lambda still lowers |u| under the term
 
 
 def test_sweep_cli_rejects_a_bad_posture_weight(capsys):

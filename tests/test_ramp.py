@@ -6,6 +6,7 @@ u_j = -dt (n . f) dist_j(ZMP) (docs/model.md M9, for a general normal n)."""
 
 from __future__ import annotations
 
+import casadi as ca
 import numpy as np
 import pytest
 
@@ -13,7 +14,6 @@ from tipqp.model.planner_config import load_planner_config
 from tipqp.paths import repo_root
 from tipqp.symbolic.model import load_symbolic_model
 from tipqp.symbolic.quantities import RigidBody
-import casadi as ca
 
 
 def _rx(a):
@@ -42,7 +42,7 @@ def tilted(tmp_path_factory):
     csp = (cfg0.csp @ Rt.T).tolist()
     n = (Rt @ [0.0, 0.0, 1.0]).tolist()
     text = src.read_text().replace('urdf = "omms.urdf"', f'urdf = "{(src.parent / "omms.urdf").as_posix()}"')
-    text = text.replace('normal = [0.0, 0.0, 1.0]', f"normal = {n!r}")
+    text = text.replace("normal = [0.0, 0.0, 1.0]", f"normal = {n!r}")
     start = text.index("csp = [[")
     end = text.index("\n", start)
     text = text[:start] + f"csp = {csp!r}" + text[end:]
@@ -63,7 +63,7 @@ def test_ramp_zmp_and_tpc_sign(which, omms_cfg, omms_sym, tilted):
     cfg, sym = (omms_cfg, omms_sym) if which == "level_plane_tilted_gravity" else tilted
     rng = np.random.default_rng(12)
     mon = sym.functions["monitor"]
-    rb = RigidBody(sym.rigid_body, sym.info, cfg)      # Pinocchio's q order from the planner's
+    rb = RigidBody(sym.rigid_body, sym.info, cfg)  # Pinocchio's q order from the planner's
     n = cfg.normal
     csp = cfg.csp
     seen_in = seen_out = 0
@@ -75,9 +75,9 @@ def test_ramp_zmp_and_tpc_sign(which, omms_cfg, omms_sym, tilted):
         static = k % 2 == 0
         q, qd_prev, qd = _state(rng, cfg, 0.0 if static else 0.5)
         u, F_S, zmp, _ = (np.array(x).ravel() for x in mon(q, qd_prev, qd, g_C, np.zeros(len(cfg.loads)), csp.ravel()))
-        assert abs((zmp - csp[0]) @ n) < 1e-12                       # on the support plane
+        assert abs((zmp - csp[0]) @ n) < 1e-12  # on the support plane
         if static:
-            c = np.array(ca.evalf(rb.f["com"](rb.q_pin(ca.DM(q))))).ravel()                            # static ZMP: COM projected along gravity
+            c = np.array(ca.evalf(rb.f["com"](rb.q_pin(ca.DM(q))))).ravel()  # static ZMP: COM projected along gravity
             s = ((csp[0] - c) @ n) / (g_C @ n)
             np.testing.assert_allclose(zmp, c + s * g_C, atol=1e-10)
         dist = _signed_dist(zmp, csp, n)
@@ -87,7 +87,7 @@ def test_ramp_zmp_and_tpc_sign(which, omms_cfg, omms_sym, tilted):
         assert inside == bool(np.all(u < 0))
         seen_in += inside
         seen_out += not inside
-    assert seen_in > 5 and seen_out > 5      # both cases exercised
+    assert seen_in > 5 and seen_out > 5  # both cases exercised
 
 
 def _perp(n):

@@ -82,8 +82,13 @@ def test_generation_is_byte_identical_under(name, tmp_path):
     env = dict(os.environ)
     env.update(_variants()[name])
     out = tmp_path / "gen"
-    subprocess.run([sys.executable, "-m", "tipqp", "generate", "--all", "--force", "--out", str(out)],
-                   env=env, check=True, capture_output=True, text=True)
+    subprocess.run(
+        [sys.executable, "-m", "tipqp", "generate", "--all", "--force", "--out", str(out)],
+        env=env,
+        check=True,
+        capture_output=True,
+        text=True,
+    )
     for robot in ROBOTS:
         committed = repo_root() / "generated" / robot
         assert _tree(out / robot) == _tree(committed)
@@ -95,14 +100,19 @@ def test_the_variants_do_change_numpy(tmp_path):
     """The environment variables reach the libraries: the pseudo-inverse the generator used to take
     of the OMMS wheel rows (np.linalg.pinv) comes out with other last bits under another OpenBLAS
     kernel, so the identity above is not vacuous."""
-    code = ("import numpy as np; a = np.radians([90.0, 210.0, 330.0]); "
-            "t = np.stack([-np.sin(a), np.cos(a)], 1); M = -np.hstack([t, np.full((3, 1), 0.2)]) / 0.05; "
-            "print(np.linalg.pinv(M).tobytes().hex())")
+    code = (
+        "import numpy as np; a = np.radians([90.0, 210.0, 330.0]); "
+        "t = np.stack([-np.sin(a), np.cos(a)], 1); M = -np.hstack([t, np.full((3, 1), 0.2)]) / 0.05; "
+        "print(np.linalg.pinv(M).tobytes().hex())"
+    )
     results = set()
     for c in supported_coretypes():
         env = dict(os.environ, OPENBLAS_CORETYPE=c)
-        results.add(subprocess.run([sys.executable, "-c", code], env=env, check=True,
-                                   capture_output=True, text=True).stdout.strip())
+        results.add(
+            subprocess.run(
+                [sys.executable, "-c", code], env=env, check=True, capture_output=True, text=True
+            ).stdout.strip()
+        )
     assert len(results) >= 2, f"all of {supported_coretypes()} gave the same bits"
 
 

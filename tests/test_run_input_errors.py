@@ -76,7 +76,9 @@ def test_duration_beyond_the_step_bound(tmp_path, omms_sym):
         e = _err(load_scenario, _scenario(tmp_path, "duration = 10.0", f"duration = {d}"), fk=omms_sym.fk)
         assert e.field == "scenario.duration" and f"at most {MAX_STEPS} control steps" in e.expected, str(e)
     # the bound itself is a valid scenario length (nothing is allocated at this point)
-    sc = load_scenario(_scenario(tmp_path, "duration = 10.0", f"duration = {MAX_STEPS * 0.025}"), fk=omms_sym.fk, n_steps=2)
+    sc = load_scenario(
+        _scenario(tmp_path, "duration = 10.0", f"duration = {MAX_STEPS * 0.025}"), fk=omms_sym.fk, n_steps=2
+    )
     assert sc.n_steps == 2
 
 
@@ -100,7 +102,9 @@ def test_zero_gravity_exits_2_not_3(tmp_path):
 
 
 def test_tilted_gravity_is_still_accepted(tmp_path, omms_sym):
-    sc = load_scenario(_scenario(tmp_path, "gravity = [0.0, 0.0, -9.81]", "gravity = [1.0, -2.0, -9.5]"), fk=omms_sym.fk)
+    sc = load_scenario(
+        _scenario(tmp_path, "gravity = [0.0, 0.0, -9.81]", "gravity = [1.0, -2.0, -9.5]"), fk=omms_sym.fk
+    )
     assert np.allclose(sc.g_C, [1.0, -2.0, -9.5])
 
 
@@ -131,20 +135,36 @@ def test_a_bad_suffix_through_the_cli_writes_nothing(tmp_path):
 def test_tpc_on_is_never_truncated(omms_runtime_lib, omms_sym):
     sc = load_scenario(FIG7, fk=omms_sym.fk, n_steps=3)
     p = Planner(omms_runtime_lib)
-    args = dict(q=sc.q0, qd_prev=np.zeros(sc.cfg.nq), base_pose=sc.base0, g_C=sc.g_C, load=sc.load[0],
-                csp=sc.csp, ee_ref_p=sc.ee_ref_p[1], ee_ref_R=sc.ee_ref_R[1].transpose(0, 2, 1))
-    for bad in (2 ** 40, 2 ** 32, -2 ** 31 - 1, 0.5, "1"):
+    args = dict(
+        q=sc.q0,
+        qd_prev=np.zeros(sc.cfg.nq),
+        base_pose=sc.base0,
+        g_C=sc.g_C,
+        load=sc.load[0],
+        csp=sc.csp,
+        ee_ref_p=sc.ee_ref_p[1],
+        ee_ref_R=sc.ee_ref_R[1].transpose(0, 2, 1),
+    )
+    for bad in (2**40, 2**32, -(2**31) - 1, 0.5, "1"):
         with pytest.raises(ValueError, match="tpc_on"):
             p.step(**args, tpc_on=bad)
-    for out_of_range in (2, -1, 2 ** 31 - 1):  # fits a C int: step() itself refuses it
+    for out_of_range in (2, -1, 2**31 - 1):  # fits a C int: step() itself refuses it
         assert p.step(**args, tpc_on=out_of_range).status == STATUS["INPUT_RANGE"]
     assert p.step(**args, tpc_on=True).status == STATUS["OK"]
     assert p.step(**args, tpc_on=np.True_).status == STATUS["OK"]
     n = sc.n_steps
-    run_args = (sc.q0, sc.base0, sc.g_C, sc.csp.reshape(-1), sc.lam, sc.load, sc.ee_ref_p.reshape(n + 1, -1),
-                sc.ee_ref_R.transpose(0, 1, 3, 2).reshape(n + 1, -1))
+    run_args = (
+        sc.q0,
+        sc.base0,
+        sc.g_C,
+        sc.csp.reshape(-1),
+        sc.lam,
+        sc.load,
+        sc.ee_ref_p.reshape(n + 1, -1),
+        sc.ee_ref_R.transpose(0, 1, 3, 2).reshape(n + 1, -1),
+    )
     with pytest.raises(ValueError, match="tpc_on"):
-        p.run(*run_args, tpc_on=2 ** 40)
+        p.run(*run_args, tpc_on=2**40)
     assert p.run(*run_args, tpc_on=1)[0] == STATUS["OK"]
 
 

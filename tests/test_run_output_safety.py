@@ -26,6 +26,7 @@ def tipqp(*args, cwd=None):
 
 def _tree(folder: Path) -> dict:
     """Every entry below folder with its bytes (None for folders): equal trees are byte-identical."""
+
     def content(p):
         if p.is_symlink():
             return ("symlink", os.readlink(p))
@@ -60,6 +61,7 @@ def _dead_pid() -> int:
 
 # --- refused before anything is computed or touched ---------------------------------------
 
+
 def test_dot_in_a_folder_with_other_files_is_refused_and_nothing_is_touched(tmp_path):
     (tmp_path / "notes.txt").write_text("precious")
     (tmp_path / "sub").mkdir()
@@ -69,15 +71,32 @@ def test_dot_in_a_folder_with_other_files_is_refused_and_nothing_is_touched(tmp_
     assert _tree(tmp_path) == before
 
 
-@pytest.mark.parametrize("which", ["repo root", "above the repo", "filesystem root", "generated", "generated/omms",
-                                   "inside generated", "home", "inside .git"])
+@pytest.mark.parametrize(
+    "which",
+    [
+        "repo root",
+        "above the repo",
+        "filesystem root",
+        "generated",
+        "generated/omms",
+        "inside generated",
+        "home",
+        "inside .git",
+    ],
+)
 def test_protected_folders_are_refused_before_the_scenario_is_read(which, monkeypatch):
     """run_scenario checks --out first: the scenario loader is never reached (so nothing can be
     written or deleted, even if a later stage had a bug)."""
-    out = {"repo root": repo_root(), "above the repo": repo_root().parent, "filesystem root": Path("/"),
-           "generated": repo_root() / "generated", "generated/omms": repo_root() / "generated" / "omms",
-           "inside generated": repo_root() / "generated" / "omms" / "run1", "home": Path.home(),
-           "inside .git": repo_root() / ".git" / "results"}[which]
+    out = {
+        "repo root": repo_root(),
+        "above the repo": repo_root().parent,
+        "filesystem root": Path("/"),
+        "generated": repo_root() / "generated",
+        "generated/omms": repo_root() / "generated" / "omms",
+        "inside generated": repo_root() / "generated" / "omms" / "run1",
+        "home": Path.home(),
+        "inside .git": repo_root() / ".git" / "results",
+    }[which]
 
     def must_not_run(*a, **k):
         raise AssertionError("the scenario was read before --out was checked")
@@ -91,7 +110,9 @@ def test_protected_folders_are_refused_before_the_scenario_is_read(which, monkey
 def test_repo_root_and_generated_through_the_cli(tmp_path):
     for out in (repo_root(), repo_root() / "generated" / "omms"):
         before = sorted(os.listdir(out))
-        _one_line_error(tipqp("run", FIG7, "--steps", 20, "--out", out, "--force", cwd=tmp_path), "--out", "never replaced")
+        _one_line_error(
+            tipqp("run", FIG7, "--steps", 20, "--out", out, "--force", cwd=tmp_path), "--out", "never replaced"
+        )
         assert sorted(os.listdir(out)) == before
 
 
@@ -116,11 +137,17 @@ def _make(kind: str, tmp_path: Path) -> Path:
     return p
 
 
-@pytest.mark.parametrize("kind,words", [
-    ("file", ["an existing file"]), ("symlink", ["a symlink to"]), ("dangling symlink", ["a dangling symlink"]),
-    ("folder with .git", ["contains .git"]), ("foreign folder", ["tipqp did not write"]),
-    ("results plus a foreign file", ["tipqp did not write"]),
-])
+@pytest.mark.parametrize(
+    "kind,words",
+    [
+        ("file", ["an existing file"]),
+        ("symlink", ["a symlink to"]),
+        ("dangling symlink", ["a dangling symlink"]),
+        ("folder with .git", ["contains .git"]),
+        ("foreign folder", ["tipqp did not write"]),
+        ("results plus a foreign file", ["tipqp did not write"]),
+    ],
+)
 def test_what_force_does_not_replace(kind, words, tmp_path):
     p = _make(kind, tmp_path)
     before = _tree(tmp_path)
@@ -154,6 +181,7 @@ def test_cannot_create_the_temp_folder_is_one_line(tmp_path, monkeypatch):
 
 
 # --- what is replaced, and how ----------------------------------------------------------------
+
 
 def test_force_replaces_tipqps_own_folder_and_marks_it(tmp_path):
     old = _results(tmp_path / "out")
@@ -200,8 +228,13 @@ def test_file_size_limit_keeps_the_previous_results(tmp_path):
     def cap():
         resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))
 
-    r = subprocess.run([sys.executable, "-m", "tipqp", "run", str(FIG7), "--out", str(old), "--force"],
-                       capture_output=True, text=True, cwd=tmp_path, preexec_fn=cap)
+    r = subprocess.run(
+        [sys.executable, "-m", "tipqp", "run", str(FIG7), "--out", str(old), "--force"],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        preexec_fn=cap,
+    )
     _one_line_error(r, "--out", "unchanged")
     assert _tree(old) == before and sorted(os.listdir(tmp_path)) == ["out"]
 
@@ -209,8 +242,12 @@ def test_file_size_limit_keeps_the_previous_results(tmp_path):
 def test_sigkill_while_writing_leaves_the_old_folder_byte_identical(tmp_path):
     old = _results(tmp_path / "out")
     before = _tree(old)
-    proc = subprocess.Popen([sys.executable, "-m", "tipqp", "run", str(FIG7), "--out", str(old), "--force"],
-                            cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "tipqp", "run", str(FIG7), "--out", str(old), "--force"],
+        cwd=tmp_path,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     deadline = time.monotonic() + 120
     seen = False
     try:
@@ -242,7 +279,8 @@ def test_stale_temp_folders_of_dead_runs_are_removed_live_ones_kept(tmp_path):
     with fresh_output(tmp_path / "out", target, False) as tmp:
         (tmp / "log.csv").write_text("new")
     assert sorted(os.listdir(tmp_path)) == sorted(
-        ["out", f".out.tipqp-tmp-{live}-abcdefgh", f".other.tipqp-tmp-{dead}-x"])
+        ["out", f".out.tipqp-tmp-{live}-abcdefgh", f".other.tipqp-tmp-{dead}-x"]
+    )
     assert (tmp_path / "out" / MARKER).is_file()
 
 

@@ -15,9 +15,8 @@ import osqp
 import pytest
 import scipy.linalg
 import scipy.sparse as sp
-from scipy.spatial.transform import Rotation
-
 import toy_generated as toy  # noqa: E402
+from scipy.spatial.transform import Rotation
 
 from tipqp.build import build_runtime  # noqa: E402
 from tipqp.errors import TipqpError  # noqa: E402
@@ -47,6 +46,7 @@ def planner(built):
 
 # ---------- Python references ----------
 
+
 def rz(a):
     c, s = np.cos(a), np.sin(a)
     return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1.0]])
@@ -56,8 +56,8 @@ def world_ee(q, base):
     p, R = FNS["fk"](q)
     p, R = np.array(p).ravel(), np.array(R).ravel()
     Rz = rz(base[2])
-    pw = [np.array([base[0], base[1], 0]) + Rz @ p[3 * e:3 * e + 3] for e in range(toy.NEE)]
-    Rw = [Rz @ R[9 * e:9 * e + 9].reshape(3, 3, order="F") for e in range(toy.NEE)]
+    pw = [np.array([base[0], base[1], 0]) + Rz @ p[3 * e : 3 * e + 3] for e in range(toy.NEE)]
+    Rw = [Rz @ R[9 * e : 9 * e + 9].reshape(3, 3, order="F") for e in range(toy.NEE)]
     return pw, Rw
 
 
@@ -65,9 +65,9 @@ def task_vel(q, base, ref_p, ref_R, gain):
     pw, Rw = world_ee(q, base)
     Rz, out = rz(base[2]), []
     for e, dim in enumerate(toy.EE_TASK_DIM):
-        out.append(Rz.T @ (gain * (ref_p[3 * e:3 * e + 3] - pw[e]) / toy.DT))
+        out.append(Rz.T @ (gain * (ref_p[3 * e : 3 * e + 3] - pw[e]) / toy.DT))
         if dim == 6:
-            E = ref_R[9 * e:9 * e + 9].reshape(3, 3, order="F") @ Rw[e].T
+            E = ref_R[9 * e : 9 * e + 9].reshape(3, 3, order="F") @ Rw[e].T
             out.append(Rz.T @ (gain * Rotation.from_matrix(E).as_rotvec() / toy.DT))
     return np.concatenate(out)
 
@@ -76,8 +76,14 @@ def python_qp(q, qd_prev, base, load, ref_p, ref_R, lam, tpc, gain):
     tv = task_vel(q, base, ref_p, ref_R, gain)
     P, qlin, A, lo, hi = FNS["qp"](q, qd_prev, G, load, tv, lam, tpc, CSP, q, 0.0, 0.0)
     s = osqp.OSQP()
-    s.setup(casadi_to_csc(P), np.array(qlin).ravel(), casadi_to_csc(A), np.array(lo).ravel(),
-            np.array(hi).ravel(), **DEFAULT_SETTINGS)
+    s.setup(
+        casadi_to_csc(P),
+        np.array(qlin).ravel(),
+        casadi_to_csc(A),
+        np.array(lo).ravel(),
+        np.array(hi).ravel(),
+        **DEFAULT_SETTINGS,
+    )
     return s.solve(raise_error=False)
 
 
@@ -99,8 +105,9 @@ def random_state(rng):
     load = np.array([rng.uniform(0, 3), rng.uniform(-0.05, 0.05)])
     pw, Rw = world_ee(q, base)
     ref_p = np.concatenate([p + rng.uniform(-0.003, 0.003, 3) for p in pw])
-    ref_R = np.concatenate([(Rotation.from_rotvec(rng.uniform(-0.02, 0.02, 3)).as_matrix() @ R).ravel(order="F")
-                            for R in Rw])
+    ref_R = np.concatenate(
+        [(Rotation.from_rotvec(rng.uniform(-0.02, 0.02, 3)).as_matrix() @ R).ravel(order="F") for R in Rw]
+    )
     return q, qd_prev, base, load, ref_p, ref_R
 
 
@@ -118,11 +125,20 @@ def reference(n, q0, base0, amp=0.05, period=0.5):
 def scenario(n=200, amp=0.02):
     q0, base0 = np.array([0.0, 0.0, 0.3, 0.6]), np.array([0.5, -0.2, 0.4])
     refp, refR = reference(n, q0, base0, amp)
-    return dict(q0=q0, base0=base0, g_C=G, csp=CSP, lam=np.full(n, 1.0), load=np.tile([2.0, 0.02], (n, 1)),
-                ee_ref_p=refp, ee_ref_R=refR)
+    return dict(
+        q0=q0,
+        base0=base0,
+        g_C=G,
+        csp=CSP,
+        lam=np.full(n, 1.0),
+        load=np.tile([2.0, 0.02], (n, 1)),
+        ee_ref_p=refp,
+        ee_ref_R=refR,
+    )
 
 
 # ---------- OSQP code generation ----------
+
 
 def test_osqp_codegen_is_deterministic_and_clean(tmp_path):
     P, q, A, lo, hi = toy.nominal_qp(FNS)
@@ -157,6 +173,7 @@ def test_osqp_rejects_polishing_and_lower_triangle(tmp_path):
 
 
 # ---------- library and memory contract ----------
+
 
 def test_only_public_api_is_exported(built):
     lib = ctypes.CDLL(str(built["lib"]))
@@ -198,6 +215,7 @@ def test_step_and_run_reject_null_and_uninitialised(planner):
 
 # ---------- step: numerics ----------
 
+
 def test_step_matches_python_osqp_and_casadi(planner):
     rng = np.random.default_rng(7)
     for _ in range(25):
@@ -235,6 +253,7 @@ def test_rotation_task_near_pi(planner):
 
 # ---------- step: statuses ----------
 
+
 def _finite_outputs(r):
     return all(np.all(np.isfinite(getattr(r, k))) for k in ("qd", "u", "zmp", "F_S", "V_C", "ee_p", "ee_R"))
 
@@ -269,6 +288,7 @@ def test_infeasible_qp_then_recovery(planner):
 
 # ---------- run: the scenario loop ----------
 
+
 def test_run_log_layout_integration_and_errors(planner):
     sc = scenario(n=150)
     st, log, names = planner.run(tpc_on=True, task_gain=0.3, joint_suffixes=toy.JOINTS, ee_suffixes=toy.EES, **sc)
@@ -289,8 +309,9 @@ def test_run_log_layout_integration_and_errors(planner):
         np.testing.assert_allclose(log[k + 1, qcols], q + toy.DT * qd, rtol=0, atol=1e-15)
         V = toy.PW @ qd[:2]
         wz_seen.append(abs(V[5]))
-        np.testing.assert_allclose(log[k + 1, bcols], se2_expm(log[k, bcols], V[0], V[1], V[5], toy.DT),
-                                   rtol=0, atol=1e-13)
+        np.testing.assert_allclose(
+            log[k + 1, bcols], se2_expm(log[k, bcols], V[0], V[1], V[5], toy.DT), rtol=0, atol=1e-13
+        )
         # errors at t_k against the reference at t_k
         pw, Rw = world_ee(q, log[k, bcols])
         assert abs(log[k, c["ee_pos_err_t"]] - np.linalg.norm(sc["ee_ref_p"][k, :3] - pw[0])) < 1e-12
@@ -336,13 +357,16 @@ def test_run_stops_at_first_failure(planner):
     sc["ee_ref_p"][21, 0] = np.nan  # used by step 20
     st, log, names = planner.run(task_gain=0.3, **sc)
     assert st == STATUS["NONFINITE_INPUT"] and log.shape[0] == 21
-    assert log[20, names.index("qp_status")] == STATUS["NONFINITE_INPUT"] and np.all(log[:20, names.index("qp_status")] == 0)
+    assert log[20, names.index("qp_status")] == STATUS["NONFINITE_INPUT"] and np.all(
+        log[:20, names.index("qp_status")] == 0
+    )
     assert np.all(np.isfinite(log[20, [names.index(f"qd_{i}") for i in range(1, 5)]]))
     with pytest.raises(ValueError):
         planner.run(task_gain=0.3, **{**sc, "ee_ref_p": sc["ee_ref_p"][:-1]})
 
 
 # ---------- build variants ----------
+
 
 def test_pattern_mismatch_is_detected(built, tmp_path):
     gen = tmp_path / "gen"
@@ -391,7 +415,11 @@ st, log, _ = p.run(task_gain=0.3, **scenario(n=40))
 assert st == 0 and log.shape[0] == 40
 print("ok")
 """
-    env = dict(os.environ, LD_PRELOAD=_asan_runtime(), ASAN_OPTIONS="detect_leaks=0",
-               UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1")
+    env = dict(
+        os.environ,
+        LD_PRELOAD=_asan_runtime(),
+        ASAN_OPTIONS="detect_leaks=0",
+        UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1",
+    )
     proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, env=env, timeout=300)
     assert proc.returncode == 0 and "ok" in proc.stdout, proc.stderr[-3000:]

@@ -21,8 +21,11 @@ from tipqp.runtime.scenario_dump import read_log, write_scenario_dump
 from tipqp.scenario.scenario import load_scenario
 
 SCENARIOS = sorted(p.stem for p in (repo_root() / "scenarios").glob("fig*.toml")) + ["overload"]
-SAN_ENV = {**os.environ, "ASAN_OPTIONS": "detect_leaks=1:halt_on_error=1:exitcode=99",
-           "UBSAN_OPTIONS": "halt_on_error=1:print_stacktrace=1"}
+SAN_ENV = {
+    **os.environ,
+    "ASAN_OPTIONS": "detect_leaks=1:halt_on_error=1:exitcode=99",
+    "UBSAN_OPTIONS": "halt_on_error=1:print_stacktrace=1",
+}
 SAN_MARKERS = ("AddressSanitizer", "LeakSanitizer", "runtime error:", "UndefinedBehaviorSanitizer")
 
 
@@ -50,8 +53,13 @@ def _expected_rc(st: int) -> int:
 @pytest.mark.parametrize("name", SCENARIOS)
 def test_scenario_under_asan_ubsan_matches_normal_build(name, dumps, omms_sanitize_lib, tmp_path):
     dump, st, log = dumps[name]
-    r = subprocess.run([str(_driver(omms_sanitize_lib)), str(dump), str(tmp_path / "log.bin")],
-                       capture_output=True, text=True, env=SAN_ENV, timeout=600)
+    r = subprocess.run(
+        [str(_driver(omms_sanitize_lib)), str(dump), str(tmp_path / "log.bin")],
+        capture_output=True,
+        text=True,
+        env=SAN_ENV,
+        timeout=600,
+    )
     assert not any(m in r.stderr for m in SAN_MARKERS), r.stderr[-3000:]
     assert r.returncode == _expected_rc(st), r.stderr[-2000:]
     san = read_log(tmp_path / "log.bin", log.shape[1])
@@ -64,17 +72,35 @@ def test_scenario_under_valgrind_memcheck(name, dumps, omms_runtime_lib, tmp_pat
     if shutil.which("valgrind") is None:
         pytest.skip("valgrind is not installed (.ci/run requires it)")
     dump, st, log = dumps[name]
-    r = subprocess.run(["valgrind", "-q", "--error-exitcode=99", "--leak-check=full", "--errors-for-leak-kinds=all",
-                        "--show-leak-kinds=all", str(_driver(omms_runtime_lib)), str(dump), str(tmp_path / "log.bin")],
-                       capture_output=True, text=True, timeout=600)
+    r = subprocess.run(
+        [
+            "valgrind",
+            "-q",
+            "--error-exitcode=99",
+            "--leak-check=full",
+            "--errors-for-leak-kinds=all",
+            "--show-leak-kinds=all",
+            str(_driver(omms_runtime_lib)),
+            str(dump),
+            str(tmp_path / "log.bin"),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert r.returncode == _expected_rc(st), r.stderr[-3000:]
     np.testing.assert_array_equal(read_log(tmp_path / "log.bin", log.shape[1]), log)
 
 
 def test_fuzz_step_under_asan_short_budget(dumps, omms_sanitize_lib):
     q0 = next(iter(dumps.values()))[0].parent / "q0.bin"
-    r = subprocess.run([str(omms_sanitize_lib.parent / "tipqp_fuzz_step"), "1", "1000", str(q0)],
-                       capture_output=True, text=True, env=SAN_ENV, timeout=600)
+    r = subprocess.run(
+        [str(omms_sanitize_lib.parent / "tipqp_fuzz_step"), "1", "1000", str(q0)],
+        capture_output=True,
+        text=True,
+        env=SAN_ENV,
+        timeout=600,
+    )
     assert r.returncode == 0 and not any(m in r.stderr for m in SAN_MARKERS), r.stderr[-3000:]
     # the budget reached the solver, not only the input checks: solved steps and faults both occurred
     counts = dict(kv.split("=") for kv in r.stdout.split("statuses:")[1].split())

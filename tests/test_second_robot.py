@@ -63,8 +63,9 @@ def test_scenario_runs_safely_and_tracks(reach_log):
 def test_verify_checks_pass(mecanum6_cfg, mecanum6_runtime_lib, tmp_path):
     from tipqp.verify.report import all_checks
 
-    results = all_checks(mecanum6_cfg, 40, scenarios=[SCENARIO], work=tmp_path, c_samples=20,
-                         runtime_lib=mecanum6_runtime_lib, steps=60)
+    results = all_checks(
+        mecanum6_cfg, 40, scenarios=[SCENARIO], work=tmp_path, c_samples=20, runtime_lib=mecanum6_runtime_lib, steps=60
+    )
     failed = [(r.name, r.max_error, r.detail) for r in results if not r.holds]
     assert failed == []
     assert len(results) > 15
@@ -79,13 +80,13 @@ def test_one_arm_figure_shows_range_use_in_panel_c(reach_log, tmp_path):
     cfg = sc.cfg
     cols = sorted(c, key=c.get)
     limits = joint_limits(cfg)
-    assert set(limits) == set(cfg.suffixes[len(cfg.wheel_joints):])      # the wheels have no range
+    assert set(limits) == set(cfg.suffixes[len(cfg.wheel_joints) :])  # the wheels have no range
     fr = range_fractions(log, cols, limits)
     for s, (lo, hi) in limits.items():
         j = cfg.suffixes.index(s)
         assert (lo, hi) == (cfg.q_lo[j], cfg.q_hi[j])
         np.testing.assert_allclose(fr[s] * (hi - lo) + lo, log[:, c[f"q_{s}"]], rtol=0, atol=1e-12)
-        assert np.all((fr[s] >= -1e-9) & (fr[s] <= 1 + 1e-9))               # the planner kept every joint in range
+        assert np.all((fr[s] >= -1e-9) & (fr[s] <= 1 + 1e-9))  # the planner kept every joint in range
     assert len(joint_groups(cfg)) == 2
     draw_figure(log, cols, sc.csp, tmp_path / "f.png", groups=joint_groups(cfg), limits=limits)
     assert (tmp_path / "f.png").stat().st_size > 20000

@@ -28,8 +28,9 @@ def one_line_error(r, *words):
 
 def test_without_mujoco_one_line_names_the_extra(tmp_path):
     # sys.modules[name] = None makes `import mujoco` fail as if it were not installed
-    r = tipqp("simulate", FIG7, "--out", tmp_path / "out", "--steps", 4, cwd=tmp_path,
-              pre="sys.modules['mujoco'] = None")
+    r = tipqp(
+        "simulate", FIG7, "--out", tmp_path / "out", "--steps", 4, cwd=tmp_path, pre="sys.modules['mujoco'] = None"
+    )
     one_line_error(r, "pip install -e '.[sim]'")
     assert not (tmp_path / "out").exists()
 
@@ -59,6 +60,10 @@ def test_input_errors_are_one_line(tmp_path):
     ramp = tmp_path / "ramp.toml"
     text = FIG7.read_text().replace("gravity = [0.0, 0.0, -9.81]", "gravity = [1.0, 0.0, -9.75]")
     assert text != FIG7.read_text()
-    ramp.write_text(text.replace('model = "omms/planner.toml"', f'model = "{repo_root() / "scenarios" / "omms" / "planner.toml"}"'))
-    one_line_error(tipqp("simulate", ramp, "--out", tmp_path / "o", "--steps", 2, cwd=tmp_path), "initial.gravity", "level floor")
+    ramp.write_text(
+        text.replace('model = "omms/planner.toml"', f'model = "{repo_root() / "scenarios" / "omms" / "planner.toml"}"')
+    )
+    one_line_error(
+        tipqp("simulate", ramp, "--out", tmp_path / "o", "--steps", 2, cwd=tmp_path), "initial.gravity", "level floor"
+    )
     assert not (tmp_path / "o").exists()

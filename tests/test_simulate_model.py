@@ -39,7 +39,9 @@ def test_model_has_the_urdf_mass_joints_and_contacts(robot):
         bottom = d.geom_xpos[gid] - [0, 0, m.geom_size[gid][0]]
         assert np.allclose(bottom, [v[0], v[1], 0.0], atol=1e-12)
     # only the contact spheres can touch the floor
-    assert [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, i) for i in range(m.ngeom) if m.geom_contype[i]] == sm.contact_geoms
+    assert [
+        mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, i) for i in range(m.ngeom) if m.geom_contype[i]
+    ] == sm.contact_geoms
 
 
 def test_mass_centre_matches_pinocchio_at_a_random_pose(robot):
@@ -57,7 +59,7 @@ def test_mass_centre_matches_pinocchio_at_a_random_pose(robot):
     qp = pin.neutral(pm)
     for name, val in zip(sm.joint_names, q):
         j = pm.joints[pm.getJointId(name)]
-        qp[j.idx_q: j.idx_q + j.nq] = [np.cos(val), np.sin(val)] if j.nq == 2 else [val]
+        qp[j.idx_q : j.idx_q + j.nq] = [np.cos(val), np.sin(val)] if j.nq == 2 else [val]
     c = pin.centerOfMass(pm, pm.createData(), qp)
     trunk = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "trunk")
     assert np.allclose(d.subtree_com[trunk] - d.xpos[trunk], c, atol=1e-12)
@@ -65,7 +67,9 @@ def test_mass_centre_matches_pinocchio_at_a_random_pose(robot):
 
 def test_model_errors_move_the_trunk_mass_centre(omms_cfg):
     base = mujoco.MjModel.from_xml_string(build_mjcf(omms_cfg, omms_cfg.csp).xml)
-    off = mujoco.MjModel.from_xml_string(build_mjcf(omms_cfg, omms_cfg.csp, error=ModelError(trunk_com_shift=(0.02, 0, 0))).xml)
+    off = mujoco.MjModel.from_xml_string(
+        build_mjcf(omms_cfg, omms_cfg.csp, error=ModelError(trunk_com_shift=(0.02, 0, 0))).xml
+    )
     trunk = mujoco.mj_name2id(base, mujoco.mjtObj.mjOBJ_BODY, "trunk")
     assert off.body_ipos[trunk] - base.body_ipos[trunk] == pytest.approx([0.02, 0.0, 0.0])
     soft = build_mjcf(omms_cfg, omms_cfg.csp, contact=ContactModel(time_constant=0.01))

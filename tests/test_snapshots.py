@@ -3,12 +3,10 @@ wheel spokes and the end-effector points are checked against Pinocchio's numeric
 
 from __future__ import annotations
 
-
-
 import numpy as np
 import pinocchio as pin
-
 from test_bases_config import ARM, WHEELS, _write
+
 from tipqp.model.planner_config import load_planner_config
 from tipqp.scenario.snapshots import Skeleton
 from tipqp.symbolic.model import load_symbolic_model
@@ -30,7 +28,7 @@ def _check_against_pinocchio(sym, skel, q, base):
     for pts, chain, e in zip(arms, skel.arms, skel.arm_ee):
         want = [origins[i] for i in chain] + ([ee_p[e]] if e is not None else [])
         want = [w for k, w in enumerate(want) if k == 0 or np.linalg.norm(w - want[k - 1]) > 1e-9]
-        np.testing.assert_allclose(pts[-len(want):], to_world(np.array(want)), atol=1e-12)
+        np.testing.assert_allclose(pts[-len(want) :], to_world(np.array(want)), atol=1e-12)
     wheels = [p for k, p in lines if k == "wheel"]
     for pts, w in zip(wheels, skel.wheels):
         np.testing.assert_allclose(pts[1], to_world(origins[w]), atol=1e-12)
@@ -52,17 +50,23 @@ def test_mecanum6_one_arm_four_wheels(mecanum6_sym):
     assert skel.arm_ee == [0] and len(skel.wheels) == 4
     q = np.random.default_rng(2).uniform(-1, 1, mecanum6_sym.cfg.nq)
     arms, wheels = _check_against_pinocchio(mecanum6_sym, skel, q, [1.0, 0.5, -0.3])
-    assert np.linalg.norm(arms[0][-1] - arms[0][-2]) > 0.01    # the tool point closes the chain
+    assert np.linalg.norm(arms[0][-1] - arms[0][-2]) > 0.01  # the tool point closes the chain
 
 
 def test_locked_and_planar_variants(tmp_path):
     """Locked joints merge their links into the parent; a planar base has no wheel bodies."""
     a = tmp_path / "locked"
     a.mkdir()
-    cfg = load_planner_config(_write(a, 'type = "differential"\nwheel_joints = ["wheel_fl_joint", "wheel_fr_joint"]\n'
-                                        'wheel_radius = 0.05\ntrack_width = 0.38\naxle_x = 0.22',
-                                     WHEELS[:2] + ARM[:5], {"joint_6": 0.7, "wheel_rl_joint": 1.3, "wheel_rr_joint": -0.4},
-                                     tasks=("position", "position")))
+    cfg = load_planner_config(
+        _write(
+            a,
+            'type = "differential"\nwheel_joints = ["wheel_fl_joint", "wheel_fr_joint"]\n'
+            "wheel_radius = 0.05\ntrack_width = 0.38\naxle_x = 0.22",
+            WHEELS[:2] + ARM[:5],
+            {"joint_6": 0.7, "wheel_rl_joint": 1.3, "wheel_rr_joint": -0.4},
+            tasks=("position", "position"),
+        )
+    )
     sym = load_symbolic_model(cfg, a / "export")
     skel = Skeleton(sym)
     # link_6 (locked) is merged into link_5, which now carries the tool frame; link_4's EE is mid-chain
@@ -71,8 +75,14 @@ def test_locked_and_planar_variants(tmp_path):
     _check_against_pinocchio(sym, skel, np.random.default_rng(3).uniform(-1, 1, cfg.nq), [0.0, 0.0, 0.0])
     b = tmp_path / "planar"
     b.mkdir()
-    cfg = load_planner_config(_write(b, 'type = "planar"\nvelocity_limits = [0.8, 0.6, 1.2]',
-                                     ["base_vx", "base_vy", "base_wz"] + ARM, {w: 0.0 for w in WHEELS}))
+    cfg = load_planner_config(
+        _write(
+            b,
+            'type = "planar"\nvelocity_limits = [0.8, 0.6, 1.2]',
+            ["base_vx", "base_vy", "base_wz"] + ARM,
+            {w: 0.0 for w in WHEELS},
+        )
+    )
     sym = load_symbolic_model(cfg, b / "export")
     skel = Skeleton(sym)
     assert len(skel.arms) == 1 and len(skel.arms[0]) == 6 and skel.wheels == []

@@ -29,18 +29,29 @@ def short_soak(omms_sym, omms_runtime_lib, tmp_path_factory):
     dump = write_scenario_dump(sc, d / "reach_back.bin")
     driver = omms_runtime_lib.parent / "tipqp_scenario_driver"
     steps = 3 * (sc.n_steps - 1)  # three out-and-back cycles
-    subprocess.run([str(driver), str(dump), "--soak", str(steps), str(d / "stats.txt"), str(d / "trace.bin")],
-                   check=True)
-    subprocess.run([sys.executable, str(ROOT / "runtime" / "tools" / "soak_drift.py"), str(sc.cfg.file),
-                    str(d / "trace.bin"), str(d / "stats.txt"), "--json", str(d / "drift.json")],
-                   check=True, capture_output=True)
+    subprocess.run(
+        [str(driver), str(dump), "--soak", str(steps), str(d / "stats.txt"), str(d / "trace.bin")], check=True
+    )
+    subprocess.run(
+        [
+            sys.executable,
+            str(ROOT / "runtime" / "tools" / "soak_drift.py"),
+            str(sc.cfg.file),
+            str(d / "trace.bin"),
+            str(d / "stats.txt"),
+            "--json",
+            str(d / "drift.json"),
+        ],
+        check=True,
+        capture_output=True,
+    )
     return sc, steps, _stats(d / "stats.txt"), json.loads((d / "drift.json").read_text())
 
 
 def test_short_soak_solves_every_step_without_growing_the_heap(short_soak):
     sc, steps, st, _ = short_soak
     assert int(st["steps"]) == steps and int(st["chunks"]) == 3
-    assert st["status_histogram"] == f"0:{steps}"          # every QP solved
+    assert st["status_histogram"] == f"0:{steps}"  # every QP solved
     assert int(st["fault_steps"]) == 0 and int(st["exit"]) == 0
     # the runtime allocates nothing after init: the heap in use is the same after every chunk
     assert int(st["heap_bytes_in_use_after_first_chunk"]) == int(st["heap_bytes_in_use_at_end"]) > 0
@@ -54,7 +65,7 @@ def test_short_soak_solves_every_step_without_growing_the_heap(short_soak):
 def test_short_soak_base_pose_matches_an_exact_reintegration(short_soak):
     _, steps, st, drift = short_soak
     assert drift["steps"] == steps
-    assert drift["path_length_m"] > 9.0                     # three cycles of ~3.1 m
+    assert drift["path_length_m"] > 9.0  # three cycles of ~3.1 m
     assert drift["max_position_error_m"] < 1e-12
     assert drift["max_yaw_error_rad"] < 1e-12
     final = [float(v) for v in st["final_base"].split()]
@@ -66,7 +77,7 @@ def test_periodic_task_and_lambda_are_bounded_and_close_the_path(omms_sym):
     sc = load_scenario(SOAK / "reach_back_lambda.toml", fk=omms_sym.fk)
     n = sc.n_steps
     assert n == 801
-    np.testing.assert_array_equal(sc.ee_ref_p[0], sc.ee_ref_p[800])      # closed path
+    np.testing.assert_array_equal(sc.ee_ref_p[0], sc.ee_ref_p[800])  # closed path
     np.testing.assert_allclose(sc.ee_ref_p[400][:, 0], 2.0, rtol=0, atol=1e-15)  # the plane x = 2 at T
     np.testing.assert_allclose(sc.ee_ref_p[:401], sc.ee_ref_p[800:399:-1], rtol=0, atol=1e-14)  # same path back
     np.testing.assert_allclose(sc.lam[:400], sc.lam[400:800], rtol=0, atol=1e-12)  # t mod T rounds

@@ -102,4 +102,6 @@ def test_support_wrench_and_terms_on_drawn_states(omms_sym, data):
     assert checks.rel_err(np.array(ca.evalf(rb.base_rows_M(ca.DM(q)))), num.mass_matrix(q)[:6] @ num.S) < 1e-10
     num.model.gravity.linear = np.zeros(3)
     bias = pin.rnea(num.model, num.data, num.q_pin(q), num.S @ qd_prev, np.zeros(num.model.nv))[:6]
-    assert checks.rel_err(np.array(ca.evalf(rb.base_bias(ca.DM(q), ca.DM(qd_prev), ca.DM.zeros(3)))).ravel(), bias) < 1e-10
+    assert (
+        checks.rel_err(np.array(ca.evalf(rb.base_bias(ca.DM(q), ca.DM(qd_prev), ca.DM.zeros(3)))).ravel(), bias) < 1e-10
+    )

@@ -44,8 +44,8 @@ def test_safety_holds_while_relaxed(relaxed_runs):
     assert u.max() <= 1e-6
     ee = log[:, [cols.index(f"ee_pos_err_{e.suffix}") for e in sc.cfg.end_effectors]]
     relaxed = log[:, cols.index("qp_status")] == RELAXED
-    assert ee[relaxed].max() > 1e-5          # the task really was given up a little ...
-    assert ee.max() < 1e-3                   # ... and by less than a millimetre
+    assert ee[relaxed].max() > 1e-5  # the task really was given up a little ...
+    assert ee.max() < 1e-3  # ... and by less than a millimetre
     cfg = sc.cfg
     rates = log[:, [cols.index(f"qd_{s}") for s in cfg.suffixes]]
     assert np.all(np.abs(rates) <= cfg.beta * cfg.qd_max + 1e-7)
@@ -68,8 +68,16 @@ def test_negative_or_nonfinite_weight_is_rejected(omms_sym, omms_runtime_lib):
     sc = load_scenario(repo_root() / "scenarios" / "fig9_relaxed.toml", fk=omms_sym.fk, n_steps=1)
     p = Planner(omms_runtime_lib)
     p.init()
-    args = (sc.q0, np.zeros(sc.cfg.nq), sc.base0, sc.g_C, sc.load[0], sc.csp, sc.ee_ref_p[1].ravel(),
-            np.asarray(sc.ee_ref_R[1]).transpose(0, 2, 1).ravel())
+    args = (
+        sc.q0,
+        np.zeros(sc.cfg.nq),
+        sc.base0,
+        sc.g_C,
+        sc.load[0],
+        sc.csp,
+        sc.ee_ref_p[1].ravel(),
+        np.asarray(sc.ee_ref_R[1]).transpose(0, 2, 1).ravel(),
+    )
     assert p.step(*args, task_relax_weight=-1.0).status == 11
     assert p.step(*args, task_relax_weight=float("nan")).status == 4
     assert p.step(*args, task_relax_weight=1000.0).status == 0

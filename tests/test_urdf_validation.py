@@ -45,36 +45,94 @@ CASES = [
     ("mass abc", TRUNK_MASS, r'\1<mass value="abc"/>', "link trunk <inertial><mass value>", "a finite number"),
     ("mass nan", TRUNK_MASS, r'\1<mass value="nan"/>', "link trunk <inertial><mass value>", "a finite number"),
     ("mass inf", TRUNK_MASS, r'\1<mass value="inf"/>', "link trunk <inertial><mass value>", "a finite number"),
-    ("mass with underscore", TRUNK_MASS, r'\1<mass value="6_0"/>', "link trunk <inertial><mass value>", "a finite number"),
-    ("mass missing attribute", TRUNK_MASS, r'\1<mass/>', "link trunk <inertial><mass value>", "a finite number"),
+    (
+        "mass with underscore",
+        TRUNK_MASS,
+        r'\1<mass value="6_0"/>',
+        "link trunk <inertial><mass value>",
+        "a finite number",
+    ),
+    ("mass missing attribute", TRUNK_MASS, r"\1<mass/>", "link trunk <inertial><mass value>", "a finite number"),
     ("mass 0", TRUNK_MASS, r'\1<mass value="0"/>', "link trunk <inertial><mass value>", "a mass > 0"),
     ("mass -60", TRUNK_MASS, r'\1<mass value="-60"/>', "link trunk <inertial><mass value>", "a mass > 0"),
     ("mass 1e308", TRUNK_MASS, r'\1<mass value="1e308"/>', "link trunk <inertial><mass value>", "<= 1e+06 kg"),
-    ("no mass element", TRUNK_MASS, r'\1', "link trunk <inertial><mass>", "exactly one <mass>"),
-    ("two mass elements", TRUNK_MASS, r'\1<mass value="60.0"/><mass value="1"/>', "link trunk <inertial><mass>", "exactly one"),
+    ("no mass element", TRUNK_MASS, r"\1", "link trunk <inertial><mass>", "exactly one <mass>"),
+    (
+        "two mass elements",
+        TRUNK_MASS,
+        r'\1<mass value="60.0"/><mass value="1"/>',
+        "link trunk <inertial><mass>",
+        "exactly one",
+    ),
     ("ixx -8.55", TRUNK_INERTIA, _inertia(-8.55, 8.55, 2.7), "link trunk <inertial><inertia>", "positive definite"),
     ("inertia all zero", TRUNK_INERTIA, _inertia(0, 0, 0), "link trunk <inertial><inertia>", "positive definite"),
-    ("inertia indefinite off-diagonal", TRUNK_INERTIA, _inertia(1.0, 1.0, 1.0, ixy=2.0), "link trunk <inertial><inertia>",
-     "positive definite"),
+    (
+        "inertia indefinite off-diagonal",
+        TRUNK_INERTIA,
+        _inertia(1.0, 1.0, 1.0, ixy=2.0),
+        "link trunk <inertial><inertia>",
+        "positive definite",
+    ),
     ("triangle inequality", TRUNK_INERTIA, _inertia(1.0, 1.0, 2.5), "link trunk <inertial><inertia>", "triangle"),
     ("inertia 1e308", TRUNK_INERTIA, _inertia(1e308, 1e308, 1e308), "link trunk <inertial><inertia ixx>", "<= 1e+06"),
     ("inertia nan", TRUNK_INERTIA, _inertia("nan", 8.55, 2.7), "link trunk <inertial><inertia ixx>", "a finite number"),
-    ("inertia attribute missing", r'(<link name="trunk">.*?<inertia [^>]*?) iyz="0.0"', r'\1',
-     "link trunk <inertial><inertia iyz>", "a finite number"),
-    ("origin xyz two numbers", r'(<link name="trunk">.*?)<origin xyz="0.0 0.0 0.6"', r'\1<origin xyz="0.0 0.6"',
-     "link trunk <inertial><origin xyz>", "three finite numbers"),
-    ("origin rpy nan", r'(<link name="trunk">.*?<origin xyz="0.0 0.0 0.6") rpy="0.0 0.0 0.0"', r'\1 rpy="nan 0 0"',
-     "link trunk <inertial><origin rpy>", "a finite number"),
-    ("origin far away", r'(<link name="trunk">.*?)<origin xyz="0.0 0.0 0.6"', r'\1<origin xyz="0.0 0.0 1e9"',
-     "link trunk <inertial><origin xyz>", "within 1000 m"),
-    ("two inertials", r'(<link name="trunk">\s*)(<inertial>.*?</inertial>)', r'\1\2\2', "link trunk <inertial>", "at most one"),
-    ("trunk inertial deleted", r'(<link name="trunk">\s*)<inertial>.*?</inertial>', r'\1', "link trunk <inertial>",
-     "mass on the root body"),
-    ("arm link 7 inertial deleted", r'(<link name="left_link_7">\s*)<inertial>.*?</inertial>', r'\1',
-     "link left_link_7 <inertial>", "moved by joint left_joint_7"),
+    (
+        "inertia attribute missing",
+        r'(<link name="trunk">.*?<inertia [^>]*?) iyz="0.0"',
+        r"\1",
+        "link trunk <inertial><inertia iyz>",
+        "a finite number",
+    ),
+    (
+        "origin xyz two numbers",
+        r'(<link name="trunk">.*?)<origin xyz="0.0 0.0 0.6"',
+        r'\1<origin xyz="0.0 0.6"',
+        "link trunk <inertial><origin xyz>",
+        "three finite numbers",
+    ),
+    (
+        "origin rpy nan",
+        r'(<link name="trunk">.*?<origin xyz="0.0 0.0 0.6") rpy="0.0 0.0 0.0"',
+        r'\1 rpy="nan 0 0"',
+        "link trunk <inertial><origin rpy>",
+        "a finite number",
+    ),
+    (
+        "origin far away",
+        r'(<link name="trunk">.*?)<origin xyz="0.0 0.0 0.6"',
+        r'\1<origin xyz="0.0 0.0 1e9"',
+        "link trunk <inertial><origin xyz>",
+        "within 1000 m",
+    ),
+    (
+        "two inertials",
+        r'(<link name="trunk">\s*)(<inertial>.*?</inertial>)',
+        r"\1\2\2",
+        "link trunk <inertial>",
+        "at most one",
+    ),
+    (
+        "trunk inertial deleted",
+        r'(<link name="trunk">\s*)<inertial>.*?</inertial>',
+        r"\1",
+        "link trunk <inertial>",
+        "mass on the root body",
+    ),
+    (
+        "arm link 7 inertial deleted",
+        r'(<link name="left_link_7">\s*)<inertial>.*?</inertial>',
+        r"\1",
+        "link left_link_7 <inertial>",
+        "moved by joint left_joint_7",
+    ),
     ("duplicate link", r'(<link name="left_ee"/>)', r'\1<link name="left_ee"/>', "link left_ee", "distinct link names"),
-    ("joint child unknown", r'(<joint name="left_ee_joint".*?<child link=)"left_ee"', r'\1"nowhere"',
-     "joint left_ee_joint <child link>", "one link of this URDF"),
+    (
+        "joint child unknown",
+        r'(<joint name="left_ee_joint".*?<child link=)"left_ee"',
+        r'\1"nowhere"',
+        "joint left_ee_joint <child link>",
+        "one link of this URDF",
+    ),
 ]
 
 
@@ -113,9 +171,14 @@ def test_urdf_symlink_loop_and_unreadable_xml_are_one_line(tmp_path):
 
 def test_cli_refuses_a_bad_mass_with_one_line_and_exit_2(tmp_path):
     p = _write(tmp_path, TRUNK_MASS, r'\1<mass value="abc"/>')
-    r = subprocess.run([sys.executable, "-m", "tipqp", "generate", "--config", str(p), "--out", str(tmp_path / "gen")],
-                       capture_output=True, text=True)
+    r = subprocess.run(
+        [sys.executable, "-m", "tipqp", "generate", "--config", str(p), "--out", str(tmp_path / "gen")],
+        capture_output=True,
+        text=True,
+    )
     assert r.returncode == 2, r.stderr
-    assert r.stderr.strip() == (f"tipqp: error: {tmp_path / 'robot.urdf'}: field 'link trunk <inertial><mass value>': "
-                                "expected a finite number, found 'abc'")
+    assert r.stderr.strip() == (
+        f"tipqp: error: {tmp_path / 'robot.urdf'}: field 'link trunk <inertial><mass value>': "
+        "expected a finite number, found 'abc'"
+    )
     assert not (tmp_path / "gen").exists()

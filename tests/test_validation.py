@@ -47,16 +47,36 @@ def _err(fn, *args, **kw) -> TipqpError:
 
 URDF_CASES = [
     ("not XML", (r"<robot", "<robot <<"), None, "a readable URDF"),
-    ("limit not a number", (r'(<joint name="left_joint_2".*?<limit[^>]*?)lower="[^"]*"', r'\1lower="low"'),
-     "joint left_joint_2 <limit lower>", "a number"),
-    ("NaN limit", (r'(<joint name="left_joint_2".*?<limit[^>]*?)upper="[^"]*"', r'\1upper="nan"'),
-     "joint left_joint_2 <limit upper>", "not NaN"),
-    ("lower above upper", (r'(<joint name="left_joint_2".*?<limit[^>]*?)lower="[^"]*"', r'\1lower="3.5"'),
-     "joint left_joint_2 <limit>", "lower <= upper"),
-    ("unknown joint type", (r'(<joint name="left_joint_2" type=)"revolute"', r'\1"hinge"'),
-     "joint left_joint_2 type", "one of revolute"),
-    ("wheel joint not continuous", (r'(<joint name="wheel_2_joint" type=)"continuous"', r'\1"prismatic"'),
-     "base.wheel_joints[1]", "a continuous joint"),
+    (
+        "limit not a number",
+        (r'(<joint name="left_joint_2".*?<limit[^>]*?)lower="[^"]*"', r'\1lower="low"'),
+        "joint left_joint_2 <limit lower>",
+        "a number",
+    ),
+    (
+        "NaN limit",
+        (r'(<joint name="left_joint_2".*?<limit[^>]*?)upper="[^"]*"', r'\1upper="nan"'),
+        "joint left_joint_2 <limit upper>",
+        "not NaN",
+    ),
+    (
+        "lower above upper",
+        (r'(<joint name="left_joint_2".*?<limit[^>]*?)lower="[^"]*"', r'\1lower="3.5"'),
+        "joint left_joint_2 <limit>",
+        "lower <= upper",
+    ),
+    (
+        "unknown joint type",
+        (r'(<joint name="left_joint_2" type=)"revolute"', r'\1"hinge"'),
+        "joint left_joint_2 type",
+        "one of revolute",
+    ),
+    (
+        "wheel joint not continuous",
+        (r'(<joint name="wheel_2_joint" type=)"continuous"', r'\1"prismatic"'),
+        "base.wheel_joints[1]",
+        "a continuous joint",
+    ),
 ]
 
 
@@ -79,19 +99,47 @@ def test_wheel_joint_revolute_with_limits_is_not_a_wheel(tmp_path):
 
 
 CONFIG_CASES = [
-    ("load frame the URDF lacks", ('frame = "left_load"', 'frame = "left_cargo"'), "load[0].frame", "a link of omms.urdf"),
-    ("wheel angles vs wheel count", ("wheel_angles_deg = [0.0, 120.0, 240.0]", "wheel_angles_deg = [0.0, 120.0]"),
-     "base.wheel_angles_deg", "3 numbers"),
-    ("wheels not first", ('wheel_joints = ["wheel_1_joint", "wheel_2_joint", "wheel_3_joint"]',
-                          'wheel_joints = ["wheel_2_joint", "wheel_1_joint", "wheel_3_joint"]'), "joints.names", "the wheel joints first"),
+    (
+        "load frame the URDF lacks",
+        ('frame = "left_load"', 'frame = "left_cargo"'),
+        "load[0].frame",
+        "a link of omms.urdf",
+    ),
+    (
+        "wheel angles vs wheel count",
+        ("wheel_angles_deg = [0.0, 120.0, 240.0]", "wheel_angles_deg = [0.0, 120.0]"),
+        "base.wheel_angles_deg",
+        "3 numbers",
+    ),
+    (
+        "wheels not first",
+        (
+            'wheel_joints = ["wheel_1_joint", "wheel_2_joint", "wheel_3_joint"]',
+            'wheel_joints = ["wheel_2_joint", "wheel_1_joint", "wheel_3_joint"]',
+        ),
+        "joints.names",
+        "the wheel joints first",
+    ),
     ("infinite number", ("wheel_radius = 0.06", "wheel_radius = inf"), "base.wheel_radius", "a finite number"),
     ("missing key", ("sample_time = 0.025", ""), "control.sample_time", "this key to be present"),
-    ("CSP collinear", ("csp = [[0.15, 0.0, -0.06], [-0.147, 0.2546, -0.06], [-0.147, -0.2546, -0.06]]\n\n[control]",
-                       "csp = [[0.15, 0.0, -0.06], [0.0, 0.0, -0.06], [-0.15, 0.0, -0.06]]\n\n[control]"),
-     "support.csp[1]", "strictly convex"),
-    ("CSP repeated vertex", ("csp = [[0.15, 0.0, -0.06], [-0.147, 0.2546, -0.06], [-0.147, -0.2546, -0.06]]\n\n[control]",
-                             "csp = [[0.15, 0.0, -0.06], [0.15, 0.0, -0.06], [-0.147, -0.2546, -0.06]]\n\n[control]"),
-     "support.csp[1]", "distinct consecutive vertices"),
+    (
+        "CSP collinear",
+        (
+            "csp = [[0.15, 0.0, -0.06], [-0.147, 0.2546, -0.06], [-0.147, -0.2546, -0.06]]\n\n[control]",
+            "csp = [[0.15, 0.0, -0.06], [0.0, 0.0, -0.06], [-0.15, 0.0, -0.06]]\n\n[control]",
+        ),
+        "support.csp[1]",
+        "strictly convex",
+    ),
+    (
+        "CSP repeated vertex",
+        (
+            "csp = [[0.15, 0.0, -0.06], [-0.147, 0.2546, -0.06], [-0.147, -0.2546, -0.06]]\n\n[control]",
+            "csp = [[0.15, 0.0, -0.06], [0.15, 0.0, -0.06], [-0.147, -0.2546, -0.06]]\n\n[control]",
+        ),
+        "support.csp[1]",
+        "distinct consecutive vertices",
+    ),
 ]
 
 
@@ -124,17 +172,37 @@ def _scenario(tmp_path, old, new):
 Q0 = "q_deg = [0.0, 0.0, 0.0, 5.0, 0.0, 0.0, -90.0,"
 SCENARIO_CASES = [
     ("NaN angle", Q0, "q_deg = [0.0, 0.0, 0.0, nan, 0.0, 0.0, -90.0,", "initial.q_deg[3]", "a finite number"),
-    ("infinite gravity", "gravity = [0.0, 0.0, -9.81]", "gravity = [0.0, 0.0, -inf]", "initial.gravity[2]", "a finite number"),
+    (
+        "infinite gravity",
+        "gravity = [0.0, 0.0, -9.81]",
+        "gravity = [0.0, 0.0, -inf]",
+        "initial.gravity[2]",
+        "a finite number",
+    ),
     ("NaN load rate", 'law = "none"', 'law = "ramp"\nrate = nan', "load.rate", "a finite number"),
-    ("initial state outside the limits", Q0, "q_deg = [0.0, 0.0, 0.0, 89.0, 0.0, 0.0, -90.0,", "initial.q_deg[3]",
-     "left_joint_1 within its scaled range"),
+    (
+        "initial state outside the limits",
+        Q0,
+        "q_deg = [0.0, 0.0, 0.0, 89.0, 0.0, 0.0, -90.0,",
+        "initial.q_deg[3]",
+        "left_joint_1 within its scaled range",
+    ),
     ("wrong vector length", Q0, "q_deg = [0.0, 0.0, 5.0, 0.0, 0.0, -90.0,", "initial.q_deg", "17 numbers"),
     ("unknown key", "tpc = true", "tpc = true\ntcp = false", "scenario.tcp", "a known key"),
-    ("CSP clockwise", "csp = [[0.15, 0.0, -0.06], [-0.147, 0.2546, -0.06], [-0.147, -0.2546, -0.06]]",
-     "csp = [[0.15, 0.0, -0.06], [-0.147, -0.2546, -0.06], [-0.147, 0.2546, -0.06]]", "support.csp", "counter-clockwise"),
-    ("CSP vertex count", "csp = [[0.15, 0.0, -0.06], [-0.147, 0.2546, -0.06], [-0.147, -0.2546, -0.06]]",
-     "csp = [[0.2, 0.2, -0.06], [-0.2, 0.2, -0.06], [-0.2, -0.2, -0.06], [0.2, -0.2, -0.06]]", "support.csp",
-     "3 vertices (the generated code's edge count)"),
+    (
+        "CSP clockwise",
+        "csp = [[0.15, 0.0, -0.06], [-0.147, 0.2546, -0.06], [-0.147, -0.2546, -0.06]]",
+        "csp = [[0.15, 0.0, -0.06], [-0.147, -0.2546, -0.06], [-0.147, 0.2546, -0.06]]",
+        "support.csp",
+        "counter-clockwise",
+    ),
+    (
+        "CSP vertex count",
+        "csp = [[0.15, 0.0, -0.06], [-0.147, 0.2546, -0.06], [-0.147, -0.2546, -0.06]]",
+        "csp = [[0.2, 0.2, -0.06], [-0.2, 0.2, -0.06], [-0.2, -0.2, -0.06], [0.2, -0.2, -0.06]]",
+        "support.csp",
+        "3 vertices (the generated code's edge count)",
+    ),
 ]
 
 

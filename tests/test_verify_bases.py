@@ -6,13 +6,11 @@ model) and a planar base commanded by (vx, vy, wz), both copies of mecanum6 in t
 from __future__ import annotations
 
 import json
-import sys
 from dataclasses import replace
 
-
 import numpy as np
-
 from test_bases_config import ARM, WHEELS, _write
+
 from tipqp.generate.pipeline import generate
 from tipqp.model.planner_config import load_planner_config
 from tipqp.symbolic.model import load_symbolic_model
@@ -24,15 +22,25 @@ LOCKED = {"joint_6": 0.7, "wheel_rl_joint": 1.3, "wheel_rr_joint": -0.4}
 
 
 def _locked_config(root):
-    return _write(root, 'type = "differential"\nwheel_joints = ["wheel_fl_joint", "wheel_fr_joint"]\n'
-                        'wheel_radius = 0.05\ntrack_width = 0.38\naxle_x = 0.22',
-                  WHEELS[:2] + ARM[:5], LOCKED, tasks=("position",),
-                  support='csp = "wheels"\nextra_contacts = [[-0.22, 0.19, -0.05], [-0.22, -0.19, -0.05]]\ncsp_margin = 0.03')
+    return _write(
+        root,
+        'type = "differential"\nwheel_joints = ["wheel_fl_joint", "wheel_fr_joint"]\n'
+        "wheel_radius = 0.05\ntrack_width = 0.38\naxle_x = 0.22",
+        WHEELS[:2] + ARM[:5],
+        LOCKED,
+        tasks=("position",),
+        support='csp = "wheels"\nextra_contacts = [[-0.22, 0.19, -0.05], [-0.22, -0.19, -0.05]]\ncsp_margin = 0.03',
+    )
 
 
 def _planar_config(root, tasks=("pose", "none")):
-    return _write(root, 'type = "planar"\nvelocity_limits = [0.8, 0.6, 1.2]', ["base_vx", "base_vy", "base_wz"] + ARM,
-                  {w: 0.0 for w in WHEELS}, tasks=tasks)
+    return _write(
+        root,
+        'type = "planar"\nvelocity_limits = [0.8, 0.6, 1.2]',
+        ["base_vx", "base_vy", "base_wz"] + ARM,
+        {w: 0.0 for w in WHEELS},
+        tasks=tasks,
+    )
 
 
 def _reach_scenario(root, q_deg):
@@ -73,7 +81,9 @@ def _verify(tmp_path, make_config, capsys, q_deg=None, samples=60):
     gdir = generate(config, out_root=tmp_path / "generated").outdir
     out = tmp_path / "verify.json"
     scenario = None if q_deg is None else _reach_scenario(model, q_deg)
-    rc = run_verify(model=gdir, samples=samples, c_samples=30, json_path=str(out), work=tmp_path / "work", scenario=scenario)
+    rc = run_verify(
+        model=gdir, samples=samples, c_samples=30, json_path=str(out), work=tmp_path / "work", scenario=scenario
+    )
     text = capsys.readouterr().out
     return rc, {r["name"]: r for r in json.loads(out.read_text())}, text, config
 
@@ -105,8 +115,10 @@ def test_verify_passes_on_a_planar_base(tmp_path, capsys):
     assert rc == 0, text
     assert all(r["holds"] and not r["skipped"] for r in by.values()), text
     # wheels locked at 0 are welded in adam too, so the third voice runs on the arm joints
-    for name in ("support wrench: CasADi vs adam-robotics (body-fixed floating base)",
-                 "planner frame placements: CasADi vs adam-robotics"):
+    for name in (
+        "support wrench: CasADi vs adam-robotics (body-fixed floating base)",
+        "planner frame placements: CasADi vs adam-robotics",
+    ):
         assert by[name]["samples"] == 60 and by[name]["max_error"] < 1e-12, by[name]
     assert by["frame Jacobians LOCAL_WORLD_ALIGNED (13 frames, over planner rates) vs Pinocchio"]["max_error"] < 1e-12
 
@@ -114,8 +126,13 @@ def test_verify_passes_on_a_planar_base(tmp_path, capsys):
 def test_verify_closed_loop_on_a_planar_base(tmp_path, capsys):
     """The compiled planner with the base commanded by (vx, vy, wz), against the reference planner,
     with one end-effector tracked (pose) and one only logged (task = "none")."""
-    rc, by, text, _ = _verify(tmp_path, lambda root: _planar_config(root, tasks=("pose", "none")), capsys,
-                              q_deg=[0.0, 0.0, 0.0, 0.0, 60.0, -110.0, -40.0, 0.0, 0.0], samples=20)
+    rc, by, text, _ = _verify(
+        tmp_path,
+        lambda root: _planar_config(root, tasks=("pose", "none")),
+        capsys,
+        q_deg=[0.0, 0.0, 0.0, 0.0, 60.0, -110.0, -40.0, 0.0, 0.0],
+        samples=20,
+    )
     assert rc == 0, text
     _closed_loop_holds(by)
 
@@ -125,7 +142,7 @@ def test_planar_rates_enter_the_free_flyer_through_P(tmp_path):
     num = NumericModel(cfg)
     assert num.model.nv == 6 + 6
     np.testing.assert_array_equal(num.S[:6, :3], cfg.P[:, :3])
-    np.testing.assert_array_equal(num.S[6:, :3], 0.0)          # no URDF joint carries a base rate
+    np.testing.assert_array_equal(num.S[6:, :3], 0.0)  # no URDF joint carries a base rate
     np.testing.assert_array_equal(num.S[6:, 3:], np.eye(6))
     # the base-rate entries of q are no joint angles
     q = np.concatenate([[5.0, -3.0, 2.0], np.radians([10, 60, -110, -40, 20, 30])])
@@ -149,8 +166,9 @@ def test_numeric_model_really_holds_the_locked_values(tmp_path):
 
 def test_verify_passes_on_a_fixed_base(tmp_path, capsys):
     """No base rates at all (P is 6 x 0): the arm alone, wheels welded at 0."""
-    rc, by, text, _ = _verify(tmp_path, lambda root: _write(root, 'type = "fixed"', ARM, {w: 0.0 for w in WHEELS}),
-                              capsys, samples=30)
+    rc, by, text, _ = _verify(
+        tmp_path, lambda root: _write(root, 'type = "fixed"', ARM, {w: 0.0 for w in WHEELS}), capsys, samples=30
+    )
     assert rc == 0, text
     assert all(r["holds"] and not r["skipped"] for r in by.values()), text
     assert by["support wrench: CasADi vs adam-robotics (body-fixed floating base)"]["max_error"] < 1e-12

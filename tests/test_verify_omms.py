@@ -47,14 +47,32 @@ def test_corrupted_copy_is_caught_by_verify(omms_cfg, tmp_path, capsys):
     shutil.copytree(repo_root() / "generated" / "omms", copy)
     c = copy / "tipqp_omms_casadi.c"
     text = c.read_text()
-    m = next(m for m in re.compile(r"=(-?\d\.\d{16}e[+-]\d\d);").finditer(text, text.index("static int casadi_f"))
-             if float(m.group(1)) != 0.0)
-    c.write_text(text[: m.start(1)] + repr(-float(m.group(1))) + text[m.end(1):])
-    rc = main(["verify", "--model", str(copy), "--samples", "5", "--c-samples", "20", "--work", str(tmp_path / "w"),
-               "--json", str(tmp_path / "v.json")])
+    m = next(
+        m
+        for m in re.compile(r"=(-?\d\.\d{16}e[+-]\d\d);").finditer(text, text.index("static int casadi_f"))
+        if float(m.group(1)) != 0.0
+    )
+    c.write_text(text[: m.start(1)] + repr(-float(m.group(1))) + text[m.end(1) :])
+    rc = main(
+        [
+            "verify",
+            "--model",
+            str(copy),
+            "--samples",
+            "5",
+            "--c-samples",
+            "20",
+            "--work",
+            str(tmp_path / "w"),
+            "--json",
+            str(tmp_path / "v.json"),
+        ]
+    )
     out = capsys.readouterr().out
     assert rc == 1
     assert "MODIFIED since generation: tipqp_omms_casadi.c" in out, out
     assert "VALUES DIFFER" in out, out
     failed = [r["name"] for r in json.loads((tmp_path / "v.json").read_text()) if not r["holds"]]
-    assert failed[0].startswith("freshness: generated files") and any(n.startswith("generated C tipqp_omms_") for n in failed)
+    assert failed[0].startswith("freshness: generated files") and any(
+        n.startswith("generated C tipqp_omms_") for n in failed
+    )

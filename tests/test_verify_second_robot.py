@@ -2,12 +2,10 @@
 four omni wheels, one 5-joint arm, a position task, one load — generated and built in tmp."""
 
 import json
-import sys
-
 
 import pytest
-
 from second_robot import write_second_robot
+
 from tipqp.cli import main
 
 
@@ -24,16 +22,44 @@ def quad(tmp_path_factory):
 def test_verify_passes_on_second_robot(quad, capsys):
     config, scenario, gdir, root = quad
     out = root / "verify.json"
-    rc = main(["verify", "--model", str(gdir), "--samples", "120", "--c-samples", "200", "--scenario", str(scenario),
-               "--json", str(out), "--work", str(root / "work")])
+    rc = main(
+        [
+            "verify",
+            "--model",
+            str(gdir),
+            "--samples",
+            "120",
+            "--c-samples",
+            "200",
+            "--scenario",
+            str(scenario),
+            "--json",
+            str(out),
+            "--work",
+            str(root / "work"),
+        ]
+    )
     text = capsys.readouterr().out
     assert rc == 0, text
     results = json.loads(out.read_text())
     assert all(r["holds"] for r in results), text
     names = " | ".join(r["name"] for r in results)
-    for want in ("freshness", "generated C tipqp_quad_qp", "generated C tipqp_quad_monitor", "generated C tipqp_quad_fk",
-                 "frame placements (12 frames)", "bias term", "gravity term", "adam-robotics", "per-body sum",
-                 "fitted slope", "left invariance", "QP solutions scenario: TPC rows", "KKT", "compiled vs reference"):
+    for want in (
+        "freshness",
+        "generated C tipqp_quad_qp",
+        "generated C tipqp_quad_monitor",
+        "generated C tipqp_quad_fk",
+        "frame placements (12 frames)",
+        "bias term",
+        "gravity term",
+        "adam-robotics",
+        "per-body sum",
+        "fitted slope",
+        "left invariance",
+        "QP solutions scenario: TPC rows",
+        "KKT",
+        "compiled vs reference",
+    ):
         assert want in names, want
     by = {r["name"]: r for r in results}
     c_qp = by["generated C tipqp_quad_qp vs CasADi (relative)"]
@@ -53,9 +79,23 @@ def test_stale_second_robot_is_reported_with_the_regenerate_command(quad, capsys
     # The model changes after generation: the manifest no longer names the code.
     (config.parent / "planner.toml").write_text(config.read_text().replace("sample_time = 0.02", "sample_time = 0.025"))
     try:
-        rc = main(["verify", "--model", str(copy), "--samples", "5", "--json", str(tmp_path / "v.json"), "--work", str(tmp_path / "w")])
+        rc = main(
+            [
+                "verify",
+                "--model",
+                str(copy),
+                "--samples",
+                "5",
+                "--json",
+                str(tmp_path / "v.json"),
+                "--work",
+                str(tmp_path / "w"),
+            ]
+        )
     finally:
-        (config.parent / "planner.toml").write_text(config.read_text().replace("sample_time = 0.025", "sample_time = 0.02"))
+        (config.parent / "planner.toml").write_text(
+            config.read_text().replace("sample_time = 0.025", "sample_time = 0.02")
+        )
     text = capsys.readouterr().out
     assert rc == 1
     assert "STALE" in text and f"tipqp generate --config {config}" in text, text

@@ -92,7 +92,7 @@ def _xi(csp):
     """Columns xi_j with xi_j^T F^S <= 0 <=> ZMP left of edge j (v_j -> v_{j+1}) of the CSP."""
     cols = []
     for j in range(NS):
-        v, w = csp[3 * j:3 * j + 3], csp[3 * ((j + 1) % NS):3 * ((j + 1) % NS) + 3]
+        v, w = csp[3 * j : 3 * j + 3], csp[3 * ((j + 1) % NS) : 3 * ((j + 1) % NS) + 3]
         ex, ey = w[0] - v[0], w[1] - v[1]
         cols.append(ca.vertcat(0, 0, ex * v[1] - ey * v[0], -ex, -ey, 0))
     return ca.horzcat(*cols)
@@ -127,8 +127,14 @@ def toy_functions() -> dict[str, ca.Function]:
     # + the runtime's posture term on the arm joints: weight |q + DT qd - posture|^2
     Cp = ca.diag(ca.DM([0.0, 0.0] + [1.0] * (NQ - 2)))
     # and a stand-in for the limit weighting: limit_weight scales W on the arm joints
-    P = ca.triu(W_TASK * J.T @ J + lam * W + gv @ gv.T + 0.01 * ca.DM.eye(NQ) + 2 * DT * DT * posture_weight * Cp
-                + limit_weight * Cp @ W)
+    P = ca.triu(
+        W_TASK * J.T @ J
+        + lam * W
+        + gv @ gv.T
+        + 0.01 * ca.DM.eye(NQ)
+        + 2 * DT * DT * posture_weight * Cp
+        + limit_weight * Cp @ W
+    )
     qlin = -W_TASK * J.T @ task_vel - lam * W @ qd_prev + 2 * DT * posture_weight * Cp @ (q - posture)
 
     lo_q = ca.vertcat(-QD_MAX[:2], ca.fmax(-QD_MAX[2:], (Q_MIN - q[2:]) / DT))
@@ -143,22 +149,50 @@ def toy_functions() -> dict[str, ca.Function]:
     zmp = ca.vertcat(-f[4] / f[2], f[3] / f[2], 0)
     u_mon = A_T @ qd - B_T
     return {
-        "qp": ca.Function(f"tipqp_{ROBOT}_qp", [q, qd_prev, g_C, load, task_vel, lam, tpc_on, csp, posture, posture_weight,
-                                                    limit_weight],
-                          [P, qlin, A, lo, hi],
-                          ["q", "qd_prev", "g_C", "load", "task_vel", "lambda", "tpc_on", "csp", "posture", "posture_weight",
-                           "limit_weight"],
-                          ["P", "qlin", "A", "l", "u"], FN_OPTS),
-        "monitor": ca.Function(f"tipqp_{ROBOT}_monitor", [q, qd_prev, qd, g_C, load, csp],
-                               [u_mon, F_S, zmp, _base_twist(qd)],
-                               ["q", "qd_prev", "qd", "g_C", "load", "csp"], ["u", "F_S", "zmp", "V_C"], FN_OPTS),
-        "fk": ca.Function(f"tipqp_{ROBOT}_fk", [q], [ca.vertcat(p, pc), ca.vertcat(ca.reshape(R, 9, 1), ca.reshape(Rc, 9, 1))],
-                          ["q"], ["ee_p", "ee_R"], FN_OPTS),
+        "qp": ca.Function(
+            f"tipqp_{ROBOT}_qp",
+            [q, qd_prev, g_C, load, task_vel, lam, tpc_on, csp, posture, posture_weight, limit_weight],
+            [P, qlin, A, lo, hi],
+            [
+                "q",
+                "qd_prev",
+                "g_C",
+                "load",
+                "task_vel",
+                "lambda",
+                "tpc_on",
+                "csp",
+                "posture",
+                "posture_weight",
+                "limit_weight",
+            ],
+            ["P", "qlin", "A", "l", "u"],
+            FN_OPTS,
+        ),
+        "monitor": ca.Function(
+            f"tipqp_{ROBOT}_monitor",
+            [q, qd_prev, qd, g_C, load, csp],
+            [u_mon, F_S, zmp, _base_twist(qd)],
+            ["q", "qd_prev", "qd", "g_C", "load", "csp"],
+            ["u", "F_S", "zmp", "V_C"],
+            FN_OPTS,
+        ),
+        "fk": ca.Function(
+            f"tipqp_{ROBOT}_fk",
+            [q],
+            [ca.vertcat(p, pc), ca.vertcat(ca.reshape(R, 9, 1), ca.reshape(Rc, 9, 1))],
+            ["q"],
+            ["ee_p", "ee_R"],
+            FN_OPTS,
+        ),
     }
 
 
-_EVAL_SIG = re.compile(r"^(static int casadi_f\d+\(const casadi_real\*\* arg, casadi_real\*\* res, "
-                       r"casadi_int\* iw, casadi_real\* w, int mem\) \{)$", re.M)
+_EVAL_SIG = re.compile(
+    r"^(static int casadi_f\d+\(const casadi_real\*\* arg, casadi_real\*\* res, "
+    r"casadi_int\* iw, casadi_real\* w, int mem\) \{)$",
+    re.M,
+)
 _RELEASE_SIG = re.compile(r"^(CASADI_SYMBOL_EXPORT void \w+_release\(int mem\) \{)$", re.M)
 
 
@@ -176,46 +210,75 @@ def _write_casadi(fns, outdir: Path):
 
 
 def _write_tables(fns, base, outdir: Path):
-    h = [f"#ifndef TIPQP_{ROBOT.upper()}_FUNCTIONS_H", f"#define TIPQP_{ROBOT.upper()}_FUNCTIONS_H",
-         f'#include "{base}.h"',
-         "typedef struct tipqp_casadi_fn {", "  const char *name;",
-         "  int (*eval)(const casadi_real **arg, casadi_real **res, casadi_int *iw, casadi_real *w, int mem);",
-         "  int (*work)(casadi_int *sz_arg, casadi_int *sz_res, casadi_int *sz_iw, casadi_int *sz_w);",
-         "  const casadi_int *(*sparsity_in)(casadi_int i);",
-         "  const casadi_int *(*sparsity_out)(casadi_int i);",
-         "  casadi_int n_in, n_out;", "} tipqp_casadi_fn;"]
+    h = [
+        f"#ifndef TIPQP_{ROBOT.upper()}_FUNCTIONS_H",
+        f"#define TIPQP_{ROBOT.upper()}_FUNCTIONS_H",
+        f'#include "{base}.h"',
+        "typedef struct tipqp_casadi_fn {",
+        "  const char *name;",
+        "  int (*eval)(const casadi_real **arg, casadi_real **res, casadi_int *iw, casadi_real *w, int mem);",
+        "  int (*work)(casadi_int *sz_arg, casadi_int *sz_res, casadi_int *sz_iw, casadi_int *sz_w);",
+        "  const casadi_int *(*sparsity_in)(casadi_int i);",
+        "  const casadi_int *(*sparsity_out)(casadi_int i);",
+        "  casadi_int n_in, n_out;",
+        "} tipqp_casadi_fn;",
+    ]
     c = ['#include "functions.h"']
     for k in sorted(fns):
         n = fns[k].name()
         h.append(f"extern const tipqp_casadi_fn tipqp_{ROBOT}_fn_{k};")
-        c.append(f"const tipqp_casadi_fn tipqp_{ROBOT}_fn_{k} = {{ .name = \"{n}\", .eval = {n}, "
-                 f".work = {n}_work, .sparsity_in = {n}_sparsity_in, .sparsity_out = {n}_sparsity_out, "
-                 f".n_in = {fns[k].n_in()}, .n_out = {fns[k].n_out()} }};")
+        c.append(
+            f'const tipqp_casadi_fn tipqp_{ROBOT}_fn_{k} = {{ .name = "{n}", .eval = {n}, '
+            f".work = {n}_work, .sparsity_in = {n}_sparsity_in, .sparsity_out = {n}_sparsity_out, "
+            f".n_in = {fns[k].n_in()}, .n_out = {fns[k].n_out()} }};"
+        )
     h.append("#endif")
     (outdir / "functions.h").write_text("\n".join(h) + "\n")
     (outdir / "functions.c").write_text("\n".join(c) + "\n")
     qp = fns["qp"]
-    r = [f"#ifndef TIPQP_{ROBOT.upper()}_ROBOT_H", f"#define TIPQP_{ROBOT.upper()}_ROBOT_H",
-         f'#define TIPQP_ROBOT_NAME "{ROBOT}"', '#define TIPQP_MANIFEST_HASH "toy"',
-         f"#define TIPQP_API(name) tipqp_{ROBOT}_##name",
-         f"#define TIPQP_NQ {NQ}", f"#define TIPQP_NWHEEL {NWHEEL}", f"#define TIPQP_NS {NS}",
-         f"#define TIPQP_NEE {NEE}", f"#define TIPQP_NTASK {NTASK}", f"#define TIPQP_NLOAD {NLOAD}",
-         f"#define TIPQP_QP_N {qp.size1_out(0)}", f"#define TIPQP_QP_M {qp.size1_out(2)}",
-         f"#define TIPQP_P_NNZ {qp.nnz_out(0)}", f"#define TIPQP_A_NNZ {qp.nnz_out(2)}",
-         f"#define TIPQP_DT {DT!r}",
-         "#define TIPQP_EE_TASK_DIM {" + ", ".join(map(str, EE_TASK_DIM)) + "}",
-         f"#define TIPQP_FN_QP tipqp_{ROBOT}_fn_qp", f"#define TIPQP_FN_MONITOR tipqp_{ROBOT}_fn_monitor",
-         f"#define TIPQP_FN_FK tipqp_{ROBOT}_fn_fk", "#endif"]
+    r = [
+        f"#ifndef TIPQP_{ROBOT.upper()}_ROBOT_H",
+        f"#define TIPQP_{ROBOT.upper()}_ROBOT_H",
+        f'#define TIPQP_ROBOT_NAME "{ROBOT}"',
+        '#define TIPQP_MANIFEST_HASH "toy"',
+        f"#define TIPQP_API(name) tipqp_{ROBOT}_##name",
+        f"#define TIPQP_NQ {NQ}",
+        f"#define TIPQP_NWHEEL {NWHEEL}",
+        f"#define TIPQP_NS {NS}",
+        f"#define TIPQP_NEE {NEE}",
+        f"#define TIPQP_NTASK {NTASK}",
+        f"#define TIPQP_NLOAD {NLOAD}",
+        f"#define TIPQP_QP_N {qp.size1_out(0)}",
+        f"#define TIPQP_QP_M {qp.size1_out(2)}",
+        f"#define TIPQP_P_NNZ {qp.nnz_out(0)}",
+        f"#define TIPQP_A_NNZ {qp.nnz_out(2)}",
+        f"#define TIPQP_DT {DT!r}",
+        "#define TIPQP_EE_TASK_DIM {" + ", ".join(map(str, EE_TASK_DIM)) + "}",
+        f"#define TIPQP_FN_QP tipqp_{ROBOT}_fn_qp",
+        f"#define TIPQP_FN_MONITOR tipqp_{ROBOT}_fn_monitor",
+        f"#define TIPQP_FN_FK tipqp_{ROBOT}_fn_fk",
+        "#endif",
+    ]
     (outdir / "robot.h").write_text("\n".join(r) + "\n")
 
 
 def nominal_qp(fns):
     """QP data at the nominal point (q = 0 gives exact zeros at structural entries)."""
-    out = fns["qp"](np.zeros(NQ), np.zeros(NQ), [0, 0, -9.81], np.zeros(NLOAD), np.zeros(NTASK), 1.0, 1.0,
-                    CSP.reshape(-1), np.zeros(NQ), 0.0, 0.0)
+    out = fns["qp"](
+        np.zeros(NQ),
+        np.zeros(NQ),
+        [0, 0, -9.81],
+        np.zeros(NLOAD),
+        np.zeros(NTASK),
+        1.0,
+        1.0,
+        CSP.reshape(-1),
+        np.zeros(NQ),
+        0.0,
+        0.0,
+    )
     P, qlin, A, lo, hi = out
-    return (casadi_to_csc(P), np.array(qlin).ravel(), casadi_to_csc(A),
-            np.array(lo).ravel(), np.array(hi).ravel())
+    return (casadi_to_csc(P), np.array(qlin).ravel(), casadi_to_csc(A), np.array(lo).ravel(), np.array(hi).ravel())
 
 
 def write_toy_generated(outdir: Path, osqp_settings: dict | None = None) -> dict:

@@ -32,7 +32,12 @@ def generated_sources(generated_dir: Path, robot: str) -> tuple[list[str], list[
     if bad:
         raise TipqpError(generated_dir, None, "a path without ';' (CMake's list separator)", bad[0])
     if not out[0] or not out[1]:
-        raise TipqpError(generated_dir, "files", "generated CasADi and OSQP C sources", f"{len(out[0])} CasADi, {len(out[1])} OSQP files")
+        raise TipqpError(
+            generated_dir,
+            "files",
+            "generated CasADi and OSQP C sources",
+            f"{len(out[0])} CasADi, {len(out[1])} OSQP files",
+        )
     return out
 
 
@@ -41,16 +46,29 @@ def build_runtime(generated_dir, build_dir, robot: str, sanitize: bool = False) 
     generated_dir = Path(generated_dir).resolve()
     build_dir = Path(build_dir).resolve()
     if not (generated_dir / "robot.h").is_file():
-        raise TipqpError(generated_dir, expected="a generated folder with robot.h",
-                         found="no robot.h", hint="run `tipqp generate` first")
+        raise TipqpError(
+            generated_dir,
+            expected="a generated folder with robot.h",
+            found="no robot.h",
+            hint="run `tipqp generate` first",
+        )
     source = repo_root() / "runtime"
     casadi_sources, osqp_sources = generated_sources(generated_dir, robot)
     # Concurrent `tipqp run`s share this build folder: one configures and builds, the others wait.
-    cmake_build(source, build_dir, [f"-DTIPQP_GENERATED_DIR={generated_dir}", f"-DTIPQP_ROBOT={robot}",
-                                    f"-DTIPQP_SANITIZE={'ON' if sanitize else 'OFF'}",
-                                    "-DTIPQP_CASADI_SOURCES=" + ";".join(casadi_sources),
-                                    "-DTIPQP_OSQP_SOURCES=" + ";".join(osqp_sources)],
-                what="the runtime", where=generated_dir, jobs=parallel_jobs())
+    cmake_build(
+        source,
+        build_dir,
+        [
+            f"-DTIPQP_GENERATED_DIR={generated_dir}",
+            f"-DTIPQP_ROBOT={robot}",
+            f"-DTIPQP_SANITIZE={'ON' if sanitize else 'OFF'}",
+            "-DTIPQP_CASADI_SOURCES=" + ";".join(casadi_sources),
+            "-DTIPQP_OSQP_SOURCES=" + ";".join(osqp_sources),
+        ],
+        what="the runtime",
+        where=generated_dir,
+        jobs=parallel_jobs(),
+    )
     lib = build_dir / f"libtipqp_{robot}.so"
     if not lib.is_file():
         raise TipqpError(build_dir, expected=f"libtipqp_{robot}.so after the build", found="no library")

@@ -61,8 +61,13 @@ def _generate_one(generate, config: Path, out: Path | None, force: bool):
         return generate(config, out, force=force)
     except OSError as exc:
         where = exc.filename or out or repo_root() / "generated"
-        raise TipqpError(where, None, "room to write the generated code (disk space, `ulimit -f`, permissions)",
-                         exc.strerror or str(exc), hint="the previous generated code was left as it was") from None
+        raise TipqpError(
+            where,
+            None,
+            "room to write the generated code (disk space, `ulimit -f`, permissions)",
+            exc.strerror or str(exc),
+            hint="the previous generated code was left as it was",
+        ) from None
 
 
 def cmd_build_exporter(args) -> int:
@@ -83,8 +88,15 @@ def cmd_build(args) -> int:
 def cmd_run(args) -> int:
     from .scenario.run import run_scenario
 
-    summary = run_scenario(Path(args.scenario), Path(args.out), force=args.force, steps=args.steps, planner=args.planner,
-                           no_timing=args.no_timing, progress=args.progress)
+    summary = run_scenario(
+        Path(args.scenario),
+        Path(args.out),
+        force=args.force,
+        steps=args.steps,
+        planner=args.planner,
+        no_timing=args.no_timing,
+        progress=args.progress,
+    )
     for k, v in summary.items():
         print(f"{k}: {v}")
     return 0 if summary["status"] == "ok" else 3
@@ -93,8 +105,12 @@ def cmd_run(args) -> int:
 def cmd_report(args) -> int:
     from .scenario.report import report
 
-    claims = report(Path(args.md) if args.md else None, steps=args.steps, progress=args.progress,
-                    work=Path(args.logs) if args.logs else None)
+    claims = report(
+        Path(args.md) if args.md else None,
+        steps=args.steps,
+        progress=args.progress,
+        work=Path(args.logs) if args.logs else None,
+    )
     for c in claims:
         print(f"{'holds' if c.holds else 'DOES NOT HOLD'}: {c.experiment}: {c.claim}: {c.measured}")
     print(f"{sum(c.holds for c in claims)} of {len(claims)} claims hold; wrote {args.md or 'docs/experiments.md'}")
@@ -120,11 +136,21 @@ def cmd_sweep(args) -> int:
     for flag, w in (("--posture-weight", args.posture_weight), ("--limit-weight", args.limit_weight)):
         if w is not None and not (0.0 <= w < float("inf")):
             raise TipqpError(None, flag, "a finite number >= 0", w)
-    pts = sweep(Path(args.scenario), Path(args.out), lambdas, processes=args.processes, steps=args.steps,
-                progress=args.progress, posture_weight=args.posture_weight, limit_weight=args.limit_weight)
+    pts = sweep(
+        Path(args.scenario),
+        Path(args.out),
+        lambdas,
+        processes=args.processes,
+        steps=args.steps,
+        progress=args.progress,
+        posture_weight=args.posture_weight,
+        limit_weight=args.limit_weight,
+    )
     for p in pts:
-        print(f"lambda {p.lam:g}: {p.steps_solved}/{p.steps} steps, rate norm {p.rate_norm:.4f}, "
-              f"mean |u| {p.u_mean:.4f}, min margin {p.margin_min_mm:.2f} mm")
+        print(
+            f"lambda {p.lam:g}: {p.steps_solved}/{p.steps} steps, rate norm {p.rate_norm:.4f}, "
+            f"mean |u| {p.u_mean:.4f}, min margin {p.margin_min_mm:.2f} mm"
+        )
     print(f"wrote {args.out}/sweep.png, sweep.md, sweep.csv")
     return 0
 
@@ -134,9 +160,16 @@ def cmd_verify(args) -> int:
 
     scenario = Path(args.scenario) if args.scenario else None
     config = None if args.model and not args.config else _config_path(args.config)
-    return run_verify(config, samples=args.samples, json_path=args.json, scenario=scenario,
-                      model=Path(args.model) if args.model else None, c_samples=args.c_samples, steps=args.steps,
-                      work=Path(args.work) if args.work else None)
+    return run_verify(
+        config,
+        samples=args.samples,
+        json_path=args.json,
+        scenario=scenario,
+        model=Path(args.model) if args.model else None,
+        c_samples=args.c_samples,
+        steps=args.steps,
+        work=Path(args.work) if args.work else None,
+    )
 
 
 def cmd_simulate(args) -> int:
@@ -151,8 +184,9 @@ def cmd_simulate(args) -> int:
 def cmd_bench(args) -> int:
     from .bench.driver import run
 
-    res = run(quick=args.quick, json_path=Path(args.json) if args.json else None,
-              docs=Path(args.docs) if args.docs else None)
+    res = run(
+        quick=args.quick, json_path=Path(args.json) if args.json else None, docs=Path(args.docs) if args.docs else None
+    )
     for part in res["skipped"]:
         print(f"skipped: {part}" + (" (--quick)" if res["quick"] else ""))
     for key, g in res["goals"].items():
@@ -163,18 +197,26 @@ def cmd_bench(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="tipqp", description="Tip-over-aware QP planning for mobile manipulators: URDF in, C out.")
+    p = argparse.ArgumentParser(
+        prog="tipqp", description="Tip-over-aware QP planning for mobile manipulators: URDF in, C out."
+    )
     sub = p.add_subparsers(dest="command", required=True)
 
     g = sub.add_parser("generate", help="model files -> generated/<robot>/ (C code, OSQP solver, manifest)")
     g.add_argument("--config", help=f"planner config TOML (default {DEFAULT_CONFIG})")
     g.add_argument("--out", help="folder that receives <robot>/ (default generated/)")
     g.add_argument("--force", action="store_true", help="regenerate even when the input hash is unchanged")
-    g.add_argument("--check", action="store_true", help="regenerate into a temporary folder and fail on any difference with generated/ (every robot under scenarios/ unless --config)")
+    g.add_argument(
+        "--check",
+        action="store_true",
+        help="regenerate into a temporary folder and fail on any difference with generated/ (every robot under scenarios/ unless --config)",
+    )
     g.add_argument("--all", action="store_true", help="every robot under scenarios/*/planner.toml")
     g.set_defaults(func=cmd_generate)
 
-    x = sub.add_parser("build-exporter", help="compile the C++ Pinocchio-on-casadi::SX exporter once per install (minutes)")
+    x = sub.add_parser(
+        "build-exporter", help="compile the C++ Pinocchio-on-casadi::SX exporter once per install (minutes)"
+    )
     x.set_defaults(func=cmd_build_exporter)
 
     b = sub.add_parser("build", help="compile the C runtime against generated/<robot>/ (CMake)")
@@ -187,27 +229,67 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--out", required=True, help="output folder (must not exist unless --force)")
     r.add_argument("--force", action="store_true", help="overwrite an existing output folder")
     r.add_argument("--steps", type=int, help="run only the first N control steps")
-    r.add_argument("--planner", choices=["compiled", "reference"], default="compiled", help="compiled C runtime (default) or the Python reference planner")
-    r.add_argument("--no-timing", action="store_true", help="write 0 in the step_us column, so that two runs give byte-identical logs")
-    r.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None, help="progress bar on stderr (default: only when stderr is a terminal)")
+    r.add_argument(
+        "--planner",
+        choices=["compiled", "reference"],
+        default="compiled",
+        help="compiled C runtime (default) or the Python reference planner",
+    )
+    r.add_argument(
+        "--no-timing",
+        action="store_true",
+        help="write 0 in the step_us column, so that two runs give byte-identical logs",
+    )
+    r.add_argument(
+        "--progress",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="progress bar on stderr (default: only when stderr is a terminal)",
+    )
     r.set_defaults(func=cmd_run)
 
-    rp = sub.add_parser("report", help="run the paper's four experiments (+ our centre-seeking one); writes docs/experiments.md, its figures and the table of claims")
-    rp.add_argument("--md", help="markdown file to write (default docs/experiments.md; figures go to its folder's experiments/)")
+    rp = sub.add_parser(
+        "report",
+        help="run the paper's four experiments (+ our centre-seeking one); writes docs/experiments.md, its figures and the table of claims",
+    )
+    rp.add_argument(
+        "--md", help="markdown file to write (default docs/experiments.md; figures go to its folder's experiments/)"
+    )
     rp.add_argument("--steps", type=int, help="run only the first N control steps of each scenario")
     rp.add_argument("--logs", help="also write each run's log.csv and claims.json into this folder")
-    rp.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None, help="progress bars on stderr (default: only when stderr is a terminal)")
+    rp.add_argument(
+        "--progress",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="progress bars on stderr (default: only when stderr is a terminal)",
+    )
     rp.set_defaults(func=cmd_report)
 
-    sw = sub.add_parser("sweep", help="lambda trade-off curve (weighted joint-rate norm vs |u| and ZMP margin), in parallel over the cores")
-    sw.add_argument("scenario", help="scenario TOML whose lambda profile is rescaled to each value, e.g. scenarios/fig7.toml")
+    sw = sub.add_parser(
+        "sweep",
+        help="lambda trade-off curve (weighted joint-rate norm vs |u| and ZMP margin), in parallel over the cores",
+    )
+    sw.add_argument(
+        "scenario", help="scenario TOML whose lambda profile is rescaled to each value, e.g. scenarios/fig7.toml"
+    )
     sw.add_argument("--out", required=True, help="folder for sweep.png, sweep.md, sweep.csv")
     sw.add_argument("--lambdas", help="comma-separated peak lambda values (default 0,0.02,...,1)")
     sw.add_argument("--processes", type=int, help="worker processes (default: the number of cores)")
     sw.add_argument("--steps", type=int, help="run only the first N control steps")
-    sw.add_argument("--posture-weight", type=float, help="posture term weight for every run (docs/model.md M13; default: the scenario's)")
-    sw.add_argument("--limit-weight", type=float, help="limit weighting for every run (docs/model.md M14; default: the scenario's)")
-    sw.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None, help="progress bar on stderr (default: only when stderr is a terminal)")
+    sw.add_argument(
+        "--posture-weight",
+        type=float,
+        help="posture term weight for every run (docs/model.md M13; default: the scenario's)",
+    )
+    sw.add_argument(
+        "--limit-weight", type=float, help="limit weighting for every run (docs/model.md M14; default: the scenario's)"
+    )
+    sw.add_argument(
+        "--progress",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="progress bar on stderr (default: only when stderr is a terminal)",
+    )
     sw.set_defaults(func=cmd_sweep)
 
     v = sub.add_parser("verify", help="cross-check generated C vs CasADi vs Pinocchio vs the paper's formulas")
@@ -215,22 +297,41 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--samples", type=int, default=200, help="random states per check (default 200)")
     v.add_argument("--json", help="also write the results as JSON to this file")
     v.add_argument("--model", help="a generated/<robot> folder to verify (its manifest names the config it came from)")
-    v.add_argument("--c-samples", type=int, default=1000, help="random inputs per generated C function, besides the corners (default 1000)")
-    v.add_argument("--scenario", help="also run this scenario: compiled vs reference planner, every QP solution, left invariance")
+    v.add_argument(
+        "--c-samples",
+        type=int,
+        default=1000,
+        help="random inputs per generated C function, besides the corners (default 1000)",
+    )
+    v.add_argument(
+        "--scenario", help="also run this scenario: compiled vs reference planner, every QP solution, left invariance"
+    )
     v.add_argument("--steps", type=int, help="with --scenario: only the first N steps (default: the whole scenario)")
     v.add_argument("--work", help="folder for the compiled libraries and exports (default .build/verify-<robot>)")
     v.set_defaults(func=cmd_verify)
 
-    bn = sub.add_parser("bench", help="time the compiled step, its parts, the references and regeneration (docs/benchmarks.md)")
-    bn.add_argument("--quick", action="store_true", help="30 steps, one round; skips Pinocchio C++, growth and callgrind (CI)")
+    bn = sub.add_parser(
+        "bench", help="time the compiled step, its parts, the references and regeneration (docs/benchmarks.md)"
+    )
+    bn.add_argument(
+        "--quick", action="store_true", help="30 steps, one round; skips Pinocchio C++, growth and callgrind (CI)"
+    )
     bn.add_argument("--json", help="write every measurement as JSON to this file")
     bn.add_argument("--docs", help="write the Markdown report to this file (docs/benchmarks.md)")
     bn.set_defaults(func=cmd_bench)
 
-    sm = sub.add_parser("simulate", help="the planner's motion in a MuJoCo contact simulation: CoP vs ZMP, contact forces, tilt (docs/simulation.md; needs pip install -e '.[sim]')")
+    sm = sub.add_parser(
+        "simulate",
+        help="the planner's motion in a MuJoCo contact simulation: CoP vs ZMP, contact forces, tilt (docs/simulation.md; needs pip install -e '.[sim]')",
+    )
     sm.add_argument("scenario", help="scenario TOML, e.g. scenarios/fig7.toml")
     sm.add_argument("--out", required=True, help="output folder (must not exist unless --force)")
-    sm.add_argument("--mode", choices=["replay", "closed-loop"], default="replay", help="replay the planner's log (default) or run the compiled planner in the loop on the simulated state")
+    sm.add_argument(
+        "--mode",
+        choices=["replay", "closed-loop"],
+        default="replay",
+        help="replay the planner's log (default) or run the compiled planner in the loop on the simulated state",
+    )
     sm.add_argument("--steps", type=int, help="only the first N control steps")
     sm.add_argument("--force", action="store_true", help="overwrite an existing output folder")
     sm.set_defaults(func=cmd_simulate)

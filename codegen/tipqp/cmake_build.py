@@ -56,17 +56,31 @@ def run_tool(cmd: list[str], what: str, where: Path | None, error=TipqpError) ->
     proc = subprocess.run(cmd, capture_output=True, text=True)
     if proc.returncode != 0:
         output = proc.stdout + proc.stderr
-        raise error(where, found=f"{what} failed (exit {proc.returncode}): {first_error(output)}",
-                    hint=save_log(cmd, output, what))
+        raise error(
+            where,
+            found=f"{what} failed (exit {proc.returncode}): {first_error(output)}",
+            hint=save_log(cmd, output, what),
+        )
 
 
 def parallel_jobs() -> int:
     return max(1, min(os.cpu_count() or 1, 8))
 
 
-def cmake_build(source: Path, build: Path, configure_args: list[str], *, what: str, where: Path | None,
-                target: str | None = None, jobs: int | None = None, stamp: str | None = None,
-                product: Path | None = None, announce: str | None = None, error=TipqpError) -> None:
+def cmake_build(
+    source: Path,
+    build: Path,
+    configure_args: list[str],
+    *,
+    what: str,
+    where: Path | None,
+    target: str | None = None,
+    jobs: int | None = None,
+    stamp: str | None = None,
+    product: Path | None = None,
+    announce: str | None = None,
+    error=TipqpError,
+) -> None:
     """Configure `source` into `build` and build it (`target`, or all; `jobs` in parallel).
 
     what: "the runtime" -> the failure lines "cmake configure (the runtime) failed ..." and
@@ -83,20 +97,22 @@ def cmake_build(source: Path, build: Path, configure_args: list[str], *, what: s
     stamp_file = build / f"{product.name}.stamp" if stamp is not None and product is not None else None
     with open(build / ".lock", "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
-        if stamp_file is not None:
+        if stamp_file is not None and stamp is not None and product is not None:
             if product.is_file() and stamp_file.is_file() and stamp_file.read_text().strip() == stamp:
                 return
             stamp_file.unlink(missing_ok=True)
             if announce:
                 print(announce, file=sys.stderr, flush=True)
-        run_tool(["cmake", "-S", str(source), "-B", str(build), *configure_args], f"cmake configure ({what})", where, error)
+        run_tool(
+            ["cmake", "-S", str(source), "-B", str(build), *configure_args], f"cmake configure ({what})", where, error
+        )
         cmd = ["cmake", "--build", str(build)]
         if target:
             cmd += ["--target", target]
         if jobs:
             cmd += ["-j", str(jobs)]
         run_tool(cmd, f"compiling {what}", where, error)
-        if stamp_file is not None:
+        if stamp_file is not None and stamp is not None:
             stamp_file.write_text(stamp + "\n")
 
 
@@ -104,13 +120,22 @@ def wheel_cmake_dirs(error=TipqpError) -> tuple[Path, Path]:
     """(cmeel prefix holding Pinocchio's CMake config, casadi's CMake config dir) of the installed wheels."""
     pin_spec = importlib.util.find_spec("pinocchio")
     casadi_spec = importlib.util.find_spec("casadi")
-    if pin_spec is None or casadi_spec is None or pin_spec.origin is None:
+    if pin_spec is None or casadi_spec is None or pin_spec.origin is None or not casadi_spec.submodule_search_locations:
         raise error(None, found="the pin and casadi wheels must be installed (pip install pin casadi)")
     # The wheel installs the Python package inside the prefix: <prefix>/lib/pythonX.Y/site-packages/pinocchio.
-    prefix = next((p for p in Path(pin_spec.origin).resolve().parents
-                   if (p / "lib" / "cmake" / "pinocchio" / "pinocchioConfig.cmake").is_file()), None)
+    prefix = next(
+        (
+            p
+            for p in Path(pin_spec.origin).resolve().parents
+            if (p / "lib" / "cmake" / "pinocchio" / "pinocchioConfig.cmake").is_file()
+        ),
+        None,
+    )
     casadi_cmake = Path(next(iter(casadi_spec.submodule_search_locations))) / "cmake"
     if prefix is None or not (casadi_cmake / "casadi-config.cmake").is_file():
-        raise error(None, found="cannot find the CMake configs shipped in the pin/casadi wheels",
-                    hint=f"looked near {pin_spec.origin} and in {casadi_cmake}")
+        raise error(
+            None,
+            found="cannot find the CMake configs shipped in the pin/casadi wheels",
+            hint=f"looked near {pin_spec.origin} and in {casadi_cmake}",
+        )
     return prefix, casadi_cmake

@@ -6,7 +6,9 @@ from __future__ import annotations
 class TipqpError(Exception):
     """A mistake in the user's input or environment; the CLI prints it without a traceback."""
 
-    def __init__(self, file, field: str | None = None, expected: str | None = None, found=None, *, hint: str | None = None):
+    def __init__(
+        self, file, field: str | None = None, expected: str | None = None, found=None, *, hint: str | None = None
+    ):
         self.file = str(file) if file is not None else None
         self.field = field
         self.expected = expected

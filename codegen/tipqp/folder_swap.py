@@ -15,11 +15,13 @@ import re
 import shutil
 import time
 from pathlib import Path
+from typing import Any
 
 _AT_FDCWD = -100
 RENAME_NOREPLACE = 1
 RENAME_EXCHANGE = 2
 
+_renameat2: Any
 try:
     _renameat2 = ctypes.CDLL(None, use_errno=True).renameat2
     _renameat2.argtypes = [ctypes.c_int, ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p, ctypes.c_uint]
@@ -101,8 +103,9 @@ def pid_alive(pid: int) -> bool:
     return True
 
 
-def remove_stale(parent: Path, pattern: re.Pattern, target: Path | None = None,
-                 max_age_s: float | None = None) -> list[Path]:
+def remove_stale(
+    parent: Path, pattern: re.Pattern, target: Path | None = None, max_age_s: float | None = None
+) -> list[Path]:
     """Remove the folders in `parent` whose names match `pattern` and whose owner is gone.
 
     pattern has optional groups `kind` ("tmp" or "old") and `pid`; an entry is
@@ -111,7 +114,7 @@ def remove_stale(parent: Path, pattern: re.Pattern, target: Path | None = None,
     between the two renames of the fallback in swap_in). Symlinks and files are left alone.
     Returns what was removed or restored.
     """
-    done = []
+    done: list[Path] = []
     try:
         entries = list(os.scandir(parent))
     except OSError:

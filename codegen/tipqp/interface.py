@@ -15,8 +15,8 @@ from __future__ import annotations
 
 import keyword
 import re
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Mapping, Sequence
 
 import numpy as np
 
@@ -71,7 +71,7 @@ def is_solved(status):
 
 @dataclass(frozen=True)
 class Field:
-    name: str   # C member name
+    name: str  # C member name
     ctype: str  # C type as written in the header, e.g. "const double *", "double[3]", "int"
     size: str | None  # elements behind a pointer (a C expression in robot.h macros); None for scalars
     meaning: str
@@ -87,14 +87,28 @@ def _f(name: str, ctype: str, size: str | None, meaning: str) -> Field:
 
 
 DIMS: tuple[Field, ...] = tuple(
-    [_f(n, "int", None, m) for n, m in (
-        ("nq", "joints (TIPQP_NQ)"), ("nwheel", "wheel joints"), ("ns", "CSP edges = tip-over indicators"),
-        ("nee", "end-effectors"), ("ntask", "task rows"), ("nload", "load parameters"),
-        ("qp_n", "QP variables"), ("qp_m", "QP constraint rows"), ("p_nnz", "nonzeros of P"),
-        ("a_nnz", "nonzeros of A"), ("log_cols", "doubles per row of run()'s log"))]
-    + [_f("dt", "double", None, "control period (s)"),
-       _f("robot", "const char *", None, "robot name"),
-       _f("manifest_hash", "const char *", None, "input hash of the generated code the library was built from")])
+    [
+        _f(n, "int", None, m)
+        for n, m in (
+            ("nq", "joints (TIPQP_NQ)"),
+            ("nwheel", "wheel joints"),
+            ("ns", "CSP edges = tip-over indicators"),
+            ("nee", "end-effectors"),
+            ("ntask", "task rows"),
+            ("nload", "load parameters"),
+            ("qp_n", "QP variables"),
+            ("qp_m", "QP constraint rows"),
+            ("p_nnz", "nonzeros of P"),
+            ("a_nnz", "nonzeros of A"),
+            ("log_cols", "doubles per row of run()'s log"),
+        )
+    ]
+    + [
+        _f("dt", "double", None, "control period (s)"),
+        _f("robot", "const char *", None, "robot name"),
+        _f("manifest_hash", "const char *", None, "input hash of the generated code the library was built from"),
+    ]
+)
 
 STEP_INPUT: tuple[Field, ...] = (
     _f("q", "const double *", "TIPQP_NQ", "joint angles at t_k"),
@@ -111,7 +125,9 @@ STEP_INPUT: tuple[Field, ...] = (
     _f("margin_threshold", "double", None, ">= 0; with tpc_on, margin below it -> MARGIN_LOW; 0 = off"),
     _f("brake", "const double *", "TIPQP_NQ", ">= 0, the fallback's largest rate change per step; NULL: stop at once"),
     _f("task_relax_weight", "double", None, ">= 0; > 0: an infeasible task is re-solved as a penalty"),
-    _f("posture", "const double *", "TIPQP_NQ", "posture term's nominal angles (NULL allowed when posture_weight == 0)"),
+    _f(
+        "posture", "const double *", "TIPQP_NQ", "posture term's nominal angles (NULL allowed when posture_weight == 0)"
+    ),
     _f("posture_weight", "double", None, ">= 0, weight of the posture term (docs/model.md M13)"),
     _f("limit_weight", "double", None, ">= 0, weight of the limit weighting (docs/model.md M14)"),
 )
@@ -167,23 +183,41 @@ ABI: tuple[Field, ...] = (
 
 #: The public structs by their C typedef name.
 STRUCTS: dict[str, tuple[Field, ...]] = {
-    "tipqp_dims": DIMS, "tipqp_step_input": STEP_INPUT, "tipqp_step_output": STEP_OUTPUT,
-    "tipqp_scenario": SCENARIO, "tipqp_abi": ABI,
+    "tipqp_dims": DIMS,
+    "tipqp_step_input": STEP_INPUT,
+    "tipqp_step_output": STEP_OUTPUT,
+    "tipqp_scenario": SCENARIO,
+    "tipqp_abi": ABI,
 }
 
 #: Ports of the generated CasADi functions, in their argument order (manifest.json "functions";
 #: internal.h's TIPQP_<FN>_IN_*/OUT_* indices). Sizes as above; "sparse" for P and A.
 FUNCTION_PORTS: dict[str, dict[str, tuple[tuple[str, str], ...]]] = {
     "qp": {
-        "inputs": (("q", "TIPQP_NQ"), ("qd_prev", "TIPQP_NQ"), ("g_C", "3"), ("load", "TIPQP_NLOAD"),
-                   ("task_vel", "TIPQP_NTASK"), ("lambda", "1"), ("tpc_on", "1"), ("csp", "3*TIPQP_NS"),
-                   ("posture", "TIPQP_NQ"), ("posture_weight", "1"), ("limit_weight", "1")),
-        "outputs": (("P", "sparse"), ("qlin", "TIPQP_QP_N"), ("A", "sparse"), ("l", "TIPQP_QP_M"),
-                    ("u", "TIPQP_QP_M")),
+        "inputs": (
+            ("q", "TIPQP_NQ"),
+            ("qd_prev", "TIPQP_NQ"),
+            ("g_C", "3"),
+            ("load", "TIPQP_NLOAD"),
+            ("task_vel", "TIPQP_NTASK"),
+            ("lambda", "1"),
+            ("tpc_on", "1"),
+            ("csp", "3*TIPQP_NS"),
+            ("posture", "TIPQP_NQ"),
+            ("posture_weight", "1"),
+            ("limit_weight", "1"),
+        ),
+        "outputs": (("P", "sparse"), ("qlin", "TIPQP_QP_N"), ("A", "sparse"), ("l", "TIPQP_QP_M"), ("u", "TIPQP_QP_M")),
     },
     "monitor": {
-        "inputs": (("q", "TIPQP_NQ"), ("qd_prev", "TIPQP_NQ"), ("qd", "TIPQP_NQ"), ("g_C", "3"),
-                   ("load", "TIPQP_NLOAD"), ("csp", "3*TIPQP_NS")),
+        "inputs": (
+            ("q", "TIPQP_NQ"),
+            ("qd_prev", "TIPQP_NQ"),
+            ("qd", "TIPQP_NQ"),
+            ("g_C", "3"),
+            ("load", "TIPQP_NLOAD"),
+            ("csp", "3*TIPQP_NS"),
+        ),
         "outputs": (("u", "TIPQP_NS"), ("F_S", "6"), ("zmp", "3"), ("V_C", "6")),
     },
     "fk": {
@@ -210,10 +244,16 @@ def size_of(expr: str, dims: Mapping[str, int]) -> int:
 def log_columns(ns: int, joint_suffixes: Sequence[str], ee_suffixes: Sequence[str]) -> list[str]:
     """Names of the log columns, in the order run() (runtime/src/run.c) writes them."""
     joints, ees = list(joint_suffixes), list(ee_suffixes)
-    return (["t", "zmp_x", "zmp_y", "zmp_z", "u_norm"] + [f"u_{j + 1}" for j in range(ns)]
-            + [f"ee_pos_err_{e}" for e in ees] + [f"ee_rot_err_{e}" for e in ees]
-            + ["qp_status", "qp_iter", "step_us"] + [f"qd_{s}" for s in joints] + [f"q_{s}" for s in joints]
-            + ["base_x", "base_y", "base_yaw", "prim_res", "dual_res", "margin"])
+    return (
+        ["t", "zmp_x", "zmp_y", "zmp_z", "u_norm"]
+        + [f"u_{j + 1}" for j in range(ns)]
+        + [f"ee_pos_err_{e}" for e in ees]
+        + [f"ee_rot_err_{e}" for e in ees]
+        + ["qp_status", "qp_iter", "step_us"]
+        + [f"qd_{s}" for s in joints]
+        + [f"q_{s}" for s in joints]
+        + ["base_x", "base_y", "base_yaw", "prim_res", "dual_res", "margin"]
+    )
 
 
 def log_cols(nq: int, ns: int, nee: int) -> int:
@@ -224,4 +264,3 @@ def log_cols(nq: int, ns: int, nee: int) -> int:
 def config_log_columns(cfg) -> list[str]:
     """log_columns for a PlannerConfig (its joint and end-effector suffixes)."""
     return log_columns(cfg.ns, cfg.suffixes, [e.suffix for e in cfg.end_effectors])
-

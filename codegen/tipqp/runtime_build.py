@@ -24,15 +24,27 @@ def require_fresh(cfg: PlannerConfig) -> dict:
     if f.state == MISSING:
         raise TipqpError(gdir / "manifest.json", None, "generated code for this robot", "none", hint=f"run `{regen}`")
     if f.state == MODIFIED:
-        raise TipqpError(gdir, "files", "exactly the files and sha256 sums of manifest.json", describe(f),
-                         hint=f"regenerate with `{regen} --force` (or restore the files)")
+        raise TipqpError(
+            gdir,
+            "files",
+            "exactly the files and sha256 sums of manifest.json",
+            describe(f),
+            hint=f"regenerate with `{regen} --force` (or restore the files)",
+        )
     if f.state == STALE:
-        raise TipqpError(gdir / "manifest.json", "input_hash", "code generated from the current URDF, config and generator",
-                         describe(f), hint=f"run `{regen}`")
+        raise TipqpError(
+            gdir / "manifest.json",
+            "input_hash",
+            "code generated from the current URDF, config and generator",
+            describe(f),
+            hint=f"run `{regen}`",
+        )
     if f.state == TOOLS:
-        print(f"tipqp: warning: {gdir}: {describe(f)}; using the generated code as it is "
-              f"(`{regen} --force` regenerates with the installed tools; `bash .ci/setup` installs the pinned ones)",
-              file=sys.stderr)
+        print(
+            f"tipqp: warning: {gdir}: {describe(f)}; using the generated code as it is "
+            f"(`{regen} --force` regenerates with the installed tools; `bash .ci/setup` installs the pinned ones)",
+            file=sys.stderr,
+        )
     return f.manifest
 
 

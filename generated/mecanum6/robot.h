@@ -3,7 +3,7 @@
 #define TIPQP_MECANUM6_ROBOT_H
 
 #define TIPQP_ROBOT_NAME "mecanum6"
-#define TIPQP_MANIFEST_HASH "205815e61aa54831759812c9032140d4dcc12dfc118dee58efe5cf4c7fdd8683"
+#define TIPQP_MANIFEST_HASH "d6ffcc1edd2434c2d7cf68d898442e9e3ed9e395c79cad92aef8f1583a4349e4"
 #define TIPQP_API(name) tipqp_mecanum6_##name
 #define TIPQP_NQ 10
 #define TIPQP_NWHEEL 4

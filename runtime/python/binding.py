@@ -15,24 +15,52 @@ from __future__ import annotations
 import ctypes as C
 import gc
 import re
+from collections.abc import Sequence
 from dataclasses import make_dataclass
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from tipqp.interface import (ABI, ABI_VERSION, DIMS, SCENARIO, STATUS, STATUS_COUNT, STATUS_NAMES,  # noqa: F401
-                             STEP_INPUT, STEP_OUTPUT, STATUSES, Field, is_solved, log_columns, size_of)
+from tipqp.interface import (  # noqa: F401
+    ABI,
+    ABI_VERSION,
+    DIMS,
+    SCENARIO,
+    STATUS,
+    STATUS_COUNT,
+    STATUS_NAMES,
+    STATUSES,
+    STEP_INPUT,
+    STEP_OUTPUT,
+    Field,
+    is_solved,
+    log_columns,
+    size_of,
+)
 
 _dp = C.POINTER(C.c_double)
-_CTYPES = {"const double *": _dp, "double *": _dp, "double": C.c_double, "int": C.c_int,
-           "size_t": C.c_size_t, "const char *": C.c_char_p, "double[3]": C.c_double * 3}
+_CTYPES = {
+    "const double *": _dp,
+    "double *": _dp,
+    "double": C.c_double,
+    "int": C.c_int,
+    "size_t": C.c_size_t,
+    "const char *": C.c_char_p,
+    "double[3]": C.c_double * 3,
+}
 
 
 def _structure(c_name: str, fields: Sequence[Field]) -> type[C.Structure]:
-    return type(c_name, (C.Structure,), {"_fields_": [(f.py_name, _CTYPES[f.ctype]) for f in fields],
-                                         "__doc__": f"ctypes copy of {c_name} (tipqp.interface)"})
+    return type(
+        c_name,
+        (C.Structure,),
+        {
+            "_fields_": [(f.py_name, _CTYPES[f.ctype]) for f in fields],
+            "__doc__": f"ctypes copy of {c_name} (tipqp.interface)",
+        },
+    )
 
 
 Dims = _structure("tipqp_dims", DIMS)
@@ -40,8 +68,13 @@ Abi = _structure("tipqp_abi", ABI)
 _StepInput = _structure("tipqp_step_input", STEP_INPUT)
 _StepOutput = _structure("tipqp_step_output", STEP_OUTPUT)
 _Scenario = _structure("tipqp_scenario", SCENARIO)
-_STRUCT_SIZES = {"sizeof_abi": Abi, "sizeof_dims": Dims, "sizeof_step_input": _StepInput,
-                 "sizeof_step_output": _StepOutput, "sizeof_scenario": _Scenario}
+_STRUCT_SIZES = {
+    "sizeof_abi": Abi,
+    "sizeof_dims": Dims,
+    "sizeof_step_input": _StepInput,
+    "sizeof_step_output": _StepOutput,
+    "sizeof_scenario": _Scenario,
+}
 
 # Pointer inputs that may be NULL (planner.h); every other pointer must be given.
 _OPTIONAL = {"brake", "posture", "qd0"}
@@ -49,9 +82,12 @@ _OPTIONAL = {"brake", "posture", "qd0"}
 StepResult = make_dataclass(
     "StepResult",
     [("status", int), ("status_str", str)]
-    + [(f.name, np.ndarray if f.size else (int if f.ctype == "int" else float)) for f in STEP_OUTPUT])
-StepResult.__doc__ = ("One step's results: the tipqp_status and its text, then every field of tipqp_step_output "
-                      "(arrays as numpy copies). `solved` is True when qd came from a solved QP.")
+    + [(f.name, np.ndarray if f.size else (int if f.ctype == "int" else float)) for f in STEP_OUTPUT],
+)
+StepResult.__doc__ = (
+    "One step's results: the tipqp_status and its text, then every field of tipqp_step_output "
+    "(arrays as numpy copies). `solved` is True when qd came from a solved QP."
+)
 StepResult.solved = property(lambda self: is_solved(self.status))
 
 
@@ -104,8 +140,12 @@ def column_names(dims: Dims, joint_suffixes, ee_suffixes) -> list[str]:
         raise ValueError(f"need {dims.nq} joint and {dims.nee} end-effector suffixes")
     names = log_columns(dims.ns, joint_suffixes, ee_suffixes)
     if len(names) != dims.log_cols:
-        raise PlannerError(None, "", f"the library's log has {dims.log_cols} columns, tipqp.interface names "
-                                     f"{len(names)}: rebuild it (`tipqp build`)")
+        raise PlannerError(
+            None,
+            "",
+            f"the library's log has {dims.log_cols} columns, tipqp.interface names "
+            f"{len(names)}: rebuild it (`tipqp build`)",
+        )
     return names
 
 
@@ -121,13 +161,17 @@ def check_abi(lib: C.CDLL, robot: str, path: Path) -> None:
         raise PlannerError(None, "", f"{path}: tipqp_{robot}_abi failed; {hint}")
     if got.abi_version != ABI_VERSION:
         raise PlannerError(None, "", f"{path}: ABI version {got.abi_version}, this binding needs {ABI_VERSION}; {hint}")
-    diff = [f"{k[len('sizeof_'):]} {getattr(got, k)} vs {C.sizeof(s)}" for k, s in _STRUCT_SIZES.items()
-            if getattr(got, k) != C.sizeof(s)]
+    diff = [
+        f"{k[len('sizeof_') :]} {getattr(got, k)} vs {C.sizeof(s)}"
+        for k, s in _STRUCT_SIZES.items()
+        if getattr(got, k) != C.sizeof(s)
+    ]
     if got.status_count != STATUS_COUNT:
         diff.append(f"status_count {got.status_count} vs {STATUS_COUNT}")
     if diff:
-        raise PlannerError(None, "", f"{path}: struct sizes differ from the binding's (library vs binding: "
-                                     f"{', '.join(diff)}); {hint}")
+        raise PlannerError(
+            None, "", f"{path}: struct sizes differ from the binding's (library vs binding: {', '.join(diff)}); {hint}"
+        )
 
 
 class Planner:
@@ -205,9 +249,14 @@ class Planner:
             gc.collect()  # a Planner nobody can reach any more may still hold the slot
             st = self._init(mem.ctypes.data_as(C.c_void_p), mem.size, C.byref(p))
         if st == STATUS["ALREADY_INITIALISED"]:
-            raise PlannerError(st, self.status_str(st), (
-                f"tipqp init failed: another Planner of {Path(self.lib._name).name} is live in this process "
-                f"(OSQP's workspace is static: one planner per library); release() it first (status {st})"))
+            raise PlannerError(
+                st,
+                self.status_str(st),
+                (
+                    f"tipqp init failed: another Planner of {Path(self.lib._name).name} is live in this process "
+                    f"(OSQP's workspace is static: one planner per library); release() it first (status {st})"
+                ),
+            )
         if st != 0:
             raise PlannerError(st, self.status_str(st))
         self._mem, self._p = mem, p
@@ -219,7 +268,7 @@ class Planner:
             self._release(self._p)
         self._p = C.c_void_p()
 
-    def __enter__(self) -> "Planner":
+    def __enter__(self) -> Planner:
         return self
 
     def __exit__(self, *exc) -> None:
@@ -258,11 +307,26 @@ class Planner:
                 kw[f.py_name] = float(v)
         return cls(**kw), keep
 
-    def step(self, q: ArrayLike, qd_prev: ArrayLike, base_pose: ArrayLike, g_C: ArrayLike, load: ArrayLike,
-             csp: ArrayLike, ee_ref_p: ArrayLike, ee_ref_R: ArrayLike, lam: float = 1.0, tpc_on: bool = True,
-             task_gain: float = 1.0, margin_threshold: float = 0.0, brake: ArrayLike | None = None,
-             task_relax_weight: float = 0.0, posture: ArrayLike | None = None, posture_weight: float = 0.0,
-             limit_weight: float = 0.0) -> StepResult:
+    def step(
+        self,
+        q: ArrayLike,
+        qd_prev: ArrayLike,
+        base_pose: ArrayLike,
+        g_C: ArrayLike,
+        load: ArrayLike,
+        csp: ArrayLike,
+        ee_ref_p: ArrayLike,
+        ee_ref_R: ArrayLike,
+        lam: float = 1.0,
+        tpc_on: bool = True,
+        task_gain: float = 1.0,
+        margin_threshold: float = 0.0,
+        brake: ArrayLike | None = None,
+        task_relax_weight: float = 0.0,
+        posture: ArrayLike | None = None,
+        posture_weight: float = 0.0,
+        limit_weight: float = 0.0,
+    ) -> StepResult:
         """One control step at t_k (tipqp_step_input in planner.h; every argument may be a keyword).
 
         q, qd_prev (nq): angles at t_k and the rates applied over [t_{k-1}, t_k]; base_pose: x, y, yaw
@@ -275,10 +339,25 @@ class Planner:
         Returns a StepResult (status, its text, every output). A wrong array length raises ValueError;
         C's refusals (NONFINITE_INPUT, INPUT_RANGE, ...) come back as the status, with the fallback
         command in qd."""
-        values = dict(q=q, qd_prev=qd_prev, base_pose=base_pose, g_C=g_C, load=load, csp=csp, ee_ref_p=ee_ref_p,
-                      ee_ref_R=ee_ref_R, tpc_on=tpc_on, task_gain=task_gain, margin_threshold=margin_threshold,
-                      brake=brake, task_relax_weight=task_relax_weight, posture=posture,
-                      posture_weight=posture_weight, limit_weight=limit_weight, **{"lambda": lam})
+        values = dict(
+            q=q,
+            qd_prev=qd_prev,
+            base_pose=base_pose,
+            g_C=g_C,
+            load=load,
+            csp=csp,
+            ee_ref_p=ee_ref_p,
+            ee_ref_R=ee_ref_R,
+            tpc_on=tpc_on,
+            task_gain=task_gain,
+            margin_threshold=margin_threshold,
+            brake=brake,
+            task_relax_weight=task_relax_weight,
+            posture=posture,
+            posture_weight=posture_weight,
+            limit_weight=limit_weight,
+            **{"lambda": lam},
+        )
         sin, keep = self._struct(_StepInput, STEP_INPUT, values)
         sizes = self._sizes
         outs = {f.name: np.zeros(size_of(f.size, sizes)) for f in STEP_OUTPUT if f.size}
@@ -288,13 +367,30 @@ class Planner:
         scalars = {f.name: getattr(sout, f.py_name) for f in STEP_OUTPUT if not f.size}
         return StepResult(status=st, status_str=self.status_str(st), **outs, **scalars)
 
-    def run(self, q0: ArrayLike, base0: ArrayLike, g_C: ArrayLike, csp: ArrayLike, lam: ArrayLike, load: ArrayLike,
-            ee_ref_p: ArrayLike, ee_ref_R: ArrayLike, tpc_on: bool = True, task_gain: float = 1.0,
-            qd0: ArrayLike | None = None, joint_suffixes: Sequence[str] | None = None,
-            ee_suffixes: Sequence[str] | None = None, margin_threshold: float = 0.0, brake: ArrayLike | None = None,
-            continue_on_fault: bool = False, no_timing: bool = False, task_relax_weight: float = 0.0,
-            posture: ArrayLike | None = None, posture_weight: float = 0.0,
-            limit_weight: float = 0.0) -> tuple[int, np.ndarray, list[str]]:
+    def run(
+        self,
+        q0: ArrayLike,
+        base0: ArrayLike,
+        g_C: ArrayLike,
+        csp: ArrayLike,
+        lam: ArrayLike,
+        load: ArrayLike,
+        ee_ref_p: ArrayLike,
+        ee_ref_R: ArrayLike,
+        tpc_on: bool = True,
+        task_gain: float = 1.0,
+        qd0: ArrayLike | None = None,
+        joint_suffixes: Sequence[str] | None = None,
+        ee_suffixes: Sequence[str] | None = None,
+        margin_threshold: float = 0.0,
+        brake: ArrayLike | None = None,
+        continue_on_fault: bool = False,
+        no_timing: bool = False,
+        task_relax_weight: float = 0.0,
+        posture: ArrayLike | None = None,
+        posture_weight: float = 0.0,
+        limit_weight: float = 0.0,
+    ) -> tuple[int, np.ndarray, list[str]]:
         """Run n = len(lam) steps of the C simulator run() (tools.h); returns (status, log[rows, cols],
         column names).
 
@@ -303,11 +399,28 @@ class Planner:
         d = self.dims
         lam = np.ascontiguousarray(np.asarray(lam, dtype=np.float64).reshape(-1))
         n = lam.size
-        values = dict(n_steps=n, q0=q0, qd0=qd0, base0=base0, g_C=g_C, csp=csp, load=load, ee_ref_p=ee_ref_p,
-                      ee_ref_R=ee_ref_R, tpc_on=tpc_on, task_gain=task_gain, margin_threshold=margin_threshold,
-                      brake=brake, continue_on_fault=continue_on_fault, no_timing=no_timing,
-                      task_relax_weight=task_relax_weight, posture=posture, posture_weight=posture_weight,
-                      limit_weight=limit_weight, **{"lambda": lam})
+        values = dict(
+            n_steps=n,
+            q0=q0,
+            qd0=qd0,
+            base0=base0,
+            g_C=g_C,
+            csp=csp,
+            load=load,
+            ee_ref_p=ee_ref_p,
+            ee_ref_R=ee_ref_R,
+            tpc_on=tpc_on,
+            task_gain=task_gain,
+            margin_threshold=margin_threshold,
+            brake=brake,
+            continue_on_fault=continue_on_fault,
+            no_timing=no_timing,
+            task_relax_weight=task_relax_weight,
+            posture=posture,
+            posture_weight=posture_weight,
+            limit_weight=limit_weight,
+            **{"lambda": lam},
+        )
         sc, keep = self._struct(_Scenario, SCENARIO, values, n)
         log = np.zeros((max(n, 1), d.log_cols))
         rows = C.c_size_t(0)
@@ -324,12 +437,25 @@ class Planner:
         n = sc.n_steps
         brake = sc.cfg.gamma * np.asarray(sc.cfg.qdd_max, dtype=np.float64) * sc.cfg.dt
         ref_R = np.asarray(sc.ee_ref_R, dtype=np.float64).transpose(0, 1, 3, 2).reshape(n + 1, -1)
-        return self.run(sc.q0, sc.base0, sc.g_C, np.asarray(sc.csp).reshape(-1), sc.lam, sc.load,
-                        np.asarray(sc.ee_ref_p).reshape(n + 1, -1), ref_R, tpc_on=bool(sc.tpc_on),
-                        task_gain=sc.task_gain, joint_suffixes=sc.cfg.suffixes,
-                        ee_suffixes=[e.suffix for e in sc.cfg.end_effectors],
-                        margin_threshold=getattr(sc, "margin_threshold", 0.0), brake=brake,
-                        continue_on_fault=getattr(sc, "continue_on_fault", False), no_timing=no_timing,
-                        task_relax_weight=getattr(sc, "task_relax_weight", 0.0),
-                        posture=getattr(sc, "posture", None), posture_weight=getattr(sc, "posture_weight", 0.0),
-                        limit_weight=getattr(sc, "limit_weight", 0.0))
+        return self.run(
+            sc.q0,
+            sc.base0,
+            sc.g_C,
+            np.asarray(sc.csp).reshape(-1),
+            sc.lam,
+            sc.load,
+            np.asarray(sc.ee_ref_p).reshape(n + 1, -1),
+            ref_R,
+            tpc_on=bool(sc.tpc_on),
+            task_gain=sc.task_gain,
+            joint_suffixes=sc.cfg.suffixes,
+            ee_suffixes=[e.suffix for e in sc.cfg.end_effectors],
+            margin_threshold=getattr(sc, "margin_threshold", 0.0),
+            brake=brake,
+            continue_on_fault=getattr(sc, "continue_on_fault", False),
+            no_timing=no_timing,
+            task_relax_weight=getattr(sc, "task_relax_weight", 0.0),
+            posture=getattr(sc, "posture", None),
+            posture_weight=getattr(sc, "posture_weight", 0.0),
+            limit_weight=getattr(sc, "limit_weight", 0.0),
+        )

@@ -24,16 +24,38 @@ def scenario_arrays(sc) -> list[np.ndarray]:
     ref_R = np.asarray(sc.ee_ref_R, dtype=np.float64).transpose(0, 1, 3, 2).reshape(n + 1, -1)
     brake = sc.cfg.brake
     scalars = [sc.task_gain, sc.margin_threshold, sc.task_relax_weight, sc.posture_weight, sc.limit_weight]
-    return [np.array(scalars), np.asarray(sc.q0), np.zeros(sc.cfg.nq),
-            np.asarray(sc.base0), np.asarray(sc.g_C), np.asarray(sc.csp).reshape(-1), np.asarray(sc.lam),
-            np.asarray(sc.load).reshape(-1), np.asarray(sc.ee_ref_p).reshape(-1), ref_R.reshape(-1), brake,
-            np.asarray(sc.posture_target)]
+    return [
+        np.array(scalars),
+        np.asarray(sc.q0),
+        np.zeros(sc.cfg.nq),
+        np.asarray(sc.base0),
+        np.asarray(sc.g_C),
+        np.asarray(sc.csp).reshape(-1),
+        np.asarray(sc.lam),
+        np.asarray(sc.load).reshape(-1),
+        np.asarray(sc.ee_ref_p).reshape(-1),
+        ref_R.reshape(-1),
+        brake,
+        np.asarray(sc.posture_target),
+    ]
 
 
 def write_scenario_dump(sc, path: Path) -> Path:
     path = Path(path)
-    head = np.array([MAGIC, 4, sc.n_steps, sc.cfg.nq, sc.cfg.ns, len(sc.cfg.end_effectors), len(sc.cfg.loads),
-                     int(bool(sc.tpc_on)), int(bool(getattr(sc, "continue_on_fault", False)))], dtype="<i8")
+    head = np.array(
+        [
+            MAGIC,
+            4,
+            sc.n_steps,
+            sc.cfg.nq,
+            sc.cfg.ns,
+            len(sc.cfg.end_effectors),
+            len(sc.cfg.loads),
+            int(bool(sc.tpc_on)),
+            int(bool(getattr(sc, "continue_on_fault", False))),
+        ],
+        dtype="<i8",
+    )
     with open(path, "wb") as f:
         f.write(head.tobytes())
         for a in scenario_arrays(sc):

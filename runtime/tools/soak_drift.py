@@ -23,7 +23,7 @@ import numpy as np
 def exact_poses(P: np.ndarray, qd_w: np.ndarray, pose0, dt: float) -> np.ndarray:
     """Poses at t_0..t_N (N+1 rows) for the commands qd_w (N x nwheel), in long double."""
     ld = np.longdouble
-    V = qd_w.astype(ld) @ P.astype(ld).T             # N x 6, linear first
+    V = qd_w.astype(ld) @ P.astype(ld).T  # N x 6, linear first
     vx, vy, wz = V[:, 0], V[:, 1], V[:, 5]
     th = wz * ld(dt)
     small = np.abs(th) < ld(1e-4)
@@ -31,7 +31,7 @@ def exact_poses(P: np.ndarray, qd_w: np.ndarray, pose0, dt: float) -> np.ndarray
     # sin(th)/wz and (1 - cos th)/wz; series where th is tiny (first dropped term ~ th^4 dt / 120)
     sx = np.where(small, ld(dt) * (1 - th * th / 6), np.sin(th) / safe)
     cx = np.where(small, ld(dt) * th * (ld(0.5) - th * th / 24), (1 - np.cos(th)) / safe)
-    dx, dy = sx * vx - cx * vy, cx * vx + sx * vy   # displacement in the frame at t_k
+    dx, dy = sx * vx - cx * vy, cx * vx + sx * vy  # displacement in the frame at t_k
     yaw = ld(pose0[2]) + np.concatenate([[ld(0.0)], np.cumsum(th)])
     c, s = np.cos(yaw[:-1]), np.sin(yaw[:-1])
     x = ld(pose0[0]) + np.concatenate([[ld(0.0)], np.cumsum(c * dx - s * dy)])
@@ -48,7 +48,7 @@ def drift(planner_toml: Path, trace: Path, stats: Path) -> dict:
     rows = np.fromfile(trace, dtype=np.float64).reshape(-1, nw + 3)
     st = dict(line.split(" ", 1) for line in stats.read_text().splitlines())
     final = np.array([float(v) for v in st["final_base"].split()])
-    logged = np.vstack([rows[:, nw:], final[None]])       # runtime's poses at t_0..t_N
+    logged = np.vstack([rows[:, nw:], final[None]])  # runtime's poses at t_0..t_N
     ref = exact_poses(np.asarray(cfg.P), rows[:, :nw], rows[0, nw:], cfg.dt)
     err = (logged.astype(np.longdouble) - ref).astype(np.float64)
     pos = np.hypot(err[:, 0], err[:, 1])

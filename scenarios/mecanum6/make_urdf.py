@@ -28,7 +28,7 @@ ARM = [
     ("joint_6", (0.0, 0.0, 0.09), (0, 1, 0), -3.1416, 3.1416, 3.0, 0.25, (0.0, 0.04, 0.0), (0.06, 0.06, 0.04)),
 ]
 ARM_MOUNT = (0.15, 0.0, 0.2)
-EE_OFFSET = (0.0, 0.12, 0.0)      # tool point beyond joint 6 along its axis
+EE_OFFSET = (0.0, 0.12, 0.0)  # tool point beyond joint 6 along its axis
 
 
 def f(x: float) -> str:
@@ -48,8 +48,10 @@ def box_inertia(m, size) -> str:
 def link(name, m=None, com=(0, 0, 0), inertia="") -> str:
     if m is None:
         return f'  <link name="{name}"/>\n'
-    return (f'  <link name="{name}">\n    <inertial>\n      <origin xyz="{vec(com)}" rpy="0.0 0.0 0.0"/>\n'
-            f'      <mass value="{f(m)}"/>\n      {inertia}\n    </inertial>\n  </link>\n')
+    return (
+        f'  <link name="{name}">\n    <inertial>\n      <origin xyz="{vec(com)}" rpy="0.0 0.0 0.0"/>\n'
+        f'      <mass value="{f(m)}"/>\n      {inertia}\n    </inertial>\n  </link>\n'
+    )
 
 
 def joint(name, jtype, parent, child, xyz, axis=None, limit=None) -> str:
@@ -69,10 +71,14 @@ def urdf() -> str:
     out.append(link("base", 40.0, (0.0, 0.0, 0.1), box_inertia(40.0, (0.6, 0.4, 0.2))))
     wheel_m, r = 1.0, WHEEL_RADIUS
     # A solid disc 0.04 m wide: spin axis y.
-    i_spin, i_tr = 0.5 * wheel_m * r * r, wheel_m * (3 * r * r + 0.04 ** 2) / 12
+    i_spin, i_tr = 0.5 * wheel_m * r * r, wheel_m * (3 * r * r + 0.04**2) / 12
     wheel_inertia = f'<inertia ixx="{f(i_tr)}" ixy="0.0" ixz="0.0" iyy="{f(i_spin)}" iyz="0.0" izz="{f(i_tr)}"/>'
     for key, (x, y) in WHEEL_CENTRES.items():
-        out.append(joint(f"wheel_{key}_joint", "continuous", "base", f"wheel_{key}", (x, y, 0.0), (0, 1, 0), (None, None, 20.0)))
+        out.append(
+            joint(
+                f"wheel_{key}_joint", "continuous", "base", f"wheel_{key}", (x, y, 0.0), (0, 1, 0), (None, None, 20.0)
+            )
+        )
         out.append(link(f"wheel_{key}", wheel_m, (0, 0, 0), wheel_inertia))
     out.append(joint("arm_mount", "fixed", "base", "arm_base", ARM_MOUNT))
     out.append(link("arm_base"))

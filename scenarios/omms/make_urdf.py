@@ -36,15 +36,14 @@ import numpy as np
 from tipqp.errors import TipqpError
 from tipqp.model import exact, poe
 
-
 FORMAT = "tipqp-table1/1"
 ARM_DOF = 7
 EFFORT = 100.0  # URDF <limit effort>: not used by tipqp, required by the URDF format
 
 # Tolerances of the consistency checks on the input.
-TOL_EXACT = 1e-9      # unit axes, zero pitch, axes meeting at a point
+TOL_EXACT = 1e-9  # unit axes, zero pitch, axes meeting at a point
 TOL_ROT_PRINT = 5e-5  # printed 4-digit rotation entries vs the exact rotation used (E9)
-TOL_AXIS_PRINT = 5e-4 # printed wheel axes (0.866) vs the exact radial directions (E9)
+TOL_AXIS_PRINT = 5e-4  # printed wheel axes (0.866) vs the exact radial directions (E9)
 
 LINK_COM_RULES = ("shoulder", "mid_shoulder_elbow", "mid_elbow_wrist", "elbow", "wrist", "section5")
 
@@ -52,16 +51,48 @@ _SCHEMA: dict[str, set[str] | None] = {
     "format": None,
     "twist_convention": None,
     "trunk": {"mass", "inertia_diag"},
-    "wheels": {"mass", "inertia_diag", "xi_w1", "xi_w2", "xi_w3", "axis_angle_deg",
-               "qd_limit_unit_printed", "qdd_limit_unit_printed", "qd_limit", "qdd_limit"},
-    "left_arm": {"g_cl0_printed", "g_cl0_yaw_deg", "g_cl0_translation",
-                 *(f"xi_l{i}" for i in range(1, 8)), "xi_l2_printed",
-                 "mass", "inertia_diag", "q_low_deg", "q_high_deg",
-                 "qd_limit_unit_printed", "qdd_limit_unit_printed", "qd_limit", "qdd_limit"},
-    "right_arm": {"g_cr0_printed", "g_cr0_yaw_deg", "g_cr0_translation",
-                  *(f"xi_r{i}" for i in range(1, 8)),
-                  "mass", "inertia_diag", "q_low_deg", "q_low_deg_printed", "q_high_deg",
-                  "qd_limit_unit_printed", "qdd_limit_unit_printed", "qd_limit", "qdd_limit"},
+    "wheels": {
+        "mass",
+        "inertia_diag",
+        "xi_w1",
+        "xi_w2",
+        "xi_w3",
+        "axis_angle_deg",
+        "qd_limit_unit_printed",
+        "qdd_limit_unit_printed",
+        "qd_limit",
+        "qdd_limit",
+    },
+    "left_arm": {
+        "g_cl0_printed",
+        "g_cl0_yaw_deg",
+        "g_cl0_translation",
+        *(f"xi_l{i}" for i in range(1, 8)),
+        "xi_l2_printed",
+        "mass",
+        "inertia_diag",
+        "q_low_deg",
+        "q_high_deg",
+        "qd_limit_unit_printed",
+        "qdd_limit_unit_printed",
+        "qd_limit",
+        "qdd_limit",
+    },
+    "right_arm": {
+        "g_cr0_printed",
+        "g_cr0_yaw_deg",
+        "g_cr0_translation",
+        *(f"xi_r{i}" for i in range(1, 8)),
+        "mass",
+        "inertia_diag",
+        "q_low_deg",
+        "q_low_deg_printed",
+        "q_high_deg",
+        "qd_limit_unit_printed",
+        "qdd_limit_unit_printed",
+        "qd_limit",
+        "qdd_limit",
+    },
     "initial_configuration": {"q_w_deg", "q_l_deg", "q_r_deg"},
     "section5": {"link7_com_left_C", "link7_com_right_C"},
     "model_decisions": {"trunk_com_C", "wheel_radius", "contact_radius", "link_com"},
@@ -73,6 +104,7 @@ _OPTIONAL = {"xi_l2_printed", "q_low_deg_printed", "qd_limit_unit_printed", "qdd
 # --------------------------------------------------------------------------------------
 # Reading and validating the TOML
 # --------------------------------------------------------------------------------------
+
 
 def _describe(x) -> str:
     if isinstance(x, bool):
@@ -137,8 +169,11 @@ class _Reader:
 
     def matrix(self, section, key, rows: int, cols: int, *, positive: bool = False) -> np.ndarray:
         fld, x = self.raw(section, key)
-        ok = (isinstance(x, list) and len(x) == rows
-              and all(isinstance(r, list) and len(r) == cols and all(self._is_num(e) for e in r) for r in x))
+        ok = (
+            isinstance(x, list)
+            and len(x) == rows
+            and all(isinstance(r, list) and len(r) == cols and all(self._is_num(e) for e in r) for r in x)
+        )
         if not ok:
             raise self.fail(fld, f"a list of {rows} lists of {cols} finite numbers", _describe(x))
         if positive and not all(e > 0 for r in x for e in r):
@@ -162,8 +197,9 @@ class _Reader:
                 raise self.fail(key, "a table", _describe(value))
             for sub in value:
                 if sub not in allowed:
-                    raise self.fail(f"{key}.{sub}", "no such field (known: " + ", ".join(sorted(allowed)) + ")",
-                                    "an unknown field")
+                    raise self.fail(
+                        f"{key}.{sub}", "no such field (known: " + ", ".join(sorted(allowed)) + ")", "an unknown field"
+                    )
         for key, allowed in _SCHEMA.items():
             if key not in self.data:
                 raise self.fail(key, "a value" if allowed is None else f"a table [{key}]", "nothing (missing)")
@@ -176,27 +212,27 @@ class _Reader:
 
 @dataclass
 class Arm:
-    side: str                 # "left" | "right"
-    letter: str               # "l" | "r"
-    base_frame: str           # "L" | "R"
-    g_c0: np.ndarray          # 4x4, base frame in C (exact rotation, E9)
-    yaw: float                # rad, rotation of g_c0 about z
-    twists: np.ndarray        # 7x6, in the base frame
-    mass: np.ndarray          # 7
-    inertia: np.ndarray       # 7x3 diagonals
-    q_low: np.ndarray         # 7, rad
-    q_high: np.ndarray        # 7, rad
-    qd_limit: np.ndarray      # 7, rad/s
-    qdd_limit: np.ndarray     # 7, rad/s^2
-    q0: np.ndarray            # 7, rad: initial configuration of section 5
-    link7_com_C: np.ndarray   # 3: section 5
+    side: str  # "left" | "right"
+    letter: str  # "l" | "r"
+    base_frame: str  # "L" | "R"
+    g_c0: np.ndarray  # 4x4, base frame in C (exact rotation, E9)
+    yaw: float  # rad, rotation of g_c0 about z
+    twists: np.ndarray  # 7x6, in the base frame
+    mass: np.ndarray  # 7
+    inertia: np.ndarray  # 7x3 diagonals
+    q_low: np.ndarray  # 7, rad
+    q_high: np.ndarray  # 7, rad
+    qd_limit: np.ndarray  # 7, rad/s
+    qdd_limit: np.ndarray  # 7, rad/s^2
+    q0: np.ndarray  # 7, rad: initial configuration of section 5
+    link7_com_C: np.ndarray  # 3: section 5
     # Derived geometry, in the base frame at zero angles (filled by _arm_geometry):
-    origins: np.ndarray = field(default=None)     # 7x3 joint-frame origins
+    origins: np.ndarray = field(default=None)  # 7x3 joint-frame origins
     shoulder: np.ndarray = field(default=None)
     elbow: np.ndarray = field(default=None)
     wrist: np.ndarray = field(default=None)
-    com: np.ndarray = field(default=None)         # 7x3 link mass centres
-    c7_local: np.ndarray = field(default=None)    # link 7 mass centre in link 7's frame
+    com: np.ndarray = field(default=None)  # 7x3 link mass centres
+    c7_local: np.ndarray = field(default=None)  # link 7 mass centre in link 7's frame
 
 
 @dataclass
@@ -207,7 +243,7 @@ class Table1:
     trunk_com: np.ndarray
     wheel_mass: np.ndarray
     wheel_inertia: np.ndarray
-    wheel_angles: np.ndarray   # rad
+    wheel_angles: np.ndarray  # rad
     wheel_radius: float
     contact_radius: float
     wheel_qd_limit: float
@@ -228,8 +264,11 @@ class Table1:
 def _check_inertia(r: _Reader, fld: str, diag: np.ndarray):
     a, b, c = diag
     if not (a <= b + c and b <= a + c and c <= a + b):
-        raise r.fail(fld, "a physically consistent inertia (each diagonal entry at most the sum of the other two)",
-                     list(map(float, diag)))
+        raise r.fail(
+            fld,
+            "a physically consistent inertia (each diagonal entry at most the sum of the other two)",
+            list(map(float, diag)),
+        )
 
 
 def _check_revolute(r: _Reader, fld: str, xi: np.ndarray):
@@ -252,14 +291,20 @@ def _read_arm(r: _Reader, side: str) -> Arm:
     g = poe.transform(poe.rot_z(yaw), trans)
     dev = float(np.max(np.abs(g[:3, :3] - printed[:3, :3])))
     if dev > TOL_ROT_PRINT:
-        raise r.fail(f"{sec}.{gname}_yaw_deg",
-                     f"a rotation about z matching {sec}.{gname}_printed to {TOL_ROT_PRINT} (erratum E9)",
-                     f"{yaw_deg!r} deg, largest deviation {dev:.3g}")
-    if float(np.max(np.abs(printed[:3, 3] - trans))) > TOL_EXACT or \
-            float(np.max(np.abs(printed[3] - np.array([0.0, 0.0, 0.0, 1.0])))) > 0.0:
-        raise r.fail(f"{sec}.{gname}_translation",
-                     f"the translation column of {sec}.{gname}_printed (and a last row [0, 0, 0, 1] there)",
-                     list(map(float, trans)))
+        raise r.fail(
+            f"{sec}.{gname}_yaw_deg",
+            f"a rotation about z matching {sec}.{gname}_printed to {TOL_ROT_PRINT} (erratum E9)",
+            f"{yaw_deg!r} deg, largest deviation {dev:.3g}",
+        )
+    if (
+        float(np.max(np.abs(printed[:3, 3] - trans))) > TOL_EXACT
+        or float(np.max(np.abs(printed[3] - np.array([0.0, 0.0, 0.0, 1.0])))) > 0.0
+    ):
+        raise r.fail(
+            f"{sec}.{gname}_translation",
+            f"the translation column of {sec}.{gname}_printed (and a last row [0, 0, 0, 1] there)",
+            list(map(float, trans)),
+        )
     twists = np.zeros((ARM_DOF, 6))
     for i in range(ARM_DOF):
         key = f"xi_{letter}{i + 1}"
@@ -273,20 +318,39 @@ def _read_arm(r: _Reader, side: str) -> Arm:
     q_high_deg = r.vector(sec, "q_high_deg", ARM_DOF)
     for i in range(ARM_DOF):
         if not q_low_deg[i] < q_high_deg[i]:
-            raise r.fail(f"{sec}.q_low_deg[{i}]", f"a value below {sec}.q_high_deg[{i}] = {float(q_high_deg[i])!r}",
-                         float(q_low_deg[i]))
+            raise r.fail(
+                f"{sec}.q_low_deg[{i}]",
+                f"a value below {sec}.q_high_deg[{i}] = {float(q_high_deg[i])!r}",
+                float(q_low_deg[i]),
+            )
     qd = r.vector(sec, "qd_limit", ARM_DOF, positive=True)
     qdd = r.vector(sec, "qdd_limit", ARM_DOF, positive=True)
     q0_deg = r.vector("initial_configuration", f"q_{letter}_deg", ARM_DOF)
     for i in range(ARM_DOF):
         if not q_low_deg[i] <= q0_deg[i] <= q_high_deg[i]:
-            raise r.fail(f"initial_configuration.q_{letter}_deg[{i}]",
-                         f"a value within [{sec}.q_low_deg[{i}], {sec}.q_high_deg[{i}]] = "
-                         f"[{float(q_low_deg[i])!r}, {float(q_high_deg[i])!r}]", float(q0_deg[i]))
+            raise r.fail(
+                f"initial_configuration.q_{letter}_deg[{i}]",
+                f"a value within [{sec}.q_low_deg[{i}], {sec}.q_high_deg[{i}]] = "
+                f"[{float(q_low_deg[i])!r}, {float(q_high_deg[i])!r}]",
+                float(q0_deg[i]),
+            )
     c7 = r.vector("section5", f"link7_com_{side}_C", 3)
-    return Arm(side=side, letter=letter, base_frame=base, g_c0=g, yaw=yaw, twists=twists, mass=mass,
-               inertia=inertia, q_low=np.radians(q_low_deg), q_high=np.radians(q_high_deg),
-               qd_limit=qd, qdd_limit=qdd, q0=np.radians(q0_deg), link7_com_C=c7)
+    return Arm(
+        side=side,
+        letter=letter,
+        base_frame=base,
+        g_c0=g,
+        yaw=yaw,
+        twists=twists,
+        mass=mass,
+        inertia=inertia,
+        q_low=np.radians(q_low_deg),
+        q_high=np.radians(q_high_deg),
+        qd_limit=qd,
+        qdd_limit=qdd,
+        q0=np.radians(q0_deg),
+        link7_com_C=c7,
+    )
 
 
 def _arm_geometry(r: _Reader, arm: Arm, link_com: list[str]):
@@ -304,20 +368,26 @@ def _arm_geometry(r: _Reader, arm: Arm, link_com: list[str]):
         try:
             a, b = poe.axes_closest_points(xs[i], xs[j])
         except ValueError:
-            raise r.fail(f"{sec}.xi_{arm.letter}{j + 1}",
-                         f"axes of joints {i + 1}, {j + 1}, {k + 1} meeting at one point ({what})",
-                         f"axes {i + 1} and {j + 1} parallel") from None
+            raise r.fail(
+                f"{sec}.xi_{arm.letter}{j + 1}",
+                f"axes of joints {i + 1}, {j + 1}, {k + 1} meeting at one point ({what})",
+                f"axes {i + 1} and {j + 1} parallel",
+            ) from None
         gap = float(np.linalg.norm(a - b))
         if gap > TOL_EXACT:
-            raise r.fail(f"{sec}.xi_{arm.letter}{j + 1}",
-                         f"axes of joints {i + 1}, {j + 1}, {k + 1} meeting at one point ({what})",
-                         f"axes {i + 1} and {j + 1} {gap:.6g} m apart")
+            raise r.fail(
+                f"{sec}.xi_{arm.letter}{j + 1}",
+                f"axes of joints {i + 1}, {j + 1}, {k + 1} meeting at one point ({what})",
+                f"axes {i + 1} and {j + 1} {gap:.6g} m apart",
+            )
         p = 0.5 * (a + b)
         off = float(np.linalg.norm(poe.closest_point_on_axis(xs[k], p) - p))
         if off > TOL_EXACT:
-            raise r.fail(f"{sec}.xi_{arm.letter}{k + 1}",
-                         f"axes of joints {i + 1}, {j + 1}, {k + 1} meeting at one point ({what})",
-                         f"axis {k + 1} {off:.6g} m from the meeting point of axes {i + 1} and {j + 1}")
+            raise r.fail(
+                f"{sec}.xi_{arm.letter}{k + 1}",
+                f"axes of joints {i + 1}, {j + 1}, {k + 1} meeting at one point ({what})",
+                f"axis {k + 1} {off:.6g} m from the meeting point of axes {i + 1} and {j + 1}",
+            )
         return p
 
     shoulder = meet(0, 1, 2, "spherical shoulder")
@@ -383,14 +453,17 @@ def load_table1(path) -> Table1:
         key = f"xi_w{i + 1}"
         xi = r.vector("wheels", key, 6)
         if float(np.max(np.abs(xi[:3]))) > TOL_EXACT or abs(xi[5]) > TOL_EXACT:
-            raise r.fail(f"wheels.{key}", "a horizontal axis through the origin of C: [0, 0, 0, wx, wy, 0]",
-                         list(map(float, xi)))
+            raise r.fail(
+                f"wheels.{key}", "a horizontal axis through the origin of C: [0, 0, 0, wx, wy, 0]", list(map(float, xi))
+            )
         a = np.array([math.cos(angles[i]), math.sin(angles[i]), 0.0])
         dev = float(np.max(np.abs(a - xi[3:])))
         if dev > TOL_AXIS_PRINT:
-            raise r.fail(f"wheels.axis_angle_deg[{i}]",
-                         f"the direction of wheels.{key} (to {TOL_AXIS_PRINT}, erratum E9)",
-                         f"{float(angles_deg[i])!r} deg, deviation {dev:.3g}")
+            raise r.fail(
+                f"wheels.axis_angle_deg[{i}]",
+                f"the direction of wheels.{key} (to {TOL_AXIS_PRINT}, erratum E9)",
+                f"{float(angles_deg[i])!r} deg, deviation {dev:.3g}",
+            )
     wheel_qd = r.number("wheels", "qd_limit", positive=True)
     wheel_qdd = r.number("wheels", "qdd_limit", positive=True)
     q_w0 = np.radians(r.vector("initial_configuration", "q_w_deg", 3))
@@ -408,15 +481,29 @@ def load_table1(path) -> Table1:
     right = _read_arm(r, "right")
     for arm in (left, right):
         _arm_geometry(r, arm, link_com)
-    return Table1(path=path, trunk_mass=trunk_mass, trunk_inertia=trunk_inertia, trunk_com=trunk_com,
-                  wheel_mass=wheel_mass, wheel_inertia=wheel_inertia, wheel_angles=angles,
-                  wheel_radius=wheel_radius, contact_radius=contact_radius, wheel_qd_limit=wheel_qd,
-                  wheel_qdd_limit=wheel_qdd, q_w0=q_w0, link_com=link_com, left=left, right=right)
+    return Table1(
+        path=path,
+        trunk_mass=trunk_mass,
+        trunk_inertia=trunk_inertia,
+        trunk_com=trunk_com,
+        wheel_mass=wheel_mass,
+        wheel_inertia=wheel_inertia,
+        wheel_angles=angles,
+        wheel_radius=wheel_radius,
+        contact_radius=contact_radius,
+        wheel_qd_limit=wheel_qd,
+        wheel_qdd_limit=wheel_qdd,
+        q_w0=q_w0,
+        link_com=link_com,
+        left=left,
+        right=right,
+    )
 
 
 # --------------------------------------------------------------------------------------
 # Writing the URDF
 # --------------------------------------------------------------------------------------
+
 
 def _f(x: float) -> str:
     """Lossless float text (``repr``), with -0.0 written as 0.0."""
@@ -473,26 +560,45 @@ def build_urdf(t: Table1, source_name: str = "table1.toml") -> str:
     L.append("  <!-- Wheels: z of each wheel frame along its radial axis, centre at contact_radius (M3). -->")
     for i in range(3):
         th = float(t.wheel_angles[i])
-        s_th, c_th = exact.sin_cos(th)   # written into the URDF: no libm/SIMD variant may change it
+        s_th, c_th = exact.sin_cos(th)  # written into the URDF: no libm/SIMD variant may change it
         centre = (t.contact_radius * c_th, t.contact_radius * s_th, 0.0)
-        L += _joint(f"wheel_{i + 1}_joint", "continuous", "trunk", f"wheel_{i + 1}", centre,
-                    (0.0, math.pi / 2.0, th), axis=(0.0, 0.0, 1.0),
-                    limit=f'<limit effort="{_f(EFFORT)}" velocity="{_f(t.wheel_qd_limit)}"/>')
+        L += _joint(
+            f"wheel_{i + 1}_joint",
+            "continuous",
+            "trunk",
+            f"wheel_{i + 1}",
+            centre,
+            (0.0, math.pi / 2.0, th),
+            axis=(0.0, 0.0, 1.0),
+            limit=f'<limit effort="{_f(EFFORT)}" velocity="{_f(t.wheel_qd_limit)}"/>',
+        )
         L += _link(f"wheel_{i + 1}", float(t.wheel_mass[i]), (0.0, 0.0, 0.0), t.wheel_inertia)
     for arm in t.arms:
         s = arm.side
-        L.append(f"  <!-- {s.capitalize()} arm: base frame {arm.base_frame} at g_c{arm.letter}(0); "
-                 f"joint frames keep {arm.base_frame}'s orientation at zero angles (M4). -->")
+        L.append(
+            f"  <!-- {s.capitalize()} arm: base frame {arm.base_frame} at g_c{arm.letter}(0); "
+            f"joint frames keep {arm.base_frame}'s orientation at zero angles (M4). -->"
+        )
         L += _joint(f"{s}_base_joint", "fixed", "trunk", f"{s}_base", arm.g_c0[:3, 3], (0.0, 0.0, arm.yaw))
         L += _link(f"{s}_base")
         parent = f"{s}_base"
         prev = np.zeros(3)
         for i in range(ARM_DOF):
             child = f"{s}_link_{i + 1}"
-            lim = (f'<limit lower="{_f(arm.q_low[i])}" upper="{_f(arm.q_high[i])}" '
-                   f'effort="{_f(EFFORT)}" velocity="{_f(arm.qd_limit[i])}"/>')
-            L += _joint(f"{s}_joint_{i + 1}", "revolute", parent, child, arm.origins[i] - prev,
-                        (0.0, 0.0, 0.0), axis=arm.twists[i][3:], limit=lim)
+            lim = (
+                f'<limit lower="{_f(arm.q_low[i])}" upper="{_f(arm.q_high[i])}" '
+                f'effort="{_f(EFFORT)}" velocity="{_f(arm.qd_limit[i])}"/>'
+            )
+            L += _joint(
+                f"{s}_joint_{i + 1}",
+                "revolute",
+                parent,
+                child,
+                arm.origins[i] - prev,
+                (0.0, 0.0, 0.0),
+                axis=arm.twists[i][3:],
+                limit=lim,
+            )
             L += _link(child, float(arm.mass[i]), arm.com[i] - arm.origins[i], arm.inertia[i])
             parent = child
             prev = arm.origins[i]
@@ -514,8 +620,9 @@ def write_urdf(table_path, urdf_path) -> Table1:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="scenarios/omms/make_urdf.py",
-                                 description="Write the OMMS URDF from Table I (scenarios/omms/table1.toml).")
+    ap = argparse.ArgumentParser(
+        prog="scenarios/omms/make_urdf.py", description="Write the OMMS URDF from Table I (scenarios/omms/table1.toml)."
+    )
     ap.add_argument("table1", help="input TOML, e.g. scenarios/omms/table1.toml")
     ap.add_argument("urdf", help="output URDF, e.g. scenarios/omms/omms.urdf")
     args = ap.parse_args(argv)

@@ -14,8 +14,20 @@ from ..errors import TipqpError
 from ..paths import repo_root
 from .stats import summary
 
-COLS = ["rep", "k", "status", "iter", "allocs", "step_ns", "fk_ns", "qp_ns", "monitor_ns", "update_ns",
-        "solve_ns", "max_viol"]
+COLS = [
+    "rep",
+    "k",
+    "status",
+    "iter",
+    "allocs",
+    "step_ns",
+    "fk_ns",
+    "qp_ns",
+    "monitor_ns",
+    "update_ns",
+    "solve_ns",
+    "max_viol",
+]
 
 
 def build_bench(generated_dir: Path, build_dir: Path, casadi_object: Path | None = None) -> Path:
@@ -25,10 +37,19 @@ def build_bench(generated_dir: Path, build_dir: Path, casadi_object: Path | None
     src = repo_root() / "runtime" / "bench"
     obj = str(Path(casadi_object).resolve()) if casadi_object else ""
     casadi_sources, osqp_sources = generated_sources(generated_dir, generated_dir.name)
-    cmake_build(src, build_dir, [f"-DTIPQP_GENERATED_DIR={generated_dir}", f"-DTIPQP_BENCH_CASADI_OBJECT={obj}",
-                                 "-DTIPQP_CASADI_SOURCES=" + ";".join(casadi_sources),
-                                 "-DTIPQP_OSQP_SOURCES=" + ";".join(osqp_sources)],
-                what="the bench", where=generated_dir, jobs=parallel_jobs())
+    cmake_build(
+        src,
+        build_dir,
+        [
+            f"-DTIPQP_GENERATED_DIR={generated_dir}",
+            f"-DTIPQP_BENCH_CASADI_OBJECT={obj}",
+            "-DTIPQP_CASADI_SOURCES=" + ";".join(casadi_sources),
+            "-DTIPQP_OSQP_SOURCES=" + ";".join(osqp_sources),
+        ],
+        what="the bench",
+        where=generated_dir,
+        jobs=parallel_jobs(),
+    )
     exe = build_dir / "tipqp_bench"
     if not exe.is_file():
         raise TipqpError(build_dir, expected="tipqp_bench after the build", found="no binary")
@@ -42,8 +63,14 @@ def scenario_doubles(sc) -> np.ndarray:
     ref_R = np.asarray(sc.ee_ref_R, dtype=float).transpose(0, 1, 3, 2).reshape(-1)  # column-major blocks
     parts = [
         [cfg.nq, cfg.ns, len(cfg.end_effectors), len(cfg.loads), n, 1.0 if sc.tpc_on else 0.0, sc.task_gain],
-        sc.q0, sc.base0, sc.g_C, np.asarray(sc.csp).reshape(-1), sc.lam, np.asarray(sc.load).reshape(-1),
-        np.asarray(sc.ee_ref_p).reshape(-1), ref_R,
+        sc.q0,
+        sc.base0,
+        sc.g_C,
+        np.asarray(sc.csp).reshape(-1),
+        sc.lam,
+        np.asarray(sc.load).reshape(-1),
+        np.asarray(sc.ee_ref_p).reshape(-1),
+        ref_R,
     ]
     return np.concatenate([np.asarray(p, dtype=float).ravel() for p in parts])
 
@@ -64,8 +91,9 @@ def run_bench(exe: Path, scenarios: list, workdir: Path, reps: int) -> dict:
         qps = np.fromfile(workdir / f"qps_{i}.bin", dtype="<f8").reshape(-1, per)
         cuts = np.cumsum([pn, n, an, m, m])
         Px, qlin, Ax, l, u, x = np.split(qps, cuts, axis=1)
-        out["scenarios"].append({"name": sc.name, "rec": rec,
-                                 "qps": {"Px": Px, "q": qlin, "Ax": Ax, "l": l, "u": u, "x": x}})
+        out["scenarios"].append(
+            {"name": sc.name, "rec": rec, "qps": {"Px": Px, "q": qlin, "Ax": Ax, "l": l, "u": u, "x": x}}
+        )
     return out
 
 
@@ -73,13 +101,17 @@ def summarize(res: dict) -> dict:
     """Per scenario: step and part statistics, allocation count, QP status."""
     c = {name: i for i, name in enumerate(COLS)}
     meta = res["meta"]
-    out = {"alloc_self_test": int(meta["alloc_self_test"]), "reps": int(meta["reps"]),
-           "memory_size_bytes": int(meta["memory_size"]), "scenarios": {}}
+    out = {
+        "alloc_self_test": int(meta["alloc_self_test"]),
+        "reps": int(meta["reps"]),
+        "memory_size_bytes": int(meta["memory_size"]),
+        "scenarios": {},
+    }
     allrec = []
     for s in res["scenarios"]:
         r = s["rec"]
         allrec.append(r)
-        us = lambda col: r[:, c[col]] / 1e3  # noqa: E731
+        us = lambda col, r=r: r[:, c[col]] / 1e3  # noqa: E731
         out["scenarios"][s["name"]] = {
             "steps": int(len(r)),
             "failed_steps": int(np.count_nonzero(r[:, c["status"]] != 0)),
@@ -88,19 +120,24 @@ def summarize(res: dict) -> dict:
             "qp_iter_max": int(r[:, c["iter"]].max()),
             "max_row_violation": float(r[:, c["max_viol"]].max()),
             "step": summary(us("step_ns")),
-            "fk": summary(us("fk_ns")), "qp_function": summary(us("qp_ns")), "monitor": summary(us("monitor_ns")),
+            "fk": summary(us("fk_ns")),
+            "qp_function": summary(us("qp_ns")),
+            "monitor": summary(us("monitor_ns")),
             "generated_functions": summary(us("fk_ns") + us("qp_ns") + us("monitor_ns")),
-            "osqp_update": summary(us("update_ns")), "osqp_solve": summary(us("solve_ns")),
+            "osqp_update": summary(us("update_ns")),
+            "osqp_solve": summary(us("solve_ns")),
         }
         # OSQP checks termination every few iterations, so the step time has discrete levels;
         # the spread at the most common iteration count is what the machine adds on top
         it = r[:, c["iter"]]
         vals, counts = np.unique(it, return_counts=True)
         modal = vals[np.argmax(counts)]
-        out["scenarios"][s["name"]]["step_at_modal_iter"] = dict(summary(us("step_ns")[it == modal]),
-                                                                 iter=float(modal))
+        out["scenarios"][s["name"]]["step_at_modal_iter"] = dict(summary(us("step_ns")[it == modal]), iter=float(modal))
         out["scenarios"][s["name"]]["iter_histogram"] = {str(int(v)): int(n) for v, n in zip(vals, counts)}
     r = np.vstack(allrec)
-    out["all"] = {"steps": int(len(r)), "step": summary(r[:, c["step_ns"]] / 1e3),
-                  "heap_allocations_in_steps": int(r[:, c["allocs"]].sum())}
+    out["all"] = {
+        "steps": int(len(r)),
+        "step": summary(r[:, c["step_ns"]] / 1e3),
+        "heap_allocations_in_steps": int(r[:, c["allocs"]].sum()),
+    }
     return out

@@ -47,9 +47,20 @@ def callgrind_per_step(exe: Path, scenarios, work: Path, robot: str) -> dict | N
     blob = np.concatenate([[float(len(scenarios))]] + [c_bench.scenario_doubles(s) for s in scenarios])
     blob.astype("<f8").tofile(work / "input.bin")
     out = work / "callgrind.out"
-    subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}",
-                    f"--toggle-collect=tipqp_{robot}_step", str(exe), str(work / "input.bin"), str(work), "1"],
-                   check=True, capture_output=True)
+    subprocess.run(
+        [
+            "valgrind",
+            "--tool=callgrind",
+            f"--callgrind-out-file={out}",
+            f"--toggle-collect=tipqp_{robot}_step",
+            str(exe),
+            str(work / "input.bin"),
+            str(work),
+            "1",
+        ],
+        check=True,
+        capture_output=True,
+    )
     total = None
     for line in out.read_text().splitlines():
         if line.startswith(("summary:", "totals:")):
@@ -58,8 +69,15 @@ def callgrind_per_step(exe: Path, scenarios, work: Path, robot: str) -> dict | N
     return {"instructions_per_step": total / steps if total else None, "steps": steps}
 
 
-def run(quick: bool = False, json_path: Path | None = None, docs: Path | None = None, work: Path | None = None,
-        builds: Path | None = None, growth: bool | None = None, pinocchio: bool | None = None) -> dict:
+def run(
+    quick: bool = False,
+    json_path: Path | None = None,
+    docs: Path | None = None,
+    work: Path | None = None,
+    builds: Path | None = None,
+    growth: bool | None = None,
+    pinocchio: bool | None = None,
+) -> dict:
     """work: scratch folder (default: a temporary one); builds: where the bench binaries are
     compiled and cached (default .build/). growth/pinocchio default to on except with --quick."""
     for opt, path in (("--json", json_path), ("--docs", docs)):
@@ -113,8 +131,9 @@ def _run(quick, p, json_path, docs, work, builds, growth, pinocchio) -> dict:
         n = sc.n_steps
         rec0 = c_results[0]["scenarios"][i]["rec"][:n]  # the pass whose QPs were dumped
         failed = {int(k) for k in np.nonzero(rec0[:, c_bench.COLS.index("status")] != 0)[0]}
-        qps[sc.name] = qp_compare.compare(merged["meta"], merged["scenarios"][i]["qps"], settings, cfg.ntask, cfg.ns,
-                                          range(n), runtime_failed=failed)
+        qps[sc.name] = qp_compare.compare(
+            merged["meta"], merged["scenarios"][i]["qps"], settings, cfg.ntask, cfg.ns, range(n), runtime_failed=failed
+        )
 
     pin = None
     if pinocchio:
@@ -144,12 +163,23 @@ def _run(quick, p, json_path, docs, work, builds, growth, pinocchio) -> dict:
         if docs:
             plot(grow, Path(docs).with_name("benchmarks-growth.png"))
 
-    result = {"quick": quick, "machine": machine(), "config": str(config.relative_to(repo_root())),
-              "manifest_hash": man.get("input_hash"), "osqp_settings": settings,
-              "compiled": compiled, "reference_python": reference, "qp_solvers": qps, "pinocchio_cpp": pin,
-              "callgrind": cg, "regeneration": regen, "growth": grow,
-              "skipped": [s for s, on in (("pinocchio_cpp", pinocchio), ("growth", growth), ("callgrind", not quick))
-                          if not on]}
+    result = {
+        "quick": quick,
+        "machine": machine(),
+        "config": str(config.relative_to(repo_root())),
+        "manifest_hash": man.get("input_hash"),
+        "osqp_settings": settings,
+        "compiled": compiled,
+        "reference_python": reference,
+        "qp_solvers": qps,
+        "pinocchio_cpp": pin,
+        "callgrind": cg,
+        "regeneration": regen,
+        "growth": grow,
+        "skipped": [
+            s for s, on in (("pinocchio_cpp", pinocchio), ("growth", growth), ("callgrind", not quick)) if not on
+        ],
+    }
     from .report import goals, markdown
 
     result["goals"] = goals(result)

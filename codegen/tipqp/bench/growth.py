@@ -29,10 +29,23 @@ def motion_scenario(cfg, sym, q0, n_steps: int) -> Scenario:
     goal = p_C.copy()
     goal[:, 0] += 0.15
     ref_p = p_C[None] + quintic(tk / (n_steps * cfg.dt))[:, None, None] * (goal - p_C)[None]
-    return Scenario(file=cfg.file, name=cfg.robot, cfg=cfg, n_steps=n_steps, q0=q0, base0=np.zeros(3),
-                    g_C=np.array([0.0, 0.0, -9.81]), tpc_on=True, task_gain=1.0, csp=cfg.csp,
-                    lam=np.full(n_steps, 0.05), load=np.zeros((n_steps, len(cfg.loads))), ee_ref_p=ref_p,
-                    ee_ref_R=np.repeat(R_C[None], n_steps + 1, axis=0), title="growth: reach 0.15 m")
+    return Scenario(
+        file=cfg.file,
+        name=cfg.robot,
+        cfg=cfg,
+        n_steps=n_steps,
+        q0=q0,
+        base0=np.zeros(3),
+        g_C=np.array([0.0, 0.0, -9.81]),
+        tpc_on=True,
+        task_gain=1.0,
+        csp=cfg.csp,
+        lam=np.full(n_steps, 0.05),
+        load=np.zeros((n_steps, len(cfg.loads))),
+        ee_ref_p=ref_p,
+        ee_ref_R=np.repeat(R_C[None], n_steps + 1, axis=0),
+        title="growth: reach 0.15 m",
+    )
 
 
 def _py(*args) -> None:
@@ -57,13 +70,27 @@ def one_robot(work: Path, n: int, k: int, steps: int, reps: int) -> dict:
     raw = c_bench.run_bench(exe, [sc], folder / "run", reps)
     summ = c_bench.summarize(raw)
     s = summ["scenarios"][cfg.robot]
-    return {"joints_per_arm": n, "edges": k, "nq": cfg.nq, "ns": cfg.ns, "regen": regen, "compile": comp,
-            "bench_link_s": build_s, "step": s["step"], "qp_function": s["qp_function"],
-            "generated_functions": s["generated_functions"], "osqp_update": s["osqp_update"],
-            "osqp_solve": s["osqp_solve"], "failed_steps": s["failed_steps"], "qp_iter_median": s["qp_iter_median"],
-            "casadi_c_bytes": sum(v["bytes"] for f, v in regen["files"].items() if f.endswith("_casadi.c")),
-            "heap_allocations_in_steps": s["heap_allocations_in_steps"],
-            "qp_m": raw["meta"]["qp_m"], "p_nnz": raw["meta"]["p_nnz"], "a_nnz": raw["meta"]["a_nnz"]}
+    return {
+        "joints_per_arm": n,
+        "edges": k,
+        "nq": cfg.nq,
+        "ns": cfg.ns,
+        "regen": regen,
+        "compile": comp,
+        "bench_link_s": build_s,
+        "step": s["step"],
+        "qp_function": s["qp_function"],
+        "generated_functions": s["generated_functions"],
+        "osqp_update": s["osqp_update"],
+        "osqp_solve": s["osqp_solve"],
+        "failed_steps": s["failed_steps"],
+        "qp_iter_median": s["qp_iter_median"],
+        "casadi_c_bytes": sum(v["bytes"] for f, v in regen["files"].items() if f.endswith("_casadi.c")),
+        "heap_allocations_in_steps": s["heap_allocations_in_steps"],
+        "qp_m": raw["meta"]["qp_m"],
+        "p_nnz": raw["meta"]["p_nnz"],
+        "a_nnz": raw["meta"]["a_nnz"],
+    }
 
 
 def fit_exponent(x, y) -> float:
@@ -101,8 +128,7 @@ def run_growth(work: Path, joints=JOINTS, edges=EDGES, steps: int = STEPS, reps:
         }
         return {"x": x, "metrics": metrics, "exponents": {m: fit_exponent(x, v) for m, v in metrics.items()}}
 
-    return {"by_joints": {"rows": rows_j, **fits(rows_j, "nq")},
-            "by_edges": {"rows": rows_e, **fits(rows_e, "ns")}}
+    return {"by_joints": {"rows": rows_j, **fits(rows_j, "nq")}, "by_edges": {"rows": rows_e, **fits(rows_e, "ns")}}
 
 
 def plot(growth: dict, path: Path) -> None:
@@ -112,8 +138,11 @@ def plot(growth: dict, path: Path) -> None:
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(2, 3, figsize=(13, 7.5))
-    panels = [("step_median_us", "step (us)"), ("casadi_c_bytes", "generated CasADi C (bytes)"),
-              ("generate_s", "tipqp generate (s)")]
+    panels = [
+        ("step_median_us", "step (us)"),
+        ("casadi_c_bytes", "generated CasADi C (bytes)"),
+        ("generate_s", "tipqp generate (s)"),
+    ]
     for row, (key, xlabel) in enumerate((("by_joints", "nq (joints of the planner)"), ("by_edges", "CSP edges ns"))):
         g = growth[key]
         for col, (m, title) in enumerate(panels):
@@ -123,8 +152,12 @@ def plot(growth: dict, path: Path) -> None:
                 for extra in ("qp_function_median_us", "osqp_update_median_us", "osqp_solve_median_us"):
                     ax.loglog(g["x"], g["metrics"][extra], ".--", label=f"{extra} ({g['exponents'][extra]:.2f})")
             if m == "generate_s":
-                ax.loglog(g["x"], g["metrics"]["compile_casadi_s"], ".--",
-                          label=f"compile_casadi_s ({g['exponents']['compile_casadi_s']:.2f})")
+                ax.loglog(
+                    g["x"],
+                    g["metrics"]["compile_casadi_s"],
+                    ".--",
+                    label=f"compile_casadi_s ({g['exponents']['compile_casadi_s']:.2f})",
+                )
             ax.set_xlabel(xlabel)
             ax.set_title(title)
             ax.grid(True, which="both", alpha=0.3)

@@ -32,8 +32,16 @@ def machine() -> dict:
             pkgs[d] = importlib.metadata.version(d)
         except importlib.metadata.PackageNotFoundError:
             pkgs[d] = "not installed"
-    return {"cpu": _cpu_model(), "logical_cores": os.cpu_count(), "os": platform.platform(),
-            "python": platform.python_version(), "gcc": _version(["gcc", "--version"]),
-            "cmake": _version(["cmake", "--version"]), "packages": pkgs,
-            "flags": {"generated_and_runtime_c": "-std=c99 -O2 -Wall -Wextra -Werror (OSQP: -O2)",
-                      "pinocchio_bench_cpp": "-std=c++17 -O2 -DNDEBUG"}}
+    return {
+        "cpu": _cpu_model(),
+        "logical_cores": os.cpu_count(),
+        "os": platform.platform(),
+        "python": platform.python_version(),
+        "gcc": _version(["gcc", "--version"]),
+        "cmake": _version(["cmake", "--version"]),
+        "packages": pkgs,
+        "flags": {
+            "generated_and_runtime_c": "-std=c99 -O2 -Wall -Wextra -Werror (OSQP: -O2)",
+            "pinocchio_bench_cpp": "-std=c++17 -O2 -DNDEBUG",
+        },
+    }

@@ -28,13 +28,21 @@ def pin_bench_binary(build: Path) -> Path:
     build = Path(build)
     prefix, _ = wheel_cmake_dirs()
     binary = build / BINARY
-    cmake_build(SOURCE_DIR, build, [f"-DCMAKE_PREFIX_PATH={prefix}"], what="the Pinocchio bench", where=SOURCE_DIR,
-                stamp=_stamp(prefix), product=binary,
-                announce=f"tipqp bench: compiling the Pinocchio C++ reference bench into {build} (once, ~1.5 min)")
+    cmake_build(
+        SOURCE_DIR,
+        build,
+        [f"-DCMAKE_PREFIX_PATH={prefix}"],
+        what="the Pinocchio bench",
+        where=SOURCE_DIR,
+        stamp=_stamp(prefix),
+        product=binary,
+        announce=f"tipqp bench: compiling the Pinocchio C++ reference bench into {build} (once, ~1.5 min)",
+    )
     return binary
 
 
 def run_pin_bench(binary: Path, urdf: Path, frames: list[str], samples: int) -> dict:
-    proc = subprocess.run([str(binary), str(urdf), str(samples), ",".join(frames)], check=True,
-                          capture_output=True, text=True)
+    proc = subprocess.run(
+        [str(binary), str(urdf), str(samples), ",".join(frames)], check=True, capture_output=True, text=True
+    )
     return json.loads(proc.stdout)

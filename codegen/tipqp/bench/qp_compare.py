@@ -24,9 +24,11 @@ def accuracy(x, A, l, u, ntask: int, ns: int) -> dict:
     """Violations of the task equality rows, the TPC rows and the joint bound rows at x."""
     ax = A @ x
     viol = np.maximum(np.maximum(l - ax, ax - u), 0.0)
-    return {"task_eq": float(np.abs(ax[:ntask] - u[:ntask]).max()) if ntask else 0.0,
-            "tpc": float(viol[ntask:ntask + ns].max()) if ns else 0.0,
-            "bounds": float(viol[ntask + ns:].max())}
+    return {
+        "task_eq": float(np.abs(ax[:ntask] - u[:ntask]).max()) if ntask else 0.0,
+        "tpc": float(viol[ntask : ntask + ns].max()) if ns else 0.0,
+        "bounds": float(viol[ntask + ns :].max()),
+    }
 
 
 def _osqp(P, q, A, l, u, settings: dict, polish: bool):
@@ -59,8 +61,18 @@ def _proxqp(P, q, A, l, u, eps: float):
     Ad = A.toarray()
     eq = np.abs(u - l) <= 0.0
     big = 1e20
-    r = proxqp.dense.solve(H, np.asarray(q, float), Ad[eq], u[eq], Ad[~eq], np.maximum(l[~eq], -big),
-                           np.minimum(u[~eq], big), eps_abs=eps, eps_rel=0.0, compute_timings=True)
+    r = proxqp.dense.solve(
+        H,
+        np.asarray(q, float),
+        Ad[eq],
+        u[eq],
+        Ad[~eq],
+        np.maximum(l[~eq], -big),
+        np.minimum(u[~eq], big),
+        eps_abs=eps,
+        eps_rel=0.0,
+        compute_timings=True,
+    )
     ok = r.info.status == proxqp.QPSolverOutput.PROXQP_SOLVED
     return np.asarray(r.x), r.info.setup_time + r.info.solve_time, bool(ok), int(r.info.iter)
 
@@ -117,7 +129,11 @@ def compare(meta: dict, qps: dict, osqp_settings: dict, ntask: int, ns: int, ks,
             res["embedded"]["dx"] = max(res["embedded"].get("dx", 0.0), float(np.abs(emb - ref).max()))
     out = {"qps": len(list(ks)), "embedded_osqp_c": dict(res.pop("embedded"), runtime_failed=len(runtime_failed))}
     for n, r in res.items():
-        out[n] = {"time": summary(r["t"]), "failures": r["fail"], "iter_median": float(np.median(r["iter"])),
-                  "max_violation": {"task_eq": r["task_eq"], "tpc": r["tpc"], "bounds": r["bounds"]},
-                  "max_abs_dx_vs_active_set": r["dx"]}
+        out[n] = {
+            "time": summary(r["t"]),
+            "failures": r["fail"],
+            "iter_median": float(np.median(r["iter"])),
+            "max_violation": {"task_eq": r["task_eq"], "tpc": r["tpc"], "bounds": r["bounds"]},
+            "max_abs_dx_vs_active_set": r["dx"],
+        }
     return out

@@ -42,8 +42,10 @@ def measure_generate(config: Path, out_root: Path) -> dict:
         r = real_build(*a, **k)
         marks["compose_s"] = time.perf_counter() - t
         marks["compose_rss"] = _rss_kib()
-        marks["functions"] = {name: {"n_instructions": int(f.n_instructions()), "n_nodes": int(f.n_nodes()),
-                                     "sz_w": int(f.sz_w())} for name, f in sorted(r.items())}
+        marks["functions"] = {
+            name: {"n_instructions": int(f.n_instructions()), "n_nodes": int(f.n_nodes()), "sz_w": int(f.sz_w())}
+            for name, f in sorted(r.items())
+        }
         return r
 
     pipeline.export_rigid_body, pipeline.build_functions = export, build
@@ -65,12 +67,23 @@ def measure_generate(config: Path, out_root: Path) -> dict:
         files[p.name] = {"bytes": len(text.encode()), "lines": text.count("\n")}
     osqp_bytes = sum(p.stat().st_size for p in (outdir / "osqp").rglob("*") if p.is_file())
     return {
-        "robot": cfg.robot, "nq": cfg.nq, "ns": cfg.ns, "outdir": str(outdir),
-        "total_s": total, "export_s": marks["export_s"], "compose_s": marks["compose_s"],
+        "robot": cfg.robot,
+        "nq": cfg.nq,
+        "ns": cfg.ns,
+        "outdir": str(outdir),
+        "total_s": total,
+        "export_s": marks["export_s"],
+        "compose_s": marks["compose_s"],
         "write_c_s": total - marks["export_s"] - marks["compose_s"],
-        "peak_rss_mib": {"python_at_start": base_rss / 1024, "exporter_process": _rss_kib(resource.RUSAGE_CHILDREN) / 1024,
-                         "python_after_compose": marks["compose_rss"] / 1024, "python_after_write_c": _rss_kib() / 1024},
-        "functions": marks["functions"], "files": files, "osqp_dir_bytes": osqp_bytes,
+        "peak_rss_mib": {
+            "python_at_start": base_rss / 1024,
+            "exporter_process": _rss_kib(resource.RUSAGE_CHILDREN) / 1024,
+            "python_after_compose": marks["compose_rss"] / 1024,
+            "python_after_write_c": _rss_kib() / 1024,
+        },
+        "functions": marks["functions"],
+        "files": files,
+        "osqp_dir_bytes": osqp_bytes,
     }
 
 
@@ -90,8 +103,10 @@ def measure_compile(gendir: Path, objdir: Path) -> dict:
     res["gcc_peak_rss_mib_casadi"] = _rss_kib(resource.RUSAGE_CHILDREN) / 1024
     t = time.perf_counter()
     for c in sorted((osqp / "src").glob("*.c")) + sorted(osqp.glob("*workspace.c")):
-        subprocess.run(["gcc", "-std=c99", "-O2", "-fPIC", *inc, "-c", str(c), "-o", str(objdir / ("osqp_" + c.stem + ".o"))],
-                       check=True)
+        subprocess.run(
+            ["gcc", "-std=c99", "-O2", "-fPIC", *inc, "-c", str(c), "-o", str(objdir / ("osqp_" + c.stem + ".o"))],
+            check=True,
+        )
     res["osqp_c_s"] = time.perf_counter() - t
     res["cflags"] = " ".join(CFLAGS)
     return res
@@ -99,8 +114,10 @@ def measure_compile(gendir: Path, objdir: Path) -> dict:
 
 def main(argv: list[str]) -> int:
     if len(argv) != 4 or argv[0] not in ("generate", "compile"):
-        print("usage: python -m tipqp.bench.regen generate CONFIG OUTROOT JSON | compile GENDIR OBJDIR JSON",
-              file=sys.stderr)
+        print(
+            "usage: python -m tipqp.bench.regen generate CONFIG OUTROOT JSON | compile GENDIR OBJDIR JSON",
+            file=sys.stderr,
+        )
         return 2
     fn = measure_generate if argv[0] == "generate" else measure_compile
     Path(argv[3]).write_text(json.dumps(fn(Path(argv[1]), Path(argv[2])), indent=1) + "\n")

@@ -46,8 +46,10 @@ def diagnose(fresh: Path, committed: Path) -> str:
         if not diffs:
             return "formatting only: the same code and constants, written differently"
         worst = max(diffs)
-        return (f"floating-point noise only: {len(diffs)} of {len(va)} constants differ, largest relative "
-                f"difference {worst[0]:.2e} ({worst[2]!r} committed, {worst[1]!r} now)")
+        return (
+            f"floating-point noise only: {len(diffs)} of {len(va)} constants differ, largest relative "
+            f"difference {worst[0]:.2e} ({worst[2]!r} committed, {worst[1]!r} now)"
+        )
     la, lb = a.splitlines(), b.splitlines()
     for i, (x, y) in enumerate(zip(la, lb)):
         if _FLOAT.sub("#", x) != _FLOAT.sub("#", y):
@@ -64,7 +66,13 @@ def _manifest_diff(fresh: Path, committed: Path) -> str:
     notes = []
     if "tools" in keys:
         ta, tb = a.get("tools") or {}, b.get("tools") or {}
-        notes.append("tool versions " + ", ".join(f"{n} {tb.get(n)} -> {ta.get(n)}" for n in sorted(set(ta) | set(tb))
-                                                  if ta.get(n) != tb.get(n)))
-    return "entries differ: " + ", ".join(keys) + (f" ({'; '.join(notes)})" if notes else "") + \
-        " (file hashes follow from the files above)"
+        notes.append(
+            "tool versions "
+            + ", ".join(f"{n} {tb.get(n)} -> {ta.get(n)}" for n in sorted(set(ta) | set(tb)) if ta.get(n) != tb.get(n))
+        )
+    return (
+        "entries differ: "
+        + ", ".join(keys)
+        + (f" ({'; '.join(notes)})" if notes else "")
+        + " (file hashes follow from the files above)"
+    )

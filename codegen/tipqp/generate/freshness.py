@@ -12,10 +12,10 @@ from pathlib import Path
 from .manifest import input_record, read_manifest, sha256_file
 
 # What a difference means, from the most to the least serious.
-MISSING = "missing"      # no readable manifest
-MODIFIED = "modified"    # a file differs from its recorded sha256, is gone, or is not in the manifest
-STALE = "stale"          # the URDF, the planner config or the generator changed
-TOOLS = "tools"          # only the installed tool versions differ from the manifest's
+MISSING = "missing"  # no readable manifest
+MODIFIED = "modified"  # a file differs from its recorded sha256, is gone, or is not in the manifest
+STALE = "stale"  # the URDF, the planner config or the generator changed
+TOOLS = "tools"  # only the installed tool versions differ from the manifest's
 FRESH = "fresh"
 
 
@@ -23,9 +23,9 @@ FRESH = "fresh"
 class Freshness:
     state: str
     manifest: dict | None
-    record: dict                                        # the inputs as they are now
-    changed_inputs: list[str] = field(default_factory=list)   # "urdf", "planner_config", "generator"
-    tool_changes: list[str] = field(default_factory=list)     # "numpy 2.4.6 installed, manifest 2.3.1"
+    record: dict  # the inputs as they are now
+    changed_inputs: list[str] = field(default_factory=list)  # "urdf", "planner_config", "generator"
+    tool_changes: list[str] = field(default_factory=list)  # "numpy 2.4.6 installed, manifest 2.3.1"
     modified_files: list[str] = field(default_factory=list)
     extra_files: list[str] = field(default_factory=list)
 
@@ -55,11 +55,15 @@ def _changed_inputs(man: dict, record: dict) -> list[str]:
 def file_problems(gdir: Path, man: dict) -> tuple[list[str], list[str]]:
     """(files whose sha256 differs from the manifest or that are gone, files the manifest does not list)."""
     files = man.get("files") or {}
-    modified = [rel for rel, digest in sorted(files.items())
-                if not (gdir / rel).is_file() or sha256_file(gdir / rel) != digest]
+    modified = [
+        rel for rel, digest in sorted(files.items()) if not (gdir / rel).is_file() or sha256_file(gdir / rel) != digest
+    ]
     listed = set(files) | {"manifest.json"}
-    extra = sorted(p.relative_to(gdir).as_posix() for p in gdir.rglob("*")
-                   if (p.is_file() or p.is_symlink()) and p.relative_to(gdir).as_posix() not in listed)
+    extra = sorted(
+        p.relative_to(gdir).as_posix()
+        for p in gdir.rglob("*")
+        if (p.is_file() or p.is_symlink()) and p.relative_to(gdir).as_posix() not in listed
+    )
     return modified, extra
 
 
@@ -90,12 +94,21 @@ def describe(f: Freshness) -> str:
     if f.state == MODIFIED:
         parts = []
         if f.modified_files:
-            parts.append("modified since generation: " + ", ".join(f.modified_files[:3]) + (" ..." if len(f.modified_files) > 3 else ""))
+            parts.append(
+                "modified since generation: "
+                + ", ".join(f.modified_files[:3])
+                + (" ..." if len(f.modified_files) > 3 else "")
+            )
         if f.extra_files:
-            parts.append("not written by tipqp generate: " + ", ".join(f.extra_files[:3]) + (" ..." if len(f.extra_files) > 3 else ""))
+            parts.append(
+                "not written by tipqp generate: "
+                + ", ".join(f.extra_files[:3])
+                + (" ..." if len(f.extra_files) > 3 else "")
+            )
         return "; ".join(parts)
     if f.state == STALE:
-        hashes = f"manifest {str(f.manifest.get('input_hash', ''))[:16]} != model files {f.record['input_hash'][:16]}"
+        recorded = (f.manifest or {}).get("input_hash", "")
+        hashes = f"manifest {str(recorded)[:16]} != model files {f.record['input_hash'][:16]}"
         if f.changed_inputs:
             return f"{hashes}: " + ", ".join(_INPUT_WORDS[k] for k in f.changed_inputs) + " changed since generation"
         return f"{hashes}: the recorded input hash does not match its inputs"

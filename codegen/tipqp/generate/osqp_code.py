@@ -61,12 +61,37 @@ DEFAULT_SETTINGS: dict = {
 
 # Field order of OSQPSettings as osqp 1.1.3's codegen writes it (src/codegen.c write_settings).
 _SETTINGS_FIELDS = (
-    "device", "linsys_solver", "allocate_solution", "verbose", "profiler_level",
-    "warm_starting", "scaling", "polishing", "rho", "rho_is_vec", "sigma", "alpha",
-    "cg_max_iter", "cg_tol_reduction", "cg_tol_fraction", "cg_precond", "adaptive_rho",
-    "adaptive_rho_interval", "adaptive_rho_fraction", "adaptive_rho_tolerance", "max_iter",
-    "eps_abs", "eps_rel", "eps_prim_inf", "eps_dual_inf", "scaled_termination",
-    "check_termination", "check_dualgap", "time_limit", "delta", "polish_refine_iter",
+    "device",
+    "linsys_solver",
+    "allocate_solution",
+    "verbose",
+    "profiler_level",
+    "warm_starting",
+    "scaling",
+    "polishing",
+    "rho",
+    "rho_is_vec",
+    "sigma",
+    "alpha",
+    "cg_max_iter",
+    "cg_tol_reduction",
+    "cg_tol_fraction",
+    "cg_precond",
+    "adaptive_rho",
+    "adaptive_rho_interval",
+    "adaptive_rho_fraction",
+    "adaptive_rho_tolerance",
+    "max_iter",
+    "eps_abs",
+    "eps_rel",
+    "eps_prim_inf",
+    "eps_dual_inf",
+    "scaled_termination",
+    "check_termination",
+    "check_dualgap",
+    "time_limit",
+    "delta",
+    "polish_refine_iter",
 )
 _REPORTED = tuple(k for k in DEFAULT_SETTINGS if k != "verbose") + ("check_dualgap", "rho_is_vec")
 
@@ -82,8 +107,7 @@ def casadi_to_csc(dm) -> sp.csc_matrix:
     """A casadi.DM as scipy CSC with CasADi's structural pattern (explicit zeros kept)."""
     s = dm.sparsity()
     return sp.csc_matrix(
-        (np.array(dm.nonzeros(), dtype=float), np.array(s.row(), dtype=np.int64),
-         np.array(s.colind(), dtype=np.int64)),
+        (np.array(dm.nonzeros(), dtype=float), np.array(s.row(), dtype=np.int64), np.array(s.colind(), dtype=np.int64)),
         shape=(s.size1(), s.size2()),
     )
 
@@ -109,8 +133,10 @@ def _check_inputs(P, q, A, l, u):
 
 def _exact_copy(M: sp.csc_matrix) -> sp.csc_matrix:
     # Constructing from (data, indices, indptr) never prunes zeros, unlike most scipy operations.
-    return sp.csc_matrix((M.data.astype(float).copy(), M.indices.astype(np.int64).copy(),
-                          M.indptr.astype(np.int64).copy()), shape=M.shape)
+    return sp.csc_matrix(
+        (M.data.astype(float).copy(), M.indices.astype(np.int64).copy(), M.indptr.astype(np.int64).copy()),
+        shape=M.shape,
+    )
 
 
 def _c_array(text: str, name: str) -> list[str]:
@@ -140,7 +166,7 @@ def _fix_settings(text: str, prefix: str, settings) -> str:
         tok = line.strip().rstrip(",")
         if tok.startswith("(OSQPFloat)"):
             want = float(getattr(settings, field))
-            if float(tok[len("(OSQPFloat)"):]) != want:
+            if float(tok[len("(OSQPFloat)") :]) != want:
                 line = f"  (OSQPFloat){want!r},"
         out.append(line)
     return text[:start] + "\n".join(out) + "\n" + text[end:]
@@ -174,8 +200,9 @@ def _safe_to_replace(outdir: Path) -> bool:
     return (not outdir.exists()) or (not any(outdir.iterdir())) or (outdir / "osqp_configure.h").exists()
 
 
-def write_osqp(outdir: Path, P: sp.csc_matrix, q, A: sp.csc_matrix, l, u,
-               settings: dict | None = None, prefix: str = "") -> dict:
+def write_osqp(
+    outdir: Path, P: sp.csc_matrix, q, A: sp.csc_matrix, l, u, settings: dict | None = None, prefix: str = ""
+) -> dict:
     """Generate OSQP embedded code (mode 2) into outdir; returns settings, files and hashes."""
     outdir = Path(outdir)
     _check_inputs(P, q, A, l, u)
@@ -192,16 +219,26 @@ def write_osqp(outdir: Path, P: sp.csc_matrix, q, A: sp.csc_matrix, l, u,
 
     solver = osqp.OSQP()
     solver.setup(P, np.asarray(q, dtype=float), A, l, u, **s)
-    used = {k: (v.item() if hasattr(v, "item") else v)
-            for k, v in ((k, getattr(solver.settings, k)) for k in _REPORTED)}
+    used = {
+        k: (v.item() if hasattr(v, "item") else v) for k, v in ((k, getattr(solver.settings, k)) for k in _REPORTED)
+    }
     used = {k: (bool(v) if k in ("warm_starting", "polishing", "verbose") else v) for k, v in used.items()}
 
     outdir.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=outdir.parent, prefix=".osqp-") as tmp:
         gen = Path(tmp) / "osqp"
-        solver.codegen(str(gen), parameters="matrices", prefix=prefix, force_rewrite=True,
-                       extension_name=None, printing_enable=False, profiling_enable=False,
-                       interrupt_enable=False, use_float=False, compile=False)
+        solver.codegen(
+            str(gen),
+            parameters="matrices",
+            prefix=prefix,
+            force_rewrite=True,
+            extension_name=None,
+            printing_enable=False,
+            profiling_enable=False,
+            interrupt_enable=False,
+            use_float=False,
+            compile=False,
+        )
         for name in _NOT_NEEDED:
             (gen / name).unlink(missing_ok=True)
         stamp = f"autogenerated by OSQP {osqp.__version__} (date removed by tipqp: output is byte-identical)"
@@ -229,7 +266,10 @@ def write_osqp(outdir: Path, P: sp.csc_matrix, q, A: sp.csc_matrix, l, u,
         "osqp_version": osqp.__version__,
         "embedded_mode": 2,
         "prefix": prefix,
-        "n": int(P.shape[0]), "m": int(A.shape[0]), "P_nnz": int(P.nnz), "A_nnz": int(A.nnz),
+        "n": int(P.shape[0]),
+        "m": int(A.shape[0]),
+        "P_nnz": int(P.nnz),
+        "A_nnz": int(A.nnz),
         "settings": used,
         "files": files,
         "sha256": {f: hashlib.sha256((outdir / f).read_bytes()).hexdigest() for f in files},

@@ -36,9 +36,16 @@ def nominal_inputs(cfg: PlannerConfig) -> dict:
     """A representative state for OSQP's fixed data scaling (values only; the pattern is structural)."""
     q = np.clip(np.zeros(cfg.nq), cfg.q_lo, cfg.q_hi)
     return {
-        "q": q, "qd_prev": np.zeros(cfg.nq), "g_C": np.array([0.0, 0.0, -9.81]),
-        "load": np.zeros(len(cfg.loads)), "task_vel": np.zeros(cfg.ntask), "lambda": 1.0,
-        "tpc_on": 1.0, "csp": cfg.csp.reshape(-1), "posture": q, "posture_weight": 0.0,
+        "q": q,
+        "qd_prev": np.zeros(cfg.nq),
+        "g_C": np.array([0.0, 0.0, -9.81]),
+        "load": np.zeros(len(cfg.loads)),
+        "task_vel": np.zeros(cfg.ntask),
+        "lambda": 1.0,
+        "tpc_on": 1.0,
+        "csp": cfg.csp.reshape(-1),
+        "posture": q,
+        "posture_weight": 0.0,
         "limit_weight": 0.0,
     }
 
@@ -55,18 +62,24 @@ def generate_into(cfg: PlannerConfig, record: dict, outdir: Path) -> None:
     files += casadi_code.write_robot_header(cfg, functions, record["input_hash"], outdir)
     nom = functions["qp"](**nominal_inputs(cfg))
     qp_info = write_osqp(
-        outdir / "osqp", casadi_to_csc(nom["P"]), np.array(nom["qlin"]).ravel(), casadi_to_csc(nom["A"]),
-        np.array(nom["l"]).ravel(), np.array(nom["u"]).ravel(), cfg.solver, prefix=f"tipqp_{cfg.robot}_",
+        outdir / "osqp",
+        casadi_to_csc(nom["P"]),
+        np.array(nom["qlin"]).ravel(),
+        casadi_to_csc(nom["A"]),
+        np.array(nom["l"]).ravel(),
+        np.array(nom["u"]).ravel(),
+        cfg.solver,
+        prefix=f"tipqp_{cfg.robot}_",
     )
     qp = functions["qp"]
     qp_record = {
-        "n": qp.size1_out("P"), "m": qp.size1_out("A"), "P_nnz": qp.nnz_out("P"), "A_nnz": qp.nnz_out("A"),
+        "n": qp.size1_out("P"),
+        "m": qp.size1_out("A"),
+        "P_nnz": qp.nnz_out("P"),
+        "A_nnz": qp.nnz_out("A"),
         "osqp": qp_info,
     }
-    hashes = {
-        p.relative_to(outdir).as_posix(): sha256_file(p)
-        for p in sorted(outdir.rglob("*")) if p.is_file()
-    }
+    hashes = {p.relative_to(outdir).as_posix(): sha256_file(p) for p in sorted(outdir.rglob("*")) if p.is_file()}
     sigs = {k: casadi_code.signature(f) for k, f in sorted(functions.items())}
     write_manifest(outdir / "manifest.json", record, sigs, qp_record, hashes)
 

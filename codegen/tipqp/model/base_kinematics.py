@@ -54,7 +54,7 @@ def omni_wheel_P(angles_deg, wheel_radius: float, contact_radius: float) -> np.n
     rows = []
     for ang in angles_deg:
         s, c = exact.sin_cos_deg(ang)
-        rows.append([Fraction(s) / r, -Fraction(c) / r, -d / r])   # -(t_x, t_y, d) / r
+        rows.append([Fraction(s) / r, -Fraction(c) / r, -d / r])  # -(t_x, t_y, d) / r
     return _exact_pinv_to_twist(rows)
 
 
@@ -65,8 +65,8 @@ def _roller_rows_exact(axes, contacts, radius: float, roller_angles_deg) -> exac
         ax, ay = Fraction(float(a[0])), Fraction(float(a[1]))
         cx, cy = Fraction(float(c[0])), Fraction(float(c[1]))
         sa, ca_ = (Fraction(v) for v in exact.sin_cos_deg(alpha))
-        tx, ty = -ay, ax                                   # t = e_z x a
-        sx, sy = ca_ * ax + sa * tx, ca_ * ay + sa * ty    # roller axis s = cos(alpha) a + sin(alpha) t
+        tx, ty = -ay, ax  # t = e_z x a
+        sx, sy = ca_ * ax + sa * tx, ca_ * ay + sa * ty  # roller axis s = cos(alpha) a + sin(alpha) t
         # s . (v + wz e_z x c) as a row over (vx, vy, wz); e_z x c = (-c_y, c_x, 0)
         k = -1 / (r * sa)
         rows.append([k * sx, k * sy, k * (sy * cx - sx * cy)])
@@ -102,8 +102,8 @@ def differential_P(track_width: float, radius: float, axle_x: float = 0.0) -> np
     rows, B = [], []
     for k, y in enumerate((Fraction(track_width) / 2, -Fraction(track_width) / 2)):
         # contact c = (x, y, -r); t = e_z x a = (-1, 0, 0); e_z x c = (-y, x, 0)
-        rows.append([Fraction(-1), Fraction(0), y])   # rolling: t.(v + wz e_z x c) + r qdot = 0
-        rows.append([Fraction(0), Fraction(1), x])    # lateral: a.(v + wz e_z x c) = 0
+        rows.append([Fraction(-1), Fraction(0), y])  # rolling: t.(v + wz e_z x c) + r qdot = 0
+        rows.append([Fraction(0), Fraction(1), x])  # lateral: a.(v + wz e_z x c) = 0
         B.append([-r if k == 0 else Fraction(0), Fraction(0) if k == 0 else -r])
         B.append([Fraction(0), Fraction(0)])
     # G [vx vy wz] = B qdot_w: 4 x 3 with full column rank, consistent for every qdot_w
@@ -162,7 +162,12 @@ def shrink_polygon(points, normal, margin: float, file, name: str) -> np.ndarray
     xy = [(exact.dot(r, u), exact.dot(r, w)) for r in rel]
     hull = _hull_ccw(xy)
     if len(hull) < 3:
-        raise TipqpError(file, name, "contact points spanning an area (add support.extra_contacts, e.g. casters)", f"{len(hull)} hull vertices")
+        raise TipqpError(
+            file,
+            name,
+            "contact points spanning an area (add support.extra_contacts, e.g. casters)",
+            f"{len(hull)} hull vertices",
+        )
     k = len(hull)
     lines = []
     for i in range(k):

@@ -19,8 +19,8 @@ The rule for the generator is in docs/architecture.md ("Reproducible numbers").
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from fractions import Fraction
-from typing import Sequence
 
 import mpmath
 

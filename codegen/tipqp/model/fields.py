@@ -46,11 +46,11 @@ class Table:
         self._used.add(key)
         return self.data[key]
 
-    def table(self, key: str, default=...) -> "Table":
+    def table(self, key: str, default=...) -> Table:
         value = self.raw(key) if default is ... else self.raw(key, {})
         return Table(value, self.file, self._name(key))
 
-    def tables(self, key: str) -> list["Table"]:
+    def tables(self, key: str) -> list[Table]:
         value = self.raw(key)
         if not isinstance(value, list) or not all(isinstance(v, dict) for v in value):
             raise TipqpError(self.file, self._name(key), "an array of tables", value)
@@ -76,10 +76,16 @@ class Table:
 
     def integer(self, key: str, default=..., *, lo=None, hi=None) -> int:
         value = self.raw(key, default)
-        if (isinstance(value, bool) or not isinstance(value, int) or (lo is not None and value < lo)
-                or (hi is not None and value > hi)):
+        if (
+            isinstance(value, bool)
+            or not isinstance(value, int)
+            or (lo is not None and value < lo)
+            or (hi is not None and value > hi)
+        ):
             bounds = [f">= {lo}"] * (lo is not None) + [f"<= {hi}"] * (hi is not None)
-            raise TipqpError(self.file, self._name(key), " ".join(["an integer"] + [" and ".join(bounds)] * bool(bounds)), value)
+            raise TipqpError(
+                self.file, self._name(key), " ".join(["an integer"] + [" and ".join(bounds)] * bool(bounds)), value
+            )
         return value
 
     def vector(self, key: str, length: int | None = None, default=..., **bounds) -> list[float]:

@@ -29,8 +29,10 @@ _SUFFIX = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]*\Z")
 
 
 def check_robot_name(name: str, file: Path, field: str = "robot.name") -> str:
-    expected = (f"a robot name of 1-{ROBOT_NAME_MAX} ASCII characters a-z, 0-9 and single inner '_', "
-                "starting with a letter (it prefixes every C symbol and generated file name)")
+    expected = (
+        f"a robot name of 1-{ROBOT_NAME_MAX} ASCII characters a-z, 0-9 and single inner '_', "
+        "starting with a letter (it prefixes every C symbol and generated file name)"
+    )
     if len(name) > ROBOT_NAME_MAX:
         raise TipqpError(file, field, expected, f"{len(name)} characters")
     if not _ROBOT_NAME.match(name):
@@ -51,8 +53,10 @@ def check_suffixes(suffixes: list[str], file: Path, field: str, item: str = "") 
 
 
 def check_suffix(s: str, file: Path, field: str) -> str:
-    expected = (f"a suffix of 1-{SUFFIX_MAX} ASCII letters, digits, '_', '-' or '.', starting with a letter or "
-                "digit (it names log columns)")
+    expected = (
+        f"a suffix of 1-{SUFFIX_MAX} ASCII letters, digits, '_', '-' or '.', starting with a letter or "
+        "digit (it names log columns)"
+    )
     if len(s) > SUFFIX_MAX:
         raise TipqpError(file, field, expected, f"{len(s)} characters")
     if not _SUFFIX.match(s):

@@ -41,22 +41,22 @@ class PlannerConfig:
     joints: list[str]
     suffixes: list[str]
     wheel_joints: list[str]  # the base rates: wheel joints, or (planar base) virtual (vx, vy, wz) rates
-    P: np.ndarray            # 6 x nwheel, V_C = P qdot_w
-    q_lo: np.ndarray          # range limits after the l/h scaling of eq. 31 (rad; -inf: none)
+    P: np.ndarray  # 6 x nwheel, V_C = P qdot_w
+    q_lo: np.ndarray  # range limits after the l/h scaling of eq. 31 (rad; -inf: none)
     q_hi: np.ndarray
-    qd_max: np.ndarray        # URDF velocity limits
+    qd_max: np.ndarray  # URDF velocity limits
     qdd_max: np.ndarray
     beta: float
     gamma: float
     W: np.ndarray
     dt: float
     normal: np.ndarray
-    csp: np.ndarray           # ns x 3, counter-clockwise about `normal`
+    csp: np.ndarray  # ns x 3, counter-clockwise about `normal`
     end_effectors: list[EndEffector]
     loads: list[LoadPoint]
     solver: dict = field(default_factory=dict)
     base: dict = field(default_factory=dict)
-    locked: dict = field(default_factory=dict)   # URDF joint -> value held (reduced model)
+    locked: dict = field(default_factory=dict)  # URDF joint -> value held (reduced model)
     virtual_joints: list = field(default_factory=list)  # planner rates with no URDF joint (planar base)
 
     @property
@@ -130,11 +130,18 @@ def load_planner_config(path: Path) -> PlannerConfig:
         if j is None:
             raise TipqpError(path, f"joints.names[{i}]", f"a joint of {urdf.name}", n)
         if j.type not in ("revolute", "continuous", "prismatic"):
-            raise TipqpError(path, f"joints.names[{i}]", "a 1-DoF joint (revolute, continuous, prismatic)", f"{n} of type {j.type}")
+            raise TipqpError(
+                path, f"joints.names[{i}]", "a 1-DoF joint (revolute, continuous, prismatic)", f"{n} of type {j.type}"
+            )
     actuated = [n for n, j in urdf_joints.items() if j.type not in ("fixed",)]
     missing = sorted(set(actuated) - set(names) - set(locked))
     if missing:
-        raise TipqpError(path, "joints.names", f"every movable joint of {urdf.name} listed or in joints.locked", f"{missing[0]} missing")
+        raise TipqpError(
+            path,
+            "joints.names",
+            f"every movable joint of {urdf.name} listed or in joints.locked",
+            f"{missing[0]} missing",
+        )
     qdd = np.array(jt.vector("acceleration_limits", nq, lo=0.0, lo_open=True))
     l = jt.number("range_scale_low", lo=0.0, hi=1.0, lo_open=True)
     h = jt.number("range_scale_high", lo=0.0, hi=1.0, lo_open=True)
@@ -142,7 +149,7 @@ def load_planner_config(path: Path) -> PlannerConfig:
     gamma = jt.number("acceleration_scale", lo=0.0, hi=1.0, lo_open=True)
     jt.finish()
     q_lo, q_hi, qd_max = [], [], []
-    for i, n in enumerate(names):
+    for n in names:
         if n in virtual:
             continue  # filled in from base.velocity_limits below
         j = urdf_joints[n]
@@ -210,11 +217,30 @@ def load_planner_config(path: Path) -> PlannerConfig:
         st.finish()
     top.finish()
     return PlannerConfig(
-        file=path, robot=name, urdf=urdf, root_link=root_link, joints=names, suffixes=suffixes,
-        wheel_joints=wheels, P=P, q_lo=np.array(q_lo), q_hi=np.array(q_hi), qd_max=np.array(qd_max),
-        qdd_max=qdd, beta=beta, gamma=gamma, W=W, dt=dt, normal=normal, csp=csp,
-        end_effectors=ees, loads=loads, solver=solver,
-        base=base_info, locked=locked, virtual_joints=list(virtual),
+        file=path,
+        robot=name,
+        urdf=urdf,
+        root_link=root_link,
+        joints=names,
+        suffixes=suffixes,
+        wheel_joints=wheels,
+        P=P,
+        q_lo=np.array(q_lo),
+        q_hi=np.array(q_hi),
+        qd_max=np.array(qd_max),
+        qdd_max=qdd,
+        beta=beta,
+        gamma=gamma,
+        W=W,
+        dt=dt,
+        normal=normal,
+        csp=csp,
+        end_effectors=ees,
+        loads=loads,
+        solver=solver,
+        base=base_info,
+        locked=locked,
+        virtual_joints=list(virtual),
     )
 
 
@@ -238,8 +264,12 @@ def _check_end_effectors(ees: list[EndEffector], path: Path) -> None:
     # No end-effector means no task and no fk output: the generated C would hold empty arrays,
     # which C99 refuses. A frame without a task is `task = "none"`.
     if not ees:
-        raise TipqpError(path, "end_effector", 'at least one [[end_effector]] (task = "none" for a frame without a task)',
-                         "an empty array")
+        raise TipqpError(
+            path,
+            "end_effector",
+            'at least one [[end_effector]] (task = "none" for a frame without a task)',
+            "an empty array",
+        )
     check_suffixes([e.suffix for e in ees], path, "end_effector", ".suffix")
 
 
@@ -273,23 +303,40 @@ def _parse_base(base: Table, btype: str, virtual: list, names: list, path: Path)
         if w not in names:
             raise TipqpError(path, f"base.wheel_joints[{i}]", "a joint listed in joints.names", w)
     if names[: len(wheels)] != wheels:
-        raise TipqpError(path, "joints.names", "the wheel joints first, in base.wheel_joints order", names[: len(wheels)])
+        raise TipqpError(
+            path, "joints.names", "the wheel joints first, in base.wheel_joints order", names[: len(wheels)]
+        )
     radius = base.number("wheel_radius", lo=0.0, lo_open=True)
     info = {"type": btype, "wheel_radius": radius}
     if btype == "omni":
         info["wheel_angles_deg"] = base.vector("wheel_angles_deg", len(wheels))
         info["contact_radius"] = base.number("contact_radius", lo=0.0, lo_open=True)
-        P = _exact_P(bk.omni_wheel_P, path, "base.wheel_angles_deg", info["wheel_angles_deg"], radius, info["contact_radius"])
+        P = _exact_P(
+            bk.omni_wheel_P, path, "base.wheel_angles_deg", info["wheel_angles_deg"], radius, info["contact_radius"]
+        )
         bad_field = "base.wheel_angles_deg"
     elif btype == "mecanum":
         pos = base.raw("wheel_positions")
-        if not isinstance(pos, list) or len(pos) != len(wheels) or not all(isinstance(p, list) and len(p) == 2 for p in pos):
+        if (
+            not isinstance(pos, list)
+            or len(pos) != len(wheels)
+            or not all(isinstance(p, list) and len(p) == 2 for p in pos)
+        ):
             raise TipqpError(path, "base.wheel_positions", f"{len(wheels)} wheel centres [x, y] in C", pos)
-        info["wheel_positions"] = [[check_number(c, path, f"base.wheel_positions[{i}]") for c in p] for i, p in enumerate(pos)]
+        info["wheel_positions"] = [
+            [check_number(c, path, f"base.wheel_positions[{i}]") for c in p] for i, p in enumerate(pos)
+        ]
         info["roller_angles_deg"] = base.vector("roller_angles_deg", len(wheels), lo=-89.0, hi=89.0)
         if any(abs(a) < 1.0 for a in info["roller_angles_deg"]):
-            raise TipqpError(path, "base.roller_angles_deg", "roller angles away from 0 (rollers parallel to the spin axis)", info["roller_angles_deg"])
-        P = _exact_P(bk.mecanum_P, path, "base.roller_angles_deg", info["wheel_positions"], radius, info["roller_angles_deg"])
+            raise TipqpError(
+                path,
+                "base.roller_angles_deg",
+                "roller angles away from 0 (rollers parallel to the spin axis)",
+                info["roller_angles_deg"],
+            )
+        P = _exact_P(
+            bk.mecanum_P, path, "base.roller_angles_deg", info["wheel_positions"], radius, info["roller_angles_deg"]
+        )
         bad_field = "base.roller_angles_deg"
     else:  # differential
         if len(wheels) != 2:
@@ -301,7 +348,9 @@ def _parse_base(base: Table, btype: str, virtual: list, names: list, path: Path)
     base.finish()
     need = 2 if btype == "differential" else 3
     if np.linalg.matrix_rank(P, tol=1e-9) < need:
-        raise TipqpError(path, bad_field or "base", "wheels that span planar motion (vx, vy, wz)", "a rank-deficient layout")
+        raise TipqpError(
+            path, bad_field or "base", "wheels that span planar motion (vx, vy, wz)", "a rank-deficient layout"
+        )
     return wheels, P, info
 
 
@@ -310,12 +359,18 @@ def _exact_P(make, path: Path, field_name: str, *args) -> np.ndarray:
     try:
         P = make(*args)
     except exact.SingularError:
-        raise TipqpError(path, field_name, "wheels that span planar motion (vx, vy, wz)", "a rank-deficient layout") from None
+        raise TipqpError(
+            path, field_name, "wheels that span planar motion (vx, vy, wz)", "a rank-deficient layout"
+        ) from None
     except OverflowError:
         P = None
     if P is None or not np.all(np.isfinite(P)):
-        raise TipqpError(path, "base", "a wheel geometry whose rate map P is finite (radii and distances of a real base)",
-                         "entries beyond the double range")
+        raise TipqpError(
+            path,
+            "base",
+            "a wheel geometry whose rate map P is finite (radii and distances of a real base)",
+            "entries beyond the double range",
+        )
     return P
 
 
@@ -329,7 +384,9 @@ def _csp_from_contacts(sup: Table, base_info: dict, normal: np.ndarray, path: Pa
     if extra:
         if not isinstance(extra, list) or not all(isinstance(p, list) and len(p) == 3 for p in extra):
             raise TipqpError(path, "support.extra_contacts", "a list of points [x, y, z] in C", extra)
-        pts = np.vstack([pts, [[check_number(c, path, f"support.extra_contacts[{i}]") for c in p] for i, p in enumerate(extra)]])
+        pts = np.vstack(
+            [pts, [[check_number(c, path, f"support.extra_contacts[{i}]") for c in p] for i, p in enumerate(extra)]]
+        )
     margin = sup.number("csp_margin", 0.0, lo=0.0)
     csp = bk.shrink_polygon(pts, normal, margin, path, "support.csp_margin")
     return check_csp(csp.tolist(), normal, path, "support.csp")

@@ -48,11 +48,7 @@ __all__ = [
 def hat(w: Sequence[float]) -> np.ndarray:
     """Skew-symmetric 3x3 matrix with ``hat(w) @ x == cross(w, x)``."""
     w = np.asarray(w, dtype=float).reshape(3)
-    return np.array(
-        [[0.0, -w[2], w[1]],
-         [w[2], 0.0, -w[0]],
-         [-w[1], w[0], 0.0]]
-    )
+    return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
 
 
 def vee(W: np.ndarray) -> np.ndarray:
@@ -200,8 +196,9 @@ def rpy_to_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:
     return _mm(_mm(rot_z(yaw), rot_y(pitch)), rot_x(roll))
 
 
-def fk_poe(g_base: np.ndarray, twists: Sequence[Sequence[float]], q: Sequence[float],
-           g0: np.ndarray | None = None) -> np.ndarray:
+def fk_poe(
+    g_base: np.ndarray, twists: Sequence[Sequence[float]], q: Sequence[float], g0: np.ndarray | None = None
+) -> np.ndarray:
     """``g_base @ exp(xi_1 q_1) @ ... @ exp(xi_n q_n) @ g0`` (``g0`` defaults to identity).
 
     ``twists`` are expressed in the frame of ``g_base``; ``len(q)`` may be smaller than
@@ -216,8 +213,9 @@ def fk_poe(g_base: np.ndarray, twists: Sequence[Sequence[float]], q: Sequence[fl
     return g
 
 
-def fk_poe_chain(g_base: np.ndarray, twists: Sequence[Sequence[float]], q: Sequence[float],
-                 g0s: Sequence[np.ndarray]) -> list[np.ndarray]:
+def fk_poe_chain(
+    g_base: np.ndarray, twists: Sequence[Sequence[float]], q: Sequence[float], g0s: Sequence[np.ndarray]
+) -> list[np.ndarray]:
     """Poses of all bodies of a serial chain: item ``i`` is
     ``g_base exp(xi_1 q_1) ... exp(xi_{i+1} q_{i+1}) g0s[i]``."""
     if len(g0s) != len(twists) or len(q) != len(twists):

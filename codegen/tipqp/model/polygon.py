@@ -21,9 +21,14 @@ def check_csp(value, normal: np.ndarray, file, name: str, tol: float = 1e-9) -> 
     heights = (pts - pts[0]) @ normal
     if np.max(np.abs(heights)) > 1e-6:
         i = int(np.argmax(np.abs(heights)))
-        raise TipqpError(file, f"{name}[{i}]", "all vertices on one plane normal to support.normal", f"{heights[i]:.3g} m off the plane")
+        raise TipqpError(
+            file,
+            f"{name}[{i}]",
+            "all vertices on one plane normal to support.normal",
+            f"{heights[i]:.3g} m off the plane",
+        )
     n = len(pts)
-    edges = np.roll(pts, -1, axis=0) - pts            # edge i: vertex i -> i + 1
+    edges = np.roll(pts, -1, axis=0) - pts  # edge i: vertex i -> i + 1
     for i in range(n):
         if np.linalg.norm(edges[i]) < 1e-9:
             raise TipqpError(file, f"{name}[{(i + 1) % n}]", "distinct consecutive vertices", pts[(i + 1) % n].tolist())
@@ -31,7 +36,12 @@ def check_csp(value, normal: np.ndarray, file, name: str, tol: float = 1e-9) -> 
     turns = np.cross(edges, np.roll(edges, -1, axis=0)) @ normal
     for i in range(n):
         if abs(turns[i]) < tol:
-            raise TipqpError(file, f"{name}[{(i + 1) % n}]", "a strictly convex polygon (no collinear vertices)", "a degenerate corner")
+            raise TipqpError(
+                file,
+                f"{name}[{(i + 1) % n}]",
+                "a strictly convex polygon (no collinear vertices)",
+                "a degenerate corner",
+            )
     if np.any(turns < 0):
         what = "clockwise order" if np.all(turns < 0) else "a non-convex corner"
         raise TipqpError(file, name, "vertices counter-clockwise about support.normal (convex)", what)

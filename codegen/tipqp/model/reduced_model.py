@@ -23,7 +23,7 @@ def build_reduced_model(cfg) -> pin.Model:
         j = full.getJointId(name)
         jm = full.joints[j]
         if jm.nq == 2:  # continuous joint: Pinocchio stores (cos, sin)
-            q_ref[jm.idx_q:jm.idx_q + 2] = [np.cos(value), np.sin(value)]
+            q_ref[jm.idx_q : jm.idx_q + 2] = [np.cos(value), np.sin(value)]
         else:
             q_ref[jm.idx_q] = value
         ids.append(j)

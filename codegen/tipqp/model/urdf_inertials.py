@@ -28,10 +28,10 @@ import numpy as np
 
 from ..errors import TipqpError
 
-MASS_MAX = 1e6          # kg
-INERTIA_MAX = 1e6       # kg m^2
-ORIGIN_MAX = 1e3        # m
-TRIANGLE_RTOL = 1e-6    # of the trace
+MASS_MAX = 1e6  # kg
+INERTIA_MAX = 1e6  # kg m^2
+ORIGIN_MAX = 1e3  # m
+TRIANGLE_RTOL = 1e-6  # of the trace
 _NUMBER = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?\Z")
 _INERTIA = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
 
@@ -39,8 +39,8 @@ _INERTIA = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
 def check_urdf_inertials(path: Path, root: ET.Element) -> dict[str, float]:
     """Check every link's <inertial> and the tree's mass distribution; return link -> mass."""
     masses: dict[str, float] = {}
-    for i, link in enumerate(root.findall("link")):
-        name = link.get("name")
+    for link in root.findall("link"):
+        name = link.get("name") or ""
         if name in masses:
             raise TipqpError(path, f"link {name}", "distinct link names", "a second link of that name")
         inertials = link.findall("inertial")
@@ -58,13 +58,21 @@ def _inertial(path: Path, link: str, el: ET.Element) -> float:
         xyz = _vector(path, f"{where}<origin xyz>", origin.get("xyz", "0 0 0"))
         _vector(path, f"{where}<origin rpy>", origin.get("rpy", "0 0 0"))
         if max(abs(v) for v in xyz) > ORIGIN_MAX:
-            raise TipqpError(path, f"{where}<origin xyz>", f"a mass centre within {ORIGIN_MAX:g} m of the link frame",
-                             origin.get("xyz"))
+            raise TipqpError(
+                path,
+                f"{where}<origin xyz>",
+                f"a mass centre within {ORIGIN_MAX:g} m of the link frame",
+                origin.get("xyz"),
+            )
     mass_el = _one(path, where, el, "mass", required=True)
     mass = _number(path, f"{where}<mass value>", mass_el.get("value"))
     if not 0.0 < mass <= MASS_MAX:
-        raise TipqpError(path, f"{where}<mass value>",
-                         f"a mass > 0 and <= {MASS_MAX:g} kg (a massless link has no <inertial>)", mass_el.get("value"))
+        raise TipqpError(
+            path,
+            f"{where}<mass value>",
+            f"a mass > 0 and <= {MASS_MAX:g} kg (a massless link has no <inertial>)",
+            mass_el.get("value"),
+        )
     inertia_el = _one(path, where, el, "inertia", required=True)
     I = {k: _number(path, f"{where}<inertia {k}>", inertia_el.get(k)) for k in _INERTIA}
     for k, v in I.items():
@@ -83,7 +91,9 @@ def _inertial(path: Path, link: str, el: ET.Element) -> float:
 def _one(path: Path, where: str, el: ET.Element, tag: str, *, required: bool):
     found = el.findall(tag)
     if len(found) > 1 or (required and not found):
-        raise TipqpError(path, f"{where}<{tag}>", f"{'exactly' if required else 'at most'} one <{tag}>", f"{len(found)}")
+        raise TipqpError(
+            path, f"{where}<{tag}>", f"{'exactly' if required else 'at most'} one <{tag}>", f"{len(found)}"
+        )
     return found[0] if found else None
 
 
@@ -119,17 +129,28 @@ def _check_mass_placement(path: Path, root: ET.Element, masses: dict[str, float]
             el = j.findall(tag)
             link = el[0].get("link") if len(el) == 1 else None
             if link not in masses:
-                raise TipqpError(path, f"joint {name} <{tag} link>", "one link of this URDF", link if link else f"{len(el)} <{tag}>")
+                raise TipqpError(
+                    path, f"joint {name} <{tag} link>", "one link of this URDF", link if link else f"{len(el)} <{tag}>"
+                )
             ends.append(link)
         parent, child = ends
         if child in parent_of:
-            raise TipqpError(path, f"joint {name} <child link>", "a link that no other joint has as child",
-                             f"{child} (also child of {parent_of[child]})")
+            raise TipqpError(
+                path,
+                f"joint {name} <child link>",
+                "a link that no other joint has as child",
+                f"{child} (also child of {parent_of[child]})",
+            )
         parent_of[child] = name
-        children[parent].append((name, j.get("type"), child))
+        children[parent].append((name, j.get("type") or "", child))
     roots = [name for name in masses if name not in parent_of]
     if len(roots) != 1:
-        raise TipqpError(path, "<link>", "one root link (a tree)", f"{len(roots)} roots" + (f": {', '.join(sorted(roots)[:3])}" if roots else " (a loop)"))
+        raise TipqpError(
+            path,
+            "<link>",
+            "one root link (a tree)",
+            f"{len(roots)} roots" + (f": {', '.join(sorted(roots)[:3])}" if roots else " (a loop)"),
+        )
 
     subtree: dict[str, float] = {}
     order, stack = [], [roots[0]]
@@ -144,11 +165,18 @@ def _check_mass_placement(path: Path, root: ET.Element, masses: dict[str, float]
         subtree[link] = masses[link] + sum(subtree[c] for _, _, c in children[link])
         fixed[link] = masses[link] + sum(fixed[c] for _, t, c in children[link] if t == "fixed")
     if not fixed[roots[0]] > 0.0:
-        raise TipqpError(path, f"link {roots[0]} <inertial>",
-                         "mass on the root body (the root link or a link fixed to it)", "no <inertial> there")
+        raise TipqpError(
+            path,
+            f"link {roots[0]} <inertial>",
+            "mass on the root body (the root link or a link fixed to it)",
+            "no <inertial> there",
+        )
     for link in order:
         for joint, jtype, child in children[link]:
             if jtype != "fixed" and not subtree[child] > 0.0:
-                raise TipqpError(path, f"link {child} <inertial>",
-                                 f"mass on some link moved by joint {joint} (only frames may be massless)",
-                                 "no <inertial> on any of them")
+                raise TipqpError(
+                    path,
+                    f"link {child} <inertial>",
+                    f"mass on some link moved by joint {joint} (only frames may be massless)",
+                    "no <inertial> on any of them",
+                )

@@ -19,7 +19,14 @@ def check_wheel_joints(path: Path, urdf: Path, urdf_joints: dict, wheels: list[s
         j = urdf_joints.get(w)
         if j is None:  # a virtual base rate (planar base): no URDF joint to check
             continue
-        spins = j.type == "continuous" or (j.type == "revolute" and not (math.isfinite(j.lower) or math.isfinite(j.upper)))
+        spins = j.type == "continuous" or (
+            j.type == "revolute" and not (math.isfinite(j.lower) or math.isfinite(j.upper))
+        )
         if not spins:
             what = f"{w} of type {j.type}" + (f" with range [{j.lower:g}, {j.upper:g}]" if j.type == "revolute" else "")
-            raise TipqpError(path, f"base.wheel_joints[{i}]", f"a continuous joint of {Path(urdf).name} (a wheel spins without end)", what)
+            raise TipqpError(
+                path,
+                f"base.wheel_joints[{i}]",
+                f"a continuous joint of {Path(urdf).name} (a wheel spins without end)",
+                what,
+            )

@@ -15,8 +15,7 @@ from .reference_planner import ReferencePlanner
 
 def _feasible(A_eq, b_eq, A_ub, b_ub, lo, hi) -> bool:
     n = len(lo)
-    res = linprog(np.zeros(n), A_ub=A_ub, b_ub=b_ub, A_eq=A_eq, b_eq=b_eq,
-                  bounds=list(zip(lo, hi)), method="highs")
+    res = linprog(np.zeros(n), A_ub=A_ub, b_ub=b_ub, A_eq=A_eq, b_eq=b_eq, bounds=list(zip(lo, hi)), method="highs")
     return res.status == 0
 
 
@@ -26,17 +25,30 @@ def infeasibility_reason(sym, run, k: int) -> str:
     q = run.cols_of([f"q_{s}" for s in cfg.suffixes])[k]
     qd_prev = run.cols_of([f"qd_{s}" for s in cfg.suffixes])[k - 1] if k > 0 else np.zeros(cfg.nq)
     pose = run.cols_of(["base_x", "base_y", "base_yaw"])[k]
-    task = ReferencePlanner(sym.functions, cfg, {}).task_twist(q, pose, sc.ee_ref_p[k + 1], sc.ee_ref_R[k + 1], sc.task_gain)
-    P, qlin, A, l, u = sym.functions["qp"](q, qd_prev, sc.g_C, sc.load[k], task, sc.lam[k], float(sc.tpc_on),
-                                           sc.csp.reshape(-1), sc.posture_target, sc.posture_weight, sc.limit_weight)
+    task = ReferencePlanner(sym.functions, cfg, {}).task_twist(
+        q, pose, sc.ee_ref_p[k + 1], sc.ee_ref_R[k + 1], sc.task_gain
+    )
+    P, qlin, A, l, u = sym.functions["qp"](
+        q,
+        qd_prev,
+        sc.g_C,
+        sc.load[k],
+        task,
+        sc.lam[k],
+        float(sc.tpc_on),
+        sc.csp.reshape(-1),
+        sc.posture_target,
+        sc.posture_weight,
+        sc.limit_weight,
+    )
     A, l, u = np.array(A), np.array(l).ravel(), np.array(u).ravel()
     nt, ns, nq = cfg.ntask, cfg.ns, cfg.nq
-    lo, hi = l[nt + ns:], u[nt + ns:]
+    lo, hi = l[nt + ns :], u[nt + ns :]
     crossed = [cfg.suffixes[j] for j in range(nq) if lo[j] > hi[j] + 1e-12]
     if crossed:
         return "the joint-rate bounds contradict each other for " + ", ".join(crossed)
     J, task_b = A[:nt], u[:nt]
-    A_T, B_T = A[nt:nt + ns], u[nt:nt + ns]
+    A_T, B_T = A[nt : nt + ns], u[nt : nt + ns]
     tpc_rows = np.isfinite(B_T) & (B_T < 1e29)
     pinned = [cfg.suffixes[j] for j in range(nq) if hi[j] - lo[j] < 1e-9]
     with_task = _feasible(J, task_b, None, None, lo, hi)
@@ -44,12 +56,16 @@ def infeasibility_reason(sym, run, k: int) -> str:
     everything = _feasible(J, task_b, A_T[tpc_rows], B_T[tpc_rows], lo, hi) if tpc_rows.any() else with_task
     pinned_txt = f" (joints held at a range limit: {', '.join(pinned)})" if pinned else ""
     if everything:
-        return ("an LP solver finds the step's constraints feasible, so the failure is the QP solver's "
-                "(its infeasibility test or iteration limit)")
+        return (
+            "an LP solver finds the step's constraints feasible, so the failure is the QP solver's "
+            "(its infeasibility test or iteration limit)"
+        )
     if not with_task:
         return f"the end-effector task cannot be met within the joint-rate bounds{pinned_txt}"
     if not with_tpc:
         return f"no joint rates within the bounds keep the ZMP in the CSP{pinned_txt}"
-    return ("the task and the tip-over constraint each hold within the joint-rate bounds, but not together"
-            f"{pinned_txt}: keeping the ZMP inside the CSP would need the end-effectors to move "
-            "(the case where the paper calls for re-planning the mission)")
+    return (
+        "the task and the tip-over constraint each hold within the joint-rate bounds, but not together"
+        f"{pinned_txt}: keeping the ZMP inside the CSP would need the end-effectors to move "
+        "(the case where the paper calls for re-planning the mission)"
+    )

@@ -14,7 +14,6 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-
 ARM_NAMES = {"l": "left arm", "r": "right arm"}
 
 # Step markers of panels (d) and (e): kind -> (legend label, colour). Issue 14: the figure shows
@@ -45,7 +44,9 @@ def marked_steps(log: np.ndarray, cols: list[str]) -> dict[str, np.ndarray]:
     mu = log[:, [cols.index(f"u_{j + 1}") for j in range(ns)]].max(axis=1)
     st = log[:, cols.index("qp_status")]
     solved = is_solved(st)
-    scaled = (log[:, cols.index("task_scale")] < 1.0 - 1e-12) & solved if "task_scale" in cols else np.zeros(len(log), bool)
+    scaled = (
+        (log[:, cols.index("task_scale")] < 1.0 - 1e-12) & solved if "task_scale" in cols else np.zeros(len(log), bool)
+    )
     return {
         "binding": solved & (mu >= -DELTA) & (mu <= TOL_U),
         "outside": mu > TOL_U,
@@ -73,8 +74,15 @@ def _mark(axes, log, cols) -> None:
             label = f"fault (status {', '.join(map(str, faults))})"
         for i, ax in enumerate(axes):
             for j, (a, b) in enumerate(runs):
-                ax.axvspan(a, b, color=colour, alpha=0.35 if kind == "fault" else 0.2, lw=0, gid=f"mark:{kind}",
-                           label=label if (i == len(axes) - 1 and j == 0) else None)
+                ax.axvspan(
+                    a,
+                    b,
+                    color=colour,
+                    alpha=0.35 if kind == "fault" else 0.2,
+                    lw=0,
+                    gid=f"mark:{kind}",
+                    label=label if (i == len(axes) - 1 and j == 0) else None,
+                )
 
 
 def joint_groups(cfg) -> list[tuple[str, list[str]]]:
@@ -105,8 +113,11 @@ def _rates(ax, t, log, cols, suffixes, title, unit="rad/s"):
 
 def joint_limits(cfg) -> dict[str, tuple[float, float]]:
     """suffix -> (lower, upper) scaled range (eq. 31) of every joint with two finite limits."""
-    return {s: (float(lo), float(hi)) for s, lo, hi in zip(cfg.suffixes, cfg.q_lo, cfg.q_hi)
-            if np.isfinite(lo) and np.isfinite(hi) and hi > lo}
+    return {
+        s: (float(lo), float(hi))
+        for s, lo, hi in zip(cfg.suffixes, cfg.q_lo, cfg.q_hi)
+        if np.isfinite(lo) and np.isfinite(hi) and hi > lo
+    }
 
 
 def range_fractions(log: np.ndarray, cols: list[str], limits: dict) -> dict[str, np.ndarray]:
@@ -126,8 +137,17 @@ def _ranges(ax, t, fractions: dict):
     ax.legend(fontsize=7, ncol=2, loc="best")
 
 
-def draw_figure(log: np.ndarray, cols: list[str], csp: np.ndarray, out: Path, title: str = "",
-                skeleton=None, suffixes=None, groups=None, limits=None) -> None:
+def draw_figure(
+    log: np.ndarray,
+    cols: list[str],
+    csp: np.ndarray,
+    out: Path,
+    title: str = "",
+    skeleton=None,
+    suffixes=None,
+    groups=None,
+    limits=None,
+) -> None:
     """groups: joint_groups(cfg); by default the OMMS's wheels, left and right arm. limits:
     joint_limits(cfg); a robot with one arm then shows its joints' range use in panel (c)."""
     fig = build_figure(log, cols, csp, title, skeleton, suffixes, groups, limits)
@@ -135,8 +155,16 @@ def draw_figure(log: np.ndarray, cols: list[str], csp: np.ndarray, out: Path, ti
     plt.close(fig)
 
 
-def build_figure(log: np.ndarray, cols: list[str], csp: np.ndarray, title: str = "", skeleton=None, suffixes=None,
-                 groups=None, limits=None):
+def build_figure(
+    log: np.ndarray,
+    cols: list[str],
+    csp: np.ndarray,
+    title: str = "",
+    skeleton=None,
+    suffixes=None,
+    groups=None,
+    limits=None,
+):
     """draw_figure's matplotlib Figure, not saved (the caller closes it)."""
     t = log[:, cols.index("t")]
     fig = plt.figure(figsize=(20, 9.5) if skeleton is not None else (15, 8.5), constrained_layout=True)
@@ -152,7 +180,11 @@ def build_figure(log: np.ndarray, cols: list[str], csp: np.ndarray, title: str =
         a, b, c, d, e, f = (fig.add_subplot(gs[i // 3, i % 3]) for i in range(6))
     if groups is None:
         pick = lambda p: [c.removeprefix("qd_") for c in cols if c.startswith("qd_" + p)]  # noqa: E731
-        groups = [("wheel rotation rates", pick("w")), ("left arm joint rates", pick("l")), ("right arm joint rates", pick("r"))]
+        groups = [
+            ("wheel rotation rates", pick("w")),
+            ("left arm joint rates", pick("l")),
+            ("right arm joint rates", pick("r")),
+        ]
     for ax, label, (name, sfx) in zip((a, b, c), "abc", groups):
         _rates(ax, t, log, cols, sfx, f"({label}) {name}")
     # A robot with fewer than two arms uses panel (c) for how close its joints come to their

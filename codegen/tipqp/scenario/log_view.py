@@ -15,12 +15,13 @@ from ..interface import is_solved
 @dataclass
 class Run:
     """One scenario's result: the scenario, the C status and the log with its column names."""
+
     name: str
     sc: object
     status: int
     log: np.ndarray
     cols: list
-    failure_reason: str = ""   # diagnose.infeasibility_reason of the failing step, if any
+    failure_reason: str = ""  # diagnose.infeasibility_reason of the failing step, if any
 
     def __post_init__(self):
         self.c = {n: i for i, n in enumerate(self.cols)}
@@ -60,7 +61,6 @@ class Run:
         st = self.col("qp_status")
         bad = np.flatnonzero(~is_solved(st))
         return int(bad[0]) if bad.size else len(self.log)
-
 
 
 def margin(xy: np.ndarray, csp: np.ndarray) -> np.ndarray:

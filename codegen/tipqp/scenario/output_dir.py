@@ -91,15 +91,23 @@ def _check_existing(out, target: Path, force: bool) -> None:
     if (target / ".git").exists():
         raise _err(out, "a folder written by tipqp run", "a folder that contains .git (never replaced)")
     if not force:
-        raise TipqpError(out, None, "an output folder that does not exist yet", "an existing folder",
-                         hint="pass --force to overwrite it")
+        raise TipqpError(
+            out,
+            None,
+            "an output folder that does not exist yet",
+            "an existing folder",
+            hint="pass --force to overwrite it",
+        )
     try:
         empty = not any(os.scandir(target))
     except OSError as exc:
         raise _err(out, "a readable folder", exc.strerror or str(exc)) from None
     if not empty and not _written_by_tipqp(target):
-        raise _err(out, f"a folder written by tipqp run (it holds {MARKER}) or an empty one",
-                   "a folder tipqp did not write (--force replaces only tipqp's own results)")
+        raise _err(
+            out,
+            f"a folder written by tipqp run (it holds {MARKER}) or an empty one",
+            "a folder tipqp did not write (--force replaces only tipqp's own results)",
+        )
 
 
 def check_output(out, force: bool) -> Path:
@@ -158,7 +166,10 @@ def fresh_output(out, target: Path, force: bool):
         swap_in(tmp, target, old, before_replace=lambda: _check_existing(out, target, force))
     except OSError as exc:
         where = f" ({exc.filename})" if exc.filename else ""
-        raise _err(out, "room and permission to write the results",
-                   f"{exc.strerror or exc}{where}; the previous contents of --out are unchanged") from None
+        raise _err(
+            out,
+            "room and permission to write the results",
+            f"{exc.strerror or exc}{where}; the previous contents of --out are unchanged",
+        ) from None
     finally:
         shutil.rmtree(tmp, ignore_errors=True)

@@ -21,9 +21,15 @@ from .scenario import Scenario
 
 STATUS_OK = STATUS["OK"]
 # OSQP's status values -> the runtime's tipqp_status codes (osqp_glue.c priv_osqp_status_map).
-OSQP_TO_TIPQP = {1: STATUS_OK, 2: STATUS["QP_MAX_ITER"], 3: STATUS["QP_PRIMAL_INFEASIBLE"],
-                 4: STATUS["QP_PRIMAL_INFEASIBLE"], 5: STATUS["QP_DUAL_INFEASIBLE"], 6: STATUS["QP_DUAL_INFEASIBLE"],
-                 7: STATUS["QP_MAX_ITER"]}
+OSQP_TO_TIPQP = {
+    1: STATUS_OK,
+    2: STATUS["QP_MAX_ITER"],
+    3: STATUS["QP_PRIMAL_INFEASIBLE"],
+    4: STATUS["QP_PRIMAL_INFEASIBLE"],
+    5: STATUS["QP_DUAL_INFEASIBLE"],
+    6: STATUS["QP_DUAL_INFEASIBLE"],
+    7: STATUS["QP_MAX_ITER"],
+}
 TIPQP_QP_OTHER = STATUS["QP_OTHER"]
 TIPQP_PRIMAL_INFEASIBLE = STATUS["QP_PRIMAL_INFEASIBLE"]
 TIPQP_WARN_TASK_RELAXED = STATUS["TASK_RELAXED"]
@@ -136,9 +142,20 @@ class ReferencePlanner:
         for k in range(sc.n_steps):
             t0 = time.perf_counter()
             task = self.task_twist(q, pose, sc.ee_ref_p[k + 1], sc.ee_ref_R[k + 1], sc.task_gain)
-            data = self.f["qp"](q, qd_prev, sc.g_C, sc.load[k], task, sc.lam[k], float(sc.tpc_on), csp,
-                                sc.posture_target, sc.posture_weight, sc.limit_weight)
-            if not np.any(np.array(data[3]) > np.array(data[4])):   # l > u: OSQP refuses it untouched
+            data = self.f["qp"](
+                q,
+                qd_prev,
+                sc.g_C,
+                sc.load[k],
+                task,
+                sc.lam[k],
+                float(sc.tpc_on),
+                csp,
+                sc.posture_target,
+                sc.posture_weight,
+                sc.limit_weight,
+            )
+            if not np.any(np.array(data[3]) > np.array(data[4])):  # l > u: OSQP refuses it untouched
                 data = (*data[:3], *self.tightened(data[2], data[3], data[4]))
             res = self.solve(*data)
             status = OSQP_TO_TIPQP.get(res.info.status_val, TIPQP_QP_OTHER)
@@ -160,11 +177,26 @@ class ReferencePlanner:
             step_us = (time.perf_counter() - t0) * 1e6
             p_W, R_W = self.ee_world(q, pose)
             pos_err = np.linalg.norm(sc.ee_ref_p[k] - p_W, axis=1)
-            rot_err = [np.linalg.norm(Rotation.from_matrix(sc.ee_ref_R[k][e] @ R_W[e].T).as_rotvec()) for e in range(len(p_W))]
-            rows.append(np.concatenate([
-                [k * dt], zmp, [np.linalg.norm(u)], u, pos_err, rot_err,
-                [status, res.info.iter, step_us], qd, q, pose, [res.info.prim_res, res.info.dual_res, margin],
-            ]))
+            rot_err = [
+                np.linalg.norm(Rotation.from_matrix(sc.ee_ref_R[k][e] @ R_W[e].T).as_rotvec()) for e in range(len(p_W))
+            ]
+            rows.append(
+                np.concatenate(
+                    [
+                        [k * dt],
+                        zmp,
+                        [np.linalg.norm(u)],
+                        u,
+                        pos_err,
+                        rot_err,
+                        [status, res.info.iter, step_us],
+                        qd,
+                        q,
+                        pose,
+                        [res.info.prim_res, res.info.dual_res, margin],
+                    ]
+                )
+            )
             if not is_solved(status):
                 return status, np.array(rows), log_columns(cfg)
             if status != STATUS_OK and result == STATUS_OK:

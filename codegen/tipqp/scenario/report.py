@@ -29,7 +29,11 @@ EXPERIMENTS = [
     ("fig8", "fig8.toml", "Experiment 3 (fig. 8): end-effectors held, load m g + 200 t N, no TPC, no stability term"),
     ("fig9", "fig9.toml", "Experiment 4 (fig. 9): end-effectors held, load m g + 200 t N, TPC, lambda = 0.005 t/T"),
     ("center_seeking", "center_seeking.toml", "Section 4 (own scenario): end-effectors held, lambda = 0.02, TPC"),
-    ("fig9_relaxed", "fig9_relaxed.toml", "Experiment 4 with tipqp's task-relaxing fallback (task.relax_weight = 1000)"),
+    (
+        "fig9_relaxed",
+        "fig9_relaxed.toml",
+        "Experiment 4 with tipqp's task-relaxing fallback (task.relax_weight = 1000)",
+    ),
     ("fig9_posture", "fig9_posture.toml", "Experiment 4 with tipqp's posture term (posture.weight = 100), task hard"),
     # issue 14: where the TPC binds (own scenarios, not the paper's)
     ("static_no_tpc", "fig8_small_csp_no_tpc.toml", "Experiment 3's load on the small CSP (p1 x = 0.15 m), no TPC"),
@@ -92,26 +96,41 @@ def static_u(sym, run) -> np.ndarray:
 def binding_claims(runs: dict, sym) -> list[cl.Claim]:
     """Issue 14's claims of tipqp's own on the scenarios where the TPC binds."""
     r = runs
-    return (cl.binding_no_tpc("static binding, no TPC (own)", r["static_no_tpc"], t_expected=STATIC_CROSSING_S)
-            + cl.binding_tpc("static binding, TPC (own)", r["static_tpc"])
-            + cl.binding_no_tpc("dynamic binding, no TPC (own)", r["reach_no_tpc"],
-                                static_u=static_u(sym, r["reach_no_tpc"]))
-            + cl.binding_tpc("dynamic binding, TPC (own)", r["reach_tpc"]))
+    return (
+        cl.binding_no_tpc("static binding, no TPC (own)", r["static_no_tpc"], t_expected=STATIC_CROSSING_S)
+        + cl.binding_tpc("static binding, TPC (own)", r["static_tpc"])
+        + cl.binding_no_tpc(
+            "dynamic binding, no TPC (own)", r["reach_no_tpc"], static_u=static_u(sym, r["reach_no_tpc"])
+        )
+        + cl.binding_tpc("dynamic binding, TPC (own)", r["reach_tpc"])
+    )
 
 
 def all_claims(runs: dict, sym) -> list[cl.Claim]:
     r = runs
     x7 = load_point_x(sym, r["fig8"].sc.q0)
     rc = r["center_seeking"]
-    return (cl.exp1(r["fig6"]) + cl.exp2_vs_1(r["fig7"], r["fig6"])
-            + cl.exp3(r["fig8"], x7, float(sym.info["total_mass"]), g=-float(r["fig8"].sc.g_C[2]))
-            + cl.exp4_vs_3(r["fig9"], r["fig8"]) + cl.centre_seeking(rc, static_zmp(sym, rc.sc.q0))
-            + cl.exp4_relaxed(r["fig9_relaxed"]) + cl.exp4_posture(r["fig9_posture"], r["fig8"], r["fig9"])
-            + binding_claims(r, sym))
+    return (
+        cl.exp1(r["fig6"])
+        + cl.exp2_vs_1(r["fig7"], r["fig6"])
+        + cl.exp3(r["fig8"], x7, float(sym.info["total_mass"]), g=-float(r["fig8"].sc.g_C[2]))
+        + cl.exp4_vs_3(r["fig9"], r["fig8"])
+        + cl.centre_seeking(rc, static_zmp(sym, rc.sc.q0))
+        + cl.exp4_relaxed(r["fig9_relaxed"])
+        + cl.exp4_posture(r["fig9_posture"], r["fig8"], r["fig9"])
+        + binding_claims(r, sym)
+    )
 
 
-def write_report(md: Path, fig_dir: Path, runs: dict, claims: list, sym, log_dir: Path | None = None,
-                 sweep_points: list | None = None) -> None:
+def write_report(
+    md: Path,
+    fig_dir: Path,
+    runs: dict,
+    claims: list,
+    sym,
+    log_dir: Path | None = None,
+    sweep_points: list | None = None,
+) -> None:
     """Figures into fig_dir, docs markdown into md (links relative to md's folder)."""
     from .snapshots import Skeleton
 
@@ -119,8 +138,15 @@ def write_report(md: Path, fig_dir: Path, runs: dict, claims: list, sym, log_dir
     skel = Skeleton(sym)
     for key, _, _ in EXPERIMENTS:
         run = runs[key]
-        draw_figure(run.log, run.cols, run.sc.csp, fig_dir / f"{key}.png", run.sc.title or key,
-                    skeleton=skel, suffixes=run.sc.cfg.suffixes)
+        draw_figure(
+            run.log,
+            run.cols,
+            run.sc.csp,
+            fig_dir / f"{key}.png",
+            run.sc.title or key,
+            skeleton=skel,
+            suffixes=run.sc.cfg.suffixes,
+        )
         if log_dir is not None:
             (log_dir / key).mkdir(parents=True, exist_ok=True)
             write_csv(run.log, run.cols, log_dir / key / "log.csv")
@@ -156,10 +182,19 @@ def render(md: Path, fig_dir: Path, runs: dict, claims: list, sweep_points: list
     ]
     for key, fname, what in EXPERIMENTS:
         r = runs[key]
-        outcome = "all steps solved" if r.completed else f"stopped at t = {r.t[r.ok_rows]:.3f} s (status {int(r.col('qp_status')[r.ok_rows])})"
+        outcome = (
+            "all steps solved"
+            if r.completed
+            else f"stopped at t = {r.t[r.ok_rows]:.3f} s (status {int(r.col('qp_status')[r.ok_rows])})"
+        )
         out.append(f"| {key} | `scenarios/{fname}`: {what} | {r.ok_rows} / {r.sc.n_steps} | {outcome} |")
-    out += ["", f"## Claims ({held} of {len(claims)} hold)", "",
-            "| experiment | the paper's claim | criterion | measured | holds |", "|---|---|---|---|---|"]
+    out += [
+        "",
+        f"## Claims ({held} of {len(claims)} hold)",
+        "",
+        "| experiment | the paper's claim | criterion | measured | holds |",
+        "|---|---|---|---|---|",
+    ]
     for c in claims:
         cells = [_cell(x) for x in (c.experiment, c.claim, c.criterion, c.measured)]
         out.append("| " + " | ".join(cells) + f" | {'**holds**' if c.holds else '**does not hold**'} |")
@@ -168,32 +203,57 @@ def render(md: Path, fig_dir: Path, runs: dict, claims: list, sweep_points: list
         out += ["", "### Notes on the claims", ""]
         for c in notes:
             out.append(f"* **{c.experiment}, {c.claim}** ({'holds' if c.holds else 'does not hold'}): {c.note}.")
-    out += ["", "## Figures", "",
-            "Each figure has the paper's panels (a) wheel rates, (b) left and (c) right arm joint rates,",
-            "(d) the norm of u, (e) the ZMP's x in C with the CSP's extent, (f) stick-figure snapshots from",
-            "forward kinematics (trunk, arms, wheel spokes, CSP), plus a top view of the ZMP path in the CSP.", ""]
+    out += [
+        "",
+        "## Figures",
+        "",
+        "Each figure has the paper's panels (a) wheel rates, (b) left and (c) right arm joint rates,",
+        "(d) the norm of u, (e) the ZMP's x in C with the CSP's extent, (f) stick-figure snapshots from",
+        "forward kinematics (trunk, arms, wheel spokes, CSP), plus a top view of the ZMP path in the CSP.",
+        "",
+    ]
     for key, fname, what in EXPERIMENTS:
-        out += [f"### {what}", "", f"`tipqp run scenarios/{fname} --out out/{key}`", "",
-                f"![{key}]({_rel(fig_dir / f'{key}.png', md)})", ""]
+        out += [
+            f"### {what}",
+            "",
+            f"`tipqp run scenarios/{fname} --out out/{key}`",
+            "",
+            f"![{key}]({_rel(fig_dir / f'{key}.png', md)})",
+            "",
+        ]
     if sweep_points:
-        out += ["## Lambda sweep (experiment 2)", "",
-                "`tipqp sweep scenarios/fig7.toml --out DIR`: experiment 2 with its bell-shaped lambda profile",
-                "rescaled to each peak value (0 = no stability term; the paper's lambda_m is 0.36), run in",
-                "parallel, one planner per process. Rate norm = mean over the solved steps of sqrt(qd' W qd);",
-                "margin = smallest distance of the ZMP to the CSP boundary.", "",
-                "| lambda_m | steps solved | mean weighted rate norm | mean \\|u\\| (N m s) | max \\|u\\| (N m s) | min margin (mm) |",
-                "|---|---|---|---|---|---|"]
+        out += [
+            "## Lambda sweep (experiment 2)",
+            "",
+            "`tipqp sweep scenarios/fig7.toml --out DIR`: experiment 2 with its bell-shaped lambda profile",
+            "rescaled to each peak value (0 = no stability term; the paper's lambda_m is 0.36), run in",
+            "parallel, one planner per process. Rate norm = mean over the solved steps of sqrt(qd' W qd);",
+            "margin = smallest distance of the ZMP to the CSP boundary.",
+            "",
+            "| lambda_m | steps solved | mean weighted rate norm | mean \\|u\\| (N m s) | max \\|u\\| (N m s) | min margin (mm) |",
+            "|---|---|---|---|---|---|",
+        ]
         out += table_rows(sweep_points)
         done = [p.lam for p in sweep_points if p.steps_solved == p.steps]
-        out += ["", (f"Largest lambda_m of the grid that completes the 10 s: {max(done):g}. Larger values stop "
-                     "for the reason experiment 4 stops (see its note): a shoulder joint reaches its range limit "
-                     "faster than the acceleration limit can brake.") if done else "", "",
-                f"![sweep]({_rel(fig_dir / 'sweep.png', md)})", ""]
+        out += [
+            "",
+            (
+                f"Largest lambda_m of the grid that completes the 10 s: {max(done):g}. Larger values stop "
+                "for the reason experiment 4 stops (see its note): a shoulder joint reaches its range limit "
+                "faster than the acceleration limit can brake."
+            )
+            if done
+            else "",
+            "",
+            f"![sweep]({_rel(fig_dir / 'sweep.png', md)})",
+            "",
+        ]
     return "\n".join(out) + "\n"
 
 
-def report(md: Path | None = None, steps: int | None = None, progress: bool | None = None,
-           work: Path | None = None) -> list:
+def report(
+    md: Path | None = None, steps: int | None = None, progress: bool | None = None, work: Path | None = None
+) -> list:
     from ..runtime_build import build_for_config, require_fresh
     from ..symbolic.model import load_symbolic_model
     from .run import load_scenario_config

@@ -28,8 +28,9 @@ def load_scenario_config(path: Path):
     return load_planner_config((path.parent / sc.string("model")).resolve())
 
 
-def run_compiled(sc: Scenario, lib: Path, input_hash: str | None = None, no_timing: bool = False,
-                 progress: bool | None = None):
+def run_compiled(
+    sc: Scenario, lib: Path, input_hash: str | None = None, no_timing: bool = False, progress: bool | None = None
+):
     """input_hash: the manifest's; a library compiled from other generated code is refused."""
     from ..runtime.binding import Planner, PlannerError, StaleLibraryError
 
@@ -46,7 +47,8 @@ def run_compiled(sc: Scenario, lib: Path, input_hash: str | None = None, no_timi
                 planner.check_hash(input_hash)
             except StaleLibraryError as exc:
                 raise TipqpError(
-                    lib, "TIPQP_MANIFEST_HASH",
+                    lib,
+                    "TIPQP_MANIFEST_HASH",
                     f"{exc.expected[:16]} (input_hash of generated/{sc.cfg.robot}/manifest.json)",
                     f"{exc.found[:16]} (a library built from older generated code)",
                     hint=f"run `tipqp build --config {sc.cfg.file}`",
@@ -91,13 +93,23 @@ def check_labels(cfg) -> None:
         try:
             parser.parse(s, 72, FontProperties())
         except ValueError:
-            raise TipqpError(cfg.file, f"joints.suffixes[{i}]",
-                             "a suffix usable as a figure label (matplotlib mathtext between $ signs must parse)",
-                             repr(s)) from None
+            raise TipqpError(
+                cfg.file,
+                f"joints.suffixes[{i}]",
+                "a suffix usable as a figure label (matplotlib mathtext between $ signs must parse)",
+                repr(s),
+            ) from None
 
 
-def run_scenario(path: Path, out: Path, force: bool = False, steps: int | None = None, planner: str = "compiled",
-                 no_timing: bool = False, progress: bool | None = None) -> dict:
+def run_scenario(
+    path: Path,
+    out: Path,
+    force: bool = False,
+    steps: int | None = None,
+    planner: str = "compiled",
+    no_timing: bool = False,
+    progress: bool | None = None,
+) -> dict:
     # Checked first: a refused --out must cost nothing and touch nothing.
     target = check_output(out, force)
     check_steps(steps)
@@ -117,7 +129,16 @@ def run_scenario(path: Path, out: Path, force: bool = False, steps: int | None =
     summary = summarize(sc, status, log, cols)
     with fresh_output(out, target, force) as tmp:
         write_csv(log, cols, tmp / "log.csv")
-        draw_figure(log, cols, sc.csp, tmp / "figure.png", sc.title or sc.name, skeleton=Skeleton(sym),
-                    suffixes=sc.cfg.suffixes, groups=joint_groups(sc.cfg), limits=joint_limits(sc.cfg))
+        draw_figure(
+            log,
+            cols,
+            sc.csp,
+            tmp / "figure.png",
+            sc.title or sc.name,
+            skeleton=Skeleton(sym),
+            suffixes=sc.cfg.suffixes,
+            groups=joint_groups(sc.cfg),
+            limits=joint_limits(sc.cfg),
+        )
         (tmp / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     return summary

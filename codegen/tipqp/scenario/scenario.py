@@ -30,22 +30,22 @@ class Scenario:
     cfg: PlannerConfig
     n_steps: int
     q0: np.ndarray
-    base0: np.ndarray           # x, y, yaw of C in the world
+    base0: np.ndarray  # x, y, yaw of C in the world
     g_C: np.ndarray
     tpc_on: bool
     task_gain: float
-    csp: np.ndarray             # ns x 3
-    lam: np.ndarray             # n_steps
-    load: np.ndarray            # n_steps x nload
-    ee_ref_p: np.ndarray        # (n_steps + 1) x nee x 3 (world)
-    ee_ref_R: np.ndarray        # (n_steps + 1) x nee x 3 x 3
+    csp: np.ndarray  # ns x 3
+    lam: np.ndarray  # n_steps
+    load: np.ndarray  # n_steps x nload
+    ee_ref_p: np.ndarray  # (n_steps + 1) x nee x 3 (world)
+    ee_ref_R: np.ndarray  # (n_steps + 1) x nee x 3 x 3
     title: str = ""
-    margin_threshold: float = 0.0   # N m s; > 0: a step whose tip-over margin is below it reports MARGIN_LOW
+    margin_threshold: float = 0.0  # N m s; > 0: a step whose tip-over margin is below it reports MARGIN_LOW
     continue_on_fault: bool = False  # keep running (fallback command) after a failed step
-    task_relax_weight: float = 0.0   # > 0: an infeasible task is re-solved as a penalty (TASK_RELAXED)
+    task_relax_weight: float = 0.0  # > 0: an infeasible task is re-solved as a penalty (TASK_RELAXED)
     posture: np.ndarray | None = None  # nominal angles of the posture term (None: q0)
-    posture_weight: float = 0.0      # > 0: the posture term of docs/model.md M13; 0: the paper's cost
-    limit_weight: float = 0.0        # > 0: the limit weighting of docs/model.md M14; 0: the paper's cost
+    posture_weight: float = 0.0  # > 0: the posture term of docs/model.md M13; 0: the paper's cost
+    limit_weight: float = 0.0  # > 0: the limit weighting of docs/model.md M14; 0: the paper's cost
 
     @property
     def posture_target(self) -> np.ndarray:
@@ -73,13 +73,20 @@ def load_scenario(path: Path, fk=None, n_steps: int | None = None) -> Scenario:
     ratio = duration / dt  # may be inf for duration 1e300 and a tiny sample time
     total = int(round(ratio)) if ratio <= MAX_STEPS else MAX_STEPS + 1
     if total < 1:
-        raise TipqpError(path, "scenario.duration",
-                         f"a duration that holds at least one control step of {dt:g} s (control.sample_time in {cfg.file})",
-                         duration)
+        raise TipqpError(
+            path,
+            "scenario.duration",
+            f"a duration that holds at least one control step of {dt:g} s (control.sample_time in {cfg.file})",
+            duration,
+        )
     if total > MAX_STEPS:
-        raise TipqpError(path, "scenario.duration",
-                         f"at most {MAX_STEPS} control steps ({MAX_STEPS * dt:g} s at sample time {dt:g} s; "
-                         "longer runs are chunks of the soak driver)", duration)
+        raise TipqpError(
+            path,
+            "scenario.duration",
+            f"at most {MAX_STEPS} control steps ({MAX_STEPS * dt:g} s at sample time {dt:g} s; "
+            "longer runs are chunks of the soak driver)",
+            duration,
+        )
     n = total if n_steps is None else min(n_steps, total)
 
     ini = top.table("initial")
@@ -93,10 +100,13 @@ def load_scenario(path: Path, fk=None, n_steps: int | None = None) -> Scenario:
     # Without gravity towards the support plane the support force has no normal part: no ZMP.
     g_n = -float(g_C @ cfg.normal)
     if not g_n >= MIN_GRAVITY_NORMAL:
-        raise TipqpError(path, "initial.gravity",
-                         f"gravity with a component of at least {MIN_GRAVITY_NORMAL:g} m/s^2 towards the support plane "
-                         f"(normal {list(map(float, cfg.normal))}; without it the ZMP is undefined)",
-                         [float(x) for x in g_C])
+        raise TipqpError(
+            path,
+            "initial.gravity",
+            f"gravity with a component of at least {MIN_GRAVITY_NORMAL:g} m/s^2 towards the support plane "
+            f"(normal {list(map(float, cfg.normal))}; without it the ZMP is undefined)",
+            [float(x) for x in g_C],
+        )
     _check_in_range(cfg, q0, path, "initial.q_deg")
 
     csp = cfg.csp
@@ -114,9 +124,12 @@ def load_scenario(path: Path, fk=None, n_steps: int | None = None) -> Scenario:
     # repeat = true: the profile restarts every period (a bounded lambda for periodic soak tasks)
     t_lam = np.mod(t, lam_period) if lt.boolean("repeat", False) else t
     lam = lambda_profile(
-        kind, t_lam,
-        lambda_m=lt.number("lambda_m", 0.0, lo=0.0), period=lam_period,
-        value=lt.number("value", 0.0, lo=0.0), rate=lt.number("rate", 0.0, lo=0.0),
+        kind,
+        t_lam,
+        lambda_m=lt.number("lambda_m", 0.0, lo=0.0),
+        period=lam_period,
+        value=lt.number("value", 0.0, lo=0.0),
+        rate=lt.number("rate", 0.0, lo=0.0),
     )
     lt.finish()
 
@@ -171,10 +184,29 @@ def load_scenario(path: Path, fk=None, n_steps: int | None = None) -> Scenario:
         s = quintic(tk / period) - quintic(tk / period - 1.0)
         ref_p = p0[None] + s[:, None, None] * (goal - p0)[None]
     ref_R = np.repeat(R0[None], n + 1, axis=0)
-    return Scenario(path, path.stem, cfg, n, q0, base0, g_C, tpc, gain, csp, lam, load, ref_p, ref_R, title,
-                    margin_threshold=margin_threshold, continue_on_fault=continue_on_fault,
-                    task_relax_weight=relax, posture=posture, posture_weight=posture_weight,
-                    limit_weight=limit_weight)
+    return Scenario(
+        path,
+        path.stem,
+        cfg,
+        n,
+        q0,
+        base0,
+        g_C,
+        tpc,
+        gain,
+        csp,
+        lam,
+        load,
+        ref_p,
+        ref_R,
+        title,
+        margin_threshold=margin_threshold,
+        continue_on_fault=continue_on_fault,
+        task_relax_weight=relax,
+        posture=posture,
+        posture_weight=posture_weight,
+        limit_weight=limit_weight,
+    )
 
 
 def check_steps(n_steps) -> None:
@@ -187,9 +219,8 @@ def _check_in_range(cfg: PlannerConfig, q: np.ndarray, path: Path, field: str) -
     for j in range(cfg.nq):
         if not cfg.q_lo[j] - 1e-12 <= q[j] <= cfg.q_hi[j] + 1e-12:
             raise TipqpError(
-                path, f"{field}[{j}]",
+                path,
+                f"{field}[{j}]",
                 f"{cfg.joints[j]} within its scaled range [{np.degrees(cfg.q_lo[j]):.6g}, {np.degrees(cfg.q_hi[j]):.6g}] deg",
                 float(np.degrees(q[j])),
             )
-
-

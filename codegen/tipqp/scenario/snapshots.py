@@ -44,7 +44,9 @@ def body_tree(cfg, body_names: list[str]) -> tuple[list[int], dict[str, int]]:
     names = []
     for j in range(1, model.njoints):
         # the exporter names a body by the first BODY frame on its joint
-        names.append(next((f.name for f in model.frames if f.type == pin.FrameType.BODY and f.parentJoint == j), model.names[j]))
+        names.append(
+            next((f.name for f in model.frames if f.type == pin.FrameType.BODY and f.parentJoint == j), model.names[j])
+        )
     if names != list(body_names):
         raise RuntimeError(f"the exporter's bodies {list(body_names)} differ from Pinocchio's reduced model {names}")
     parents = [int(model.parents[j]) - 1 for j in range(1, model.njoints)]
@@ -85,7 +87,9 @@ class Skeleton:
                 continue
             self.arms.append(chain)
             # the end-effector point closes the chain when its frame hangs on the leaf link
-            self.arm_ee.append(next((k for k, e in enumerate(cfg.end_effectors) if frame_body.get(e.frame) == leaf), None))
+            self.arm_ee.append(
+                next((k for k, e in enumerate(cfg.end_effectors) if frame_body.get(e.frame) == leaf), None)
+            )
 
     def lines(self, q, base, csp) -> list[tuple[str, np.ndarray]]:
         """(kind, points (k, 3)) polylines of the pose `q` with C at `base` = (x, y, yaw)."""
@@ -113,7 +117,9 @@ def _dedupe(pts: np.ndarray) -> np.ndarray:
     return pts[keep]
 
 
-def draw_snapshots(ax, skeleton: Skeleton, log: np.ndarray, cols: list[str], csp: np.ndarray, suffixes, n_shots: int = 5):
+def draw_snapshots(
+    ax, skeleton: Skeleton, log: np.ndarray, cols: list[str], csp: np.ndarray, suffixes, n_shots: int = 5
+):
     """Panel (f): n_shots poses evenly spaced over the log, coloured from early (light) to late (dark)."""
     import matplotlib
 
@@ -126,8 +132,12 @@ def draw_snapshots(ax, skeleton: Skeleton, log: np.ndarray, cols: list[str], csp
         col = cmap(0.15 + 0.7 * j / max(len(ks) - 1, 1))
         base = log[k, [c["base_x"], c["base_y"], c["base_yaw"]]]
         for kind, p in skeleton.lines(log[k, qi], base, csp):
-            style = {"trunk": dict(lw=3), "arm": dict(lw=1.8, marker="o", ms=2.5), "wheel": dict(lw=1, ls=":"),
-                     "csp": dict(lw=1, ls="--")}[kind]
+            style = {
+                "trunk": dict(lw=3),
+                "arm": dict(lw=1.8, marker="o", ms=2.5),
+                "wheel": dict(lw=1, ls=":"),
+                "csp": dict(lw=1, ls="--"),
+            }[kind]
             ax.plot(p[:, 0], p[:, 1], p[:, 2], color=col, **style)
             every.append(p)
         ax.plot([], [], color=col, lw=2, label=f"t = {log[k, c['t']]:.2f} s")

@@ -27,8 +27,8 @@ class SweepPoint:
     lam: float
     steps_solved: int
     steps: int
-    rate_norm: float      # mean over solved steps of sqrt(qd' W qd) (rad/s, weighted)
-    u_mean: float         # N m s
+    rate_norm: float  # mean over solved steps of sqrt(qd' W qd) (rad/s, weighted)
+    u_mean: float  # N m s
     u_max: float
     margin_min_mm: float  # smallest ZMP distance to the CSP boundary
     stop_status: int = 0  # qp_status of the first failing step (0: none failed)
@@ -60,7 +60,17 @@ def measure(sc, status, log, cols, lam_value: float) -> SweepPoint:
     m = margin(r.zmp_xy[:n], sc.csp) if n else np.zeros(1)
     stop = int(r.col("qp_status")[n]) if n < len(log) else 0
     joints = " ".join(joints_at_limit(r, n)) if n < len(log) else ""
-    return SweepPoint(lam_value, n, sc.n_steps, float(rate.mean()), float(un.mean()), float(un.max()), float(m.min() * 1e3), stop, joints)
+    return SweepPoint(
+        lam_value,
+        n,
+        sc.n_steps,
+        float(rate.mean()),
+        float(un.mean()),
+        float(un.max()),
+        float(m.min() * 1e3),
+        stop,
+        joints,
+    )
 
 
 _worker = {}
@@ -95,22 +105,30 @@ def run_sweep(sc, lib: Path, lambdas, processes: int | None = None, progress=Non
     return out
 
 
-def write_table(points: list[SweepPoint], path: Path, title: str, posture_weight: float = 0.0,
-                limit_weight: float = 0.0) -> None:
-    lines = [f"# Lambda sweep: {title}", "",
-             "Written by `tipqp sweep`. lambda = peak of the scenario's lambda profile (rescaled); "
-             "rate norm = mean of sqrt(qd' W qd) over the solved steps; margin = smallest distance of the "
-             f"ZMP to the CSP boundary. Posture weight (docs/model.md M13): {posture_weight:g}; "
-             f"limit weight (M14): {limit_weight:g}.", "",
-             "| lambda | steps solved (status of the failing step) | mean weighted rate norm | mean \\|u\\| (N m s) | max \\|u\\| (N m s) | min margin (mm) |",
-             "|---|---|---|---|---|---|"]
+def write_table(
+    points: list[SweepPoint], path: Path, title: str, posture_weight: float = 0.0, limit_weight: float = 0.0
+) -> None:
+    lines = [
+        f"# Lambda sweep: {title}",
+        "",
+        "Written by `tipqp sweep`. lambda = peak of the scenario's lambda profile (rescaled); "
+        "rate norm = mean of sqrt(qd' W qd) over the solved steps; margin = smallest distance of the "
+        f"ZMP to the CSP boundary. Posture weight (docs/model.md M13): {posture_weight:g}; "
+        f"limit weight (M14): {limit_weight:g}.",
+        "",
+        "| lambda | steps solved (status of the failing step) | mean weighted rate norm | mean \\|u\\| (N m s) | max \\|u\\| (N m s) | min margin (mm) |",
+        "|---|---|---|---|---|---|",
+    ]
     path.write_text("\n".join(lines + table_rows(points)) + "\n")
 
 
 def table_rows(points: list[SweepPoint]) -> list[str]:
     """The markdown rows of the sweep table (sweep.md and the report's lambda-sweep section)."""
-    return [f"| {p.lam:g} | {p.steps_solved} / {p.steps}{_stop(p)} | {p.rate_norm:.4f} | {p.u_mean:.4f} | "
-            f"{p.u_max:.4f} | {p.margin_min_mm:.2f} |" for p in points]
+    return [
+        f"| {p.lam:g} | {p.steps_solved} / {p.steps}{_stop(p)} | {p.rate_norm:.4f} | {p.u_mean:.4f} | "
+        f"{p.u_max:.4f} | {p.margin_min_mm:.2f} |"
+        for p in points
+    ]
 
 
 def _stop(p: SweepPoint) -> str:
@@ -123,11 +141,14 @@ def write_csv(points: list[SweepPoint], path: Path) -> None:
     with open(path, "w") as fh:
         fh.write("lambda,steps_solved,steps,rate_norm,u_mean,u_max,margin_min_mm,stop_status\n")
         for p in points:
-            fh.write(f"{p.lam!r},{p.steps_solved},{p.steps},{p.rate_norm!r},{p.u_mean!r},{p.u_max!r},{p.margin_min_mm!r},{p.stop_status}\n")
+            fh.write(
+                f"{p.lam!r},{p.steps_solved},{p.steps},{p.rate_norm!r},{p.u_mean!r},{p.u_max!r},{p.margin_min_mm!r},{p.stop_status}\n"
+            )
 
 
-def plot(points: list[SweepPoint], path: Path, title: str, posture_weight: float = 0.0,
-         limit_weight: float = 0.0) -> None:
+def plot(
+    points: list[SweepPoint], path: Path, title: str, posture_weight: float = 0.0, limit_weight: float = 0.0
+) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -135,25 +156,40 @@ def plot(points: list[SweepPoint], path: Path, title: str, posture_weight: float
 
     x = [p.rate_norm for p in points]
     fig, (a, b) = plt.subplots(1, 2, figsize=(12, 4.8), constrained_layout=True)
-    for ax, y, lab in ((a, [p.u_mean for p in points], "mean |u| (N m s)"),
-                       (b, [p.margin_min_mm for p in points], "min ZMP distance to the CSP boundary (mm)")):
+    for ax, y, lab in (
+        (a, [p.u_mean for p in points], "mean |u| (N m s)"),
+        (b, [p.margin_min_mm for p in points], "min ZMP distance to the CSP boundary (mm)"),
+    ):
         ax.plot(x, y, "o-", color="tab:blue")
         for p, xi, yi in zip(points, x, y):
-            ax.annotate(f"{p.lam:g}" + ("" if p.steps_solved == p.steps else " (stopped)"), (xi, yi),
-                        fontsize=7, xytext=(3, 3), textcoords="offset points")
+            ax.annotate(
+                f"{p.lam:g}" + ("" if p.steps_solved == p.steps else " (stopped)"),
+                (xi, yi),
+                fontsize=7,
+                xytext=(3, 3),
+                textcoords="offset points",
+            )
         ax.set_xlabel("mean weighted joint-rate norm sqrt(qd' W qd)")
         ax.set_ylabel(lab)
         ax.grid(alpha=0.3)
     extra = (f", posture weight {posture_weight:g}" if posture_weight else "") + (
-        f", limit weight {limit_weight:g}" if limit_weight else "")
+        f", limit weight {limit_weight:g}" if limit_weight else ""
+    )
     fig.suptitle(f"lambda trade-off: {title} (labels: lambda{extra})")
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
 
-def sweep(scenario: Path, out: Path, lambdas, processes: int | None = None, steps: int | None = None,
-          progress: bool | None = None, posture_weight: float | None = None,
-          limit_weight: float | None = None) -> list[SweepPoint]:
+def sweep(
+    scenario: Path,
+    out: Path,
+    lambdas,
+    processes: int | None = None,
+    steps: int | None = None,
+    progress: bool | None = None,
+    posture_weight: float | None = None,
+    limit_weight: float | None = None,
+) -> list[SweepPoint]:
     """posture_weight, limit_weight: override the scenario's [posture] / [limit_avoidance] weight in
     every run (None: keep it)."""
     from ..runtime_build import build_for_config, require_fresh

@@ -18,9 +18,9 @@ GOOD_STATUS = (0, 12, 13)
 @dataclass
 class SimResult:
     mode: str
-    log: np.ndarray         # the planner's log (replay: `tipqp run`'s; closed loop: written here)
+    log: np.ndarray  # the planner's log (replay: `tipqp run`'s; closed loop: written here)
     cols: list
-    status: int             # the planner's status (first fault, else 0)
+    status: int  # the planner's status (first fault, else 0)
     sample_index: np.ndarray  # per log row: the trace index the CoP is compared at
     sim: Simulation
     first_fault_t: float | None = None  # closed loop: the first step without a solved QP
@@ -61,8 +61,14 @@ def _col(cols, name):
     return cols.index(name)
 
 
-def replay(sc, log: np.ndarray, cols: list, status: int, contact: ContactModel = ContactModel(),
-           error: ModelError = ModelError()) -> SimResult:
+def replay(
+    sc,
+    log: np.ndarray,
+    cols: list,
+    status: int,
+    contact: ContactModel = ContactModel(),
+    error: ModelError = ModelError(),
+) -> SimResult:
     cfg = sc.cfg
     sim = Simulation(cfg, sc.csp, sc.g_C, sc.base0, sc.file, contact, error)
     idx = sim.sm.planner_index
@@ -83,8 +89,9 @@ def replay(sc, log: np.ndarray, cols: list, status: int, contact: ContactModel =
     return SimResult("replay", log, cols, status, sample, sim)
 
 
-def closed_loop(sc, planner, contact: ContactModel = ContactModel(), error: ModelError = ModelError(),
-                planner_csp=None) -> SimResult:
+def closed_loop(
+    sc, planner, contact: ContactModel = ContactModel(), error: ModelError = ModelError(), planner_csp=None
+) -> SimResult:
     """planner: a tipqp.runtime.binding.Planner of this robot. The contacts are at the scenario's
     CSP; planner_csp (default the same) is the polygon the planner is told (a margin study
     gives it a shrunk one)."""
@@ -109,16 +116,44 @@ def closed_loop(sc, planner, contact: ContactModel = ContactModel(), error: Mode
     for k in range(sc.n_steps):
         t_k = k * dt
         q, qd_prev, pose = sim.planner_state(q_cmd)
-        r = planner.step(q, qd_prev, pose, sc.g_C, sc.load[k], csp, ref_p[k + 1], ref_R[k + 1],
-                         lam=sc.lam[k], tpc_on=bool(sc.tpc_on), task_gain=sc.task_gain,
-                         margin_threshold=sc.margin_threshold, brake=brake, task_relax_weight=sc.task_relax_weight,
-                         posture=sc.posture_target, posture_weight=sc.posture_weight, limit_weight=sc.limit_weight)
+        r = planner.step(
+            q,
+            qd_prev,
+            pose,
+            sc.g_C,
+            sc.load[k],
+            csp,
+            ref_p[k + 1],
+            ref_R[k + 1],
+            lam=sc.lam[k],
+            tpc_on=bool(sc.tpc_on),
+            task_gain=sc.task_gain,
+            margin_threshold=sc.margin_threshold,
+            brake=brake,
+            task_relax_weight=sc.task_relax_weight,
+            posture=sc.posture_target,
+            posture_weight=sc.posture_weight,
+            limit_weight=sc.limit_weight,
+        )
         if r.status not in GOOD_STATUS and result == 0:
             result, first_fault = r.status, t_k
         pos_err, rot_err = _task_errors(r, sc.ee_ref_p[k], sc.ee_ref_R[k])
-        row = {"t": t_k, "zmp_x": r.zmp[0], "zmp_y": r.zmp[1], "zmp_z": r.zmp[2], "u_norm": np.linalg.norm(r.u),
-               "qp_status": r.status, "qp_iter": r.qp_iter, "step_us": 0.0, "base_x": pose[0], "base_y": pose[1],
-               "base_yaw": pose[2], "prim_res": r.prim_res, "dual_res": r.dual_res, "margin": r.margin}
+        row = {
+            "t": t_k,
+            "zmp_x": r.zmp[0],
+            "zmp_y": r.zmp[1],
+            "zmp_z": r.zmp[2],
+            "u_norm": np.linalg.norm(r.u),
+            "qp_status": r.status,
+            "qp_iter": r.qp_iter,
+            "step_us": 0.0,
+            "base_x": pose[0],
+            "base_y": pose[1],
+            "base_yaw": pose[2],
+            "prim_res": r.prim_res,
+            "dual_res": r.dual_res,
+            "margin": r.margin,
+        }
         row.update({f"u_{i + 1}": v for i, v in enumerate(r.u)})
         for e, ee in enumerate(cfg.end_effectors):
             row[f"ee_pos_err_{ee.suffix}"], row[f"ee_rot_err_{ee.suffix}"] = pos_err[e], rot_err[e]

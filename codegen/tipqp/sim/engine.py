@@ -11,7 +11,7 @@ from .contacts import centre_of_pressure
 from .mjcf import ContactModel, ModelError, build_mjcf, check_level
 from .servo import Servo
 
-TIPPED_RAD = 0.2        # trunk tilt beyond which the robot has fallen: the run stops there
+TIPPED_RAD = 0.2  # trunk tilt beyond which the robot has fallen: the run stops there
 SETTLE_TIME_CONSTANTS = 50  # the contacts settle under the start pose before t = 0
 CONTROL_HOLD = 5
 
@@ -20,14 +20,16 @@ def import_mujoco():
     try:
         import mujoco
     except ImportError:
-        raise TipqpError(None, "mujoco", "MuJoCo installed for `tipqp simulate` (pip install -e '.[sim]')",
-                         "no module named mujoco") from None
+        raise TipqpError(
+            None, "mujoco", "MuJoCo installed for `tipqp simulate` (pip install -e '.[sim]')", "no module named mujoco"
+        ) from None
     return mujoco
 
 
 @dataclass
 class Trace:
     """Every MuJoCo step: time, per-contact normal forces (touch sensors), the trunk's qpos."""
+
     t: list = field(default_factory=list)
     forces: list = field(default_factory=list)
     trunk: list = field(default_factory=list)
@@ -47,8 +49,9 @@ class Simulation:
         check_level(cfg, g_C, csp, scenario_file)
         ratio = cfg.dt / contact.timestep
         if abs(ratio - round(ratio)) > 1e-9:
-            raise TipqpError(cfg.file, "control.sample_time",
-                             f"a multiple of the simulation timestep {contact.timestep:g} s", cfg.dt)
+            raise TipqpError(
+                cfg.file, "control.sample_time", f"a multiple of the simulation timestep {contact.timestep:g} s", cfg.dt
+            )
         self.substeps = int(round(ratio))  # MuJoCo steps per planner step
         # the servos run at 1 kHz (every 5th MuJoCo step, the torque held in between, as a
         # robot's joint torque loop would); the trace is recorded at the same instants

@@ -23,27 +23,29 @@ LEVEL_TOL = 1e-9
 @dataclass(frozen=True)
 class ContactModel:
     """MuJoCo's soft contact: time constant and damping ratio (solref), friction or none."""
+
     time_constant: float = 0.002
     damping_ratio: float = 1.0
-    friction: float = 0.0         # 0: frictionless (condim 1); > 0: Coulomb friction (wheels braked)
+    friction: float = 0.0  # 0: frictionless (condim 1); > 0: Coulomb friction (wheels braked)
     timestep: float = 0.0002
 
 
 @dataclass(frozen=True)
 class ModelError:
     """Ways the simulated robot differs from the planner's model (robustness runs)."""
-    load_scale: float = 1.0              # the loads at the load frames, times this
+
+    load_scale: float = 1.0  # the loads at the load frames, times this
     trunk_com_shift: tuple = (0.0, 0.0, 0.0)  # m, in C: the trunk's mass centre moved
 
 
 @dataclass
 class SimModel:
     xml: str
-    joint_names: list[str]          # the planner joints that are MuJoCo hinges/slides, planner order
-    planner_index: list[int]        # their index in the planner's q
+    joint_names: list[str]  # the planner joints that are MuJoCo hinges/slides, planner order
+    planner_index: list[int]  # their index in the planner's q
     load_sites: list[str]
-    contact_geoms: list[str]        # one per CSP vertex, in CSP order
-    support_height: float           # z of the support plane in C (the floor is at world z = 0)
+    contact_geoms: list[str]  # one per CSP vertex, in CSP order
+    support_height: float  # z of the support plane in C (the floor is at world z = 0)
     trunk: str = "trunk"
 
 
@@ -66,7 +68,9 @@ def check_level(cfg, g_C, csp, where) -> float:
         raise TipqpError(cfg.file, "support.normal", "[0, 0, 1] for `tipqp simulate` (level floor)", n.tolist())
     g = np.asarray(g_C, dtype=float)
     if np.max(np.abs(g[:2])) > LEVEL_TOL * max(1.0, abs(g[2])):
-        raise TipqpError(where, "initial.gravity", "gravity along -z of C for `tipqp simulate` (level floor)", g.tolist())
+        raise TipqpError(
+            where, "initial.gravity", "gravity along -z of C for `tipqp simulate` (level floor)", g.tolist()
+        )
     z = np.asarray(csp, dtype=float)[:, 2]
     if np.ptp(z) > LEVEL_TOL:
         raise TipqpError(where, "support.csp", "vertices on one horizontal plane for `tipqp simulate`", z.tolist())
@@ -84,7 +88,7 @@ def _pin_model(cfg):
             jid = model.getJointId(name)
             j = model.joints[jid]
             if j.nq == 2:  # continuous joint: (cos, sin)
-                q_ref[j.idx_q: j.idx_q + 2] = [np.cos(value), np.sin(value)]
+                q_ref[j.idx_q : j.idx_q + 2] = [np.cos(value), np.sin(value)]
             else:
                 q_ref[j.idx_q] = value
             ids.append(jid)
@@ -107,8 +111,13 @@ def _joint_axes(model):
     return axes
 
 
-def build_mjcf(cfg, csp: np.ndarray, contact: ContactModel = ContactModel(), error: ModelError = ModelError(),
-               base_pose=(0.0, 0.0, 0.0)) -> SimModel:
+def build_mjcf(
+    cfg,
+    csp: np.ndarray,
+    contact: ContactModel = ContactModel(),
+    error: ModelError = ModelError(),
+    base_pose=(0.0, 0.0, 0.0),
+) -> SimModel:
     """MJCF text: floor plane at z = 0, trunk (frame C) on a free joint starting at base_pose
     with its support plane on the floor, every other planned joint a hinge or slide."""
     model = _pin_model(cfg)
@@ -124,10 +133,13 @@ def build_mjcf(cfg, csp: np.ndarray, contact: ContactModel = ContactModel(), err
     for fr in model.frames:
         if fr.name in [lp.frame for lp in cfg.loads]:
             sites.setdefault(fr.parentJoint, []).append(
-                f'<site name={quoteattr("load:" + fr.name)} pos="{_fmt(fr.placement.translation)}" size="0.005"/>')
+                f'<site name={quoteattr("load:" + fr.name)} pos="{_fmt(fr.placement.translation)}" size="0.005"/>'
+            )
     root_frame = model.frames[model.getFrameId(cfg.root_link)]
     if root_frame.parentJoint != 1 or np.max(np.abs(root_frame.placement.homogeneous - np.eye(4))) > 1e-12:
-        raise TipqpError(cfg.file, "robot.root_link", "the URDF's root link (frame C on the floating base)", cfg.root_link)
+        raise TipqpError(
+            cfg.file, "robot.root_link", "the URDF's root link (frame C on the floating base)", cfg.root_link
+        )
 
     names_seen = []
 
@@ -152,15 +164,23 @@ def build_mjcf(cfg, csp: np.ndarray, contact: ContactModel = ContactModel(), err
         elif np.linalg.norm(S[3:]) < 1e-12 and np.linalg.norm(S[:3]) > 1e-12:
             kind, axis = "slide", S[:3]
         else:
-            raise TipqpError(cfg.urdf, f"joint {name}", "revolute, continuous or prismatic joints (axis through the joint frame)",
-                             f"motion subspace {S.tolist()}")
+            raise TipqpError(
+                cfg.urdf,
+                f"joint {name}",
+                "revolute, continuous or prismatic joints (axis through the joint frame)",
+                f"motion subspace {S.tolist()}",
+            )
         if name not in planned:
-            raise TipqpError(cfg.file, "joints.names", f"every movable URDF joint planned or locked", f"{name} is neither")
+            raise TipqpError(
+                cfg.file, "joints.names", "every movable URDF joint planned or locked", f"{name} is neither"
+            )
         names_seen.append(name)
         pad = " " * indent
-        out = [f'{pad}<body name={quoteattr(model.names[j])} pos="{_fmt(pl.translation)}" quat="{_fmt(_quat(pl.rotation))}">',
-               f"{pad}  {inertial(j)}",
-               f'{pad}  <joint name={quoteattr(name)} type="{kind}" axis="{_fmt(axis)}" limited="false" damping="0" armature="0"/>']
+        out = [
+            f'{pad}<body name={quoteattr(model.names[j])} pos="{_fmt(pl.translation)}" quat="{_fmt(_quat(pl.rotation))}">',
+            f"{pad}  {inertial(j)}",
+            f'{pad}  <joint name={quoteattr(name)} type="{kind}" axis="{_fmt(axis)}" limited="false" damping="0" armature="0"/>',
+        ]
         out += [f"{pad}  {s}" for s in sites.get(j, [])]
         for c in children.get(j, []):
             out += body(c, indent + 2)
@@ -175,22 +195,25 @@ def build_mjcf(cfg, csp: np.ndarray, contact: ContactModel = ContactModel(), err
         gname = f"contact_{i + 1}"
         contact_names.append(gname)
         centre = v + np.array([0.0, 0.0, CONTACT_RADIUS])
-        geoms.append(f'<geom name="{gname}" type="sphere" size="{CONTACT_RADIUS!r}" pos="{_fmt(centre)}" '
-                     f'contype="1" conaffinity="0" condim="{condim}" friction="{fric!r} 0 0" mass="0"/>')
+        geoms.append(
+            f'<geom name="{gname}" type="sphere" size="{CONTACT_RADIUS!r}" pos="{_fmt(centre)}" '
+            f'contype="1" conaffinity="0" condim="{condim}" friction="{fric!r} 0 0" mass="0"/>'
+        )
         # a touch sensor sums the normal forces of the contacts inside its site: this sphere's
         geoms.append(f'<site name="{gname}" type="sphere" size="{2 * CONTACT_RADIUS!r}" pos="{_fmt(centre)}"/>')
     x0, y0, yaw0 = base_pose
     trunk_pos = np.array([x0, y0, -z_support])
     trunk_quat = np.array([np.cos(yaw0 / 2), 0.0, 0.0, np.sin(yaw0 / 2)])
     lines = [
-        f'<mujoco model={quoteattr("tipqp_" + cfg.robot)}>',
+        f"<mujoco model={quoteattr('tipqp_' + cfg.robot)}>",
         '  <compiler angle="radian" inertiafromgeom="false" autolimits="false"/>',
         f'  <option timestep="{contact.timestep!r}" gravity="0 0 -9.81" integrator="Euler" cone="pyramidal">',
         '    <flag energy="disable"/>',
         "  </option>",
         f'  <default><geom solref="{contact.time_constant!r} {contact.damping_ratio!r}" solimp="0.9 0.95 0.001 0.5 2"/></default>',
         "  <worldbody>",
-        '    <geom name="floor" type="plane" size="0 0 1" contype="0" conaffinity="1" condim="%d" friction="%r 0 0"/>' % (condim, fric),
+        '    <geom name="floor" type="plane" size="0 0 1" contype="0" conaffinity="1" condim="%d" friction="%r 0 0"/>'
+        % (condim, fric),
         f'    <body name="trunk" pos="{_fmt(trunk_pos)}" quat="{_fmt(trunk_quat)}">',
         '      <freejoint name="base"/>',
         f"      {inertial(1, error.trunk_com_shift)}",
@@ -206,6 +229,11 @@ def build_mjcf(cfg, csp: np.ndarray, contact: ContactModel = ContactModel(), err
     if missing:
         raise TipqpError(cfg.file, "joints.names", "joints the URDF has (movable)", missing)
     order = [n for n in cfg.joints if n in names_seen]
-    return SimModel(xml="\n".join(lines) + "\n", joint_names=order, planner_index=[planned[n] for n in order],
-                    load_sites=["load:" + lp.frame for lp in cfg.loads], contact_geoms=contact_names,
-                    support_height=z_support)
+    return SimModel(
+        xml="\n".join(lines) + "\n",
+        joint_names=order,
+        planner_index=[planned[n] for n in order],
+        load_sites=["load:" + lp.frame for lp in cfg.loads],
+        contact_geoms=contact_names,
+        support_height=z_support,
+    )

@@ -31,8 +31,17 @@ def analyse(res, csp) -> dict:
     shift = (zmp_d - cop_d)[loaded]
     ok = err[loaded]
     return {
-        "rows": dict(t=t_rows, cop=cop[idx], zmp=zmp, err=err, loaded=loaded, zmp_margin=zmp_margin,
-                     cop_margin=cop_d.min(axis=1), forces=F[idx], tilt=tilt[idx]),
+        "rows": dict(
+            t=t_rows,
+            cop=cop[idx],
+            zmp=zmp,
+            err=err,
+            loaded=loaded,
+            zmp_margin=zmp_margin,
+            cop_margin=cop_d.min(axis=1),
+            forces=F[idx],
+            tilt=tilt[idx],
+        ),
         "trace": dict(t=t, forces=F, cop=cop, tilt=tilt),
         "summary": {
             "mode": res.mode,
@@ -48,7 +57,9 @@ def analyse(res, csp) -> dict:
             "zmp_crossing_t": crossing,
             "first_unload_t": t_unload,
             "first_unloaded_contact": which,
-            "unload_minus_crossing_ms": (t_unload - crossing) * 1e3 if t_unload is not None and crossing is not None else None,
+            "unload_minus_crossing_ms": (t_unload - crossing) * 1e3
+            if t_unload is not None and crossing is not None
+            else None,
             "max_tilt_deg": float(np.degrees(tilt.max())),
             "tipped": bool(res.sim.tipped),
             "simulated_s": float(t[-1] - t[0]) if len(t) else 0.0,
@@ -57,14 +68,27 @@ def analyse(res, csp) -> dict:
 
 
 def sim_columns(ns: int) -> list[str]:
-    return (["t"] + [f"f_{i + 1}" for i in range(ns)] + ["cop_x", "cop_y", "zmp_x", "zmp_y", "cop_zmp_mm",
-                                                          "zmp_margin_mm", "cop_margin_mm", "tilt_deg"])
+    return (
+        ["t"]
+        + [f"f_{i + 1}" for i in range(ns)]
+        + ["cop_x", "cop_y", "zmp_x", "zmp_y", "cop_zmp_mm", "zmp_margin_mm", "cop_margin_mm", "tilt_deg"]
+    )
 
 
 def sim_table(a: dict) -> np.ndarray:
     r = a["rows"]
-    return np.column_stack([r["t"], r["forces"], r["cop"], r["zmp"], r["err"] * 1e3, r["zmp_margin"] * 1e3,
-                            r["cop_margin"] * 1e3, np.degrees(r["tilt"])])
+    return np.column_stack(
+        [
+            r["t"],
+            r["forces"],
+            r["cop"],
+            r["zmp"],
+            r["err"] * 1e3,
+            r["zmp_margin"] * 1e3,
+            r["cop_margin"] * 1e3,
+            np.degrees(r["tilt"]),
+        ]
+    )
 
 
 def draw(a: dict, path, title: str) -> None:
@@ -89,8 +113,10 @@ def draw(a: dict, path, title: str) -> None:
     ax[3].plot(tr["t"], np.degrees(tr["tilt"]))
     ax[3].set_ylabel("trunk tilt (deg)")
     ax[3].set_xlabel("t (s)")
-    marks = ((s["zmp_crossing_t"], f"ZMP leaves the CSP ({s['zmp_crossing_t']})", ":"),
-             (s["first_unload_t"], f"a contact unloads ({s['first_unload_t']})", "-."))
+    marks = (
+        (s["zmp_crossing_t"], f"ZMP leaves the CSP ({s['zmp_crossing_t']})", ":"),
+        (s["first_unload_t"], f"a contact unloads ({s['first_unload_t']})", "-."),
+    )
     for t_mark, what, style in marks:
         if t_mark is not None:
             for x in ax:

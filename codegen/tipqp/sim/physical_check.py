@@ -26,8 +26,16 @@ def main(argv=None) -> int:
     except TipqpError as exc:
         print(f"tipqp: error: {exc}", file=sys.stderr)
         return 2
-    keys = ("rows", "rows_compared", "max_cop_zmp_mm", "median_cop_zmp_mm", "first_unload_t", "max_tilt_deg",
-            "contact_time_constant_s", "timestep_s")
+    keys = (
+        "rows",
+        "rows_compared",
+        "max_cop_zmp_mm",
+        "median_cop_zmp_mm",
+        "first_unload_t",
+        "max_tilt_deg",
+        "contact_time_constant_s",
+        "timestep_s",
+    )
     print(json.dumps({k: s[k] for k in keys}))
     return 0
 

@@ -52,9 +52,9 @@ TOL_MM = 0.25
 @dataclass
 class Margin:
     case: str
-    needed_mm: float | None   # smallest margin (to TOL_MM) with every contact loaded; None: none found
+    needed_mm: float | None  # smallest margin (to TOL_MM) with every contact loaded; None: none found
     unload_at_zero: float | None  # with the planner given the true CSP: when a contact unloads (s)
-    shift_mm: float | None    # at that margin: how much nearer an edge the CoP came than the planner's ZMP
+    shift_mm: float | None  # at that margin: how much nearer an edge the CoP came than the planner's ZMP
     limit_mm: float | None = None  # when none is found: the largest margin the planner held without a fault
 
 
@@ -111,10 +111,16 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     prep = prepare(args.scenario, args.steps)
     rows = [margin_needed(prep, c, e, name=name) for name, (c, e) in CASES.items()]
-    print("| case | margin needed (mm) | planner given the true CSP: first unload (s) | CoP nearer an edge than the ZMP at that margin (mm) |")
+    print(
+        "| case | margin needed (mm) | planner given the true CSP: first unload (s) | CoP nearer an edge than the ZMP at that margin (mm) |"
+    )
     print("|---|---|---|---|")
     for r in rows:
-        need = f"{r.needed_mm:.2f}" if r.needed_mm is not None else f"more than the scenario allows (a contact unloads at {r.limit_mm:g} mm, the planner fails further in)"
+        need = (
+            f"{r.needed_mm:.2f}"
+            if r.needed_mm is not None
+            else f"more than the scenario allows (a contact unloads at {r.limit_mm:g} mm, the planner fails further in)"
+        )
         shift = f"{r.shift_mm:.3f}" if r.shift_mm is not None else "-"
         print(f"| {r.case} | {need} | {r.unload_at_zero if r.unload_at_zero is not None else 'none'} | {shift} |")
     if args.json:

@@ -18,7 +18,7 @@ import math
 
 import numpy as np
 
-OMEGA = 100.0   # rad/s: bandwidth of the PD part (critically damped)
+OMEGA = 100.0  # rad/s: bandwidth of the PD part (critically damped)
 ZETA = 1.0
 
 
@@ -40,7 +40,7 @@ class Servo:
         self.sites = [mj.mj_name2id(m, mj.mjtObj.mjOBJ_SITE, s) for s in sm.load_sites]
         self.site_body = [int(m.site_bodyid[s]) for s in self.sites]
         self.load_dir = np.asarray(load_dir, dtype=float)
-        self.kp, self.kd = OMEGA ** 2, 2.0 * ZETA * OMEGA
+        self.kp, self.kd = OMEGA**2, 2.0 * ZETA * OMEGA
         self.qacc = np.zeros(m.nv)
         self.tau = np.zeros(m.nv)
         self.f_ext = np.zeros(m.nv)

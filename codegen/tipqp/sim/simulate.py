@@ -7,7 +7,6 @@ import json
 from dataclasses import dataclass
 from pathlib import Path
 
-
 from ..errors import TipqpError
 from .mjcf import ContactModel, ModelError, check_level
 
@@ -53,13 +52,23 @@ def _planner(prep: Prepared):
     try:
         p.check_hash(prep.input_hash)
     except StaleLibraryError as exc:
-        raise TipqpError(prep.lib, "TIPQP_MANIFEST_HASH", exc.expected[:16], exc.found[:16],
-                         hint=f"run `tipqp build --config {prep.sc.cfg.file}`") from None
+        raise TipqpError(
+            prep.lib,
+            "TIPQP_MANIFEST_HASH",
+            exc.expected[:16],
+            exc.found[:16],
+            hint=f"run `tipqp build --config {prep.sc.cfg.file}`",
+        ) from None
     return p
 
 
-def run(prep: Prepared, mode: str = "replay", contact: ContactModel | None = None,
-        error: ModelError = ModelError(), planner_csp=None) -> dict:
+def run(
+    prep: Prepared,
+    mode: str = "replay",
+    contact: ContactModel | None = None,
+    error: ModelError = ModelError(),
+    planner_csp=None,
+) -> dict:
     """Simulate; returns outputs.analyse's dict plus 'result' (drivers.SimResult).
     planner_csp (closed loop): the polygon the planner is given instead of the contacts' own."""
     from ..scenario.run import run_compiled
@@ -76,18 +85,31 @@ def run(prep: Prepared, mode: str = "replay", contact: ContactModel | None = Non
     else:
         raise TipqpError(None, "--mode", " or ".join(MODES), mode)
     a = analyse(res, sc.csp)
-    a["summary"].update({
-        "scenario": sc.name, "robot": sc.cfg.robot,
-        "contact_time_constant_s": contact.time_constant, "contact_damping_ratio": contact.damping_ratio,
-        "friction": contact.friction, "timestep_s": contact.timestep,
-        "load_scale": error.load_scale, "trunk_com_shift_m": list(error.trunk_com_shift),
-    })
+    a["summary"].update(
+        {
+            "scenario": sc.name,
+            "robot": sc.cfg.robot,
+            "contact_time_constant_s": contact.time_constant,
+            "contact_damping_ratio": contact.damping_ratio,
+            "friction": contact.friction,
+            "timestep_s": contact.timestep,
+            "load_scale": error.load_scale,
+            "trunk_com_shift_m": list(error.trunk_com_shift),
+        }
+    )
     a["result"] = res
     return a
 
 
-def simulate(path, out, mode: str = "replay", steps=None, force: bool = False,
-             contact: ContactModel | None = None, error: ModelError = ModelError()) -> dict:
+def simulate(
+    path,
+    out,
+    mode: str = "replay",
+    steps=None,
+    force: bool = False,
+    contact: ContactModel | None = None,
+    error: ModelError = ModelError(),
+) -> dict:
     from ..scenario.figure import write_csv
     from ..scenario.output_dir import check_output, fresh_output
     from ..scenario.scenario import check_steps

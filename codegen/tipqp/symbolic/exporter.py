@@ -48,17 +48,30 @@ def exporter_binary(build_dir: Path | None = None) -> Path:
     prefix, casadi_cmake = wheel_cmake_dirs(ExporterError)
     binary = build / BINARY_NAME
     # One target, no -j: compiling Pinocchio's templates on casadi::SX takes ~4 GiB per compiler.
-    cmake_build(SOURCE_DIR, build, ["-DCMAKE_BUILD_TYPE=Release", f"-DCMAKE_PREFIX_PATH={prefix}",
-                                    f"-Dcasadi_DIR={casadi_cmake}"],
-                what="the Pinocchio->CasADi exporter", where=SOURCE_DIR, target=BINARY_NAME,
-                stamp=_stamp(prefix, casadi_cmake), product=binary, error=ExporterError,
-                announce=f"tipqp: compiling the Pinocchio->CasADi exporter into {build} "
-                         "(once per install; takes a few minutes and ~4 GiB of memory)")
+    cmake_build(
+        SOURCE_DIR,
+        build,
+        ["-DCMAKE_BUILD_TYPE=Release", f"-DCMAKE_PREFIX_PATH={prefix}", f"-Dcasadi_DIR={casadi_cmake}"],
+        what="the Pinocchio->CasADi exporter",
+        where=SOURCE_DIR,
+        target=BINARY_NAME,
+        stamp=_stamp(prefix, casadi_cmake),
+        product=binary,
+        error=ExporterError,
+        announce=f"tipqp: compiling the Pinocchio->CasADi exporter into {build} "
+        "(once per install; takes a few minutes and ~4 GiB of memory)",
+    )
     return binary
 
 
-def export_rigid_body(urdf: Path, frames: list[str], outdir: Path, *, build_dir: Path | None = None,
-                      locked: dict[str, float] | None = None) -> dict:
+def export_rigid_body(
+    urdf: Path,
+    frames: list[str],
+    outdir: Path,
+    *,
+    build_dir: Path | None = None,
+    locked: dict[str, float] | None = None,
+) -> dict:
     """Run the exporter; return {name: casadi.Function for FUNCTIONS} plus "model_info" (dict).
 
     locked: URDF joints held at a value (Pinocchio's reduced model; their bodies merge into
@@ -79,17 +92,25 @@ def export_rigid_body(urdf: Path, frames: list[str], outdir: Path, *, build_dir:
         if locked:
             lock_file = Path(tmp) / "locked.tsv"
             # repr() round-trips the double exactly; sorted for a deterministic file.
-            lock_file.write_text("".join(f"{name}\t{float(v)!r}\n" for name, v in sorted(locked.items())),
-                                 encoding="utf-8")
+            lock_file.write_text(
+                "".join(f"{name}\t{float(v)!r}\n" for name, v in sorted(locked.items())), encoding="utf-8"
+            )
             cmd += ["--lock-file", str(lock_file)]
         proc = subprocess.run(cmd, capture_output=True, text=True, errors="replace")
     if proc.returncode < 0:
-        sig = signal.Signals(-proc.returncode).name if -proc.returncode in signal.valid_signals() else str(-proc.returncode)
+        sig = (
+            signal.Signals(-proc.returncode).name
+            if -proc.returncode in signal.valid_signals()
+            else str(-proc.returncode)
+        )
         why = {"SIGXFSZ": " (file size limit, ulimit -f)", "SIGKILL": " (out of memory?)"}.get(sig, "")
         raise ExporterError(urdf, found=f"exporter killed by {sig}{why}", hint=_save_output(proc))
     if proc.returncode != 0:
-        raise ExporterError(urdf, found=f"exporter failed (exit {proc.returncode}): {_first_error_line(proc.stderr)}",
-                            hint=_save_output(proc))
+        raise ExporterError(
+            urdf,
+            found=f"exporter failed (exit {proc.returncode}): {_first_error_line(proc.stderr)}",
+            hint=_save_output(proc),
+        )
     result: dict = {name: ca.Function.load(str(outdir / f"{name}.casadi")) for name in FUNCTIONS}
     result["model_info"] = json.loads((outdir / "model_info.json").read_text())
     return result

@@ -11,8 +11,8 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from ..model.planner_config import PlannerConfig
 from ..folder_swap import remove_stale
+from ..model.planner_config import PlannerConfig
 from ..paths import work_dir
 from .exporter import export_rigid_body
 from .functions import build_functions
@@ -21,9 +21,9 @@ from .functions import build_functions
 @dataclass
 class SymbolicModel:
     cfg: PlannerConfig
-    rigid_body: dict          # Pinocchio-on-SX functions: rnea, crba, com, frames, jacobians, bodies
-    info: dict                # exporter's model_info.json
-    functions: dict           # tipqp_<robot>_qp / monitor / fk
+    rigid_body: dict  # Pinocchio-on-SX functions: rnea, crba, com, frames, jacobians, bodies
+    info: dict  # exporter's model_info.json
+    functions: dict  # tipqp_<robot>_qp / monitor / fk
 
     def fk(self, q):
         """End-effector poses in C: (nee, 3) positions, (nee, 3, 3) rotations."""

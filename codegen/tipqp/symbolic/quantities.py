@@ -35,10 +35,17 @@ class Symbols:
 def make_symbols(cfg: PlannerConfig) -> Symbols:
     nq = cfg.nq
     return Symbols(
-        q=ca.SX.sym("q", nq), qd_prev=ca.SX.sym("qd_prev", nq), qd=ca.SX.sym("qd", nq),
-        g_C=ca.SX.sym("g_C", 3), load=ca.SX.sym("load", len(cfg.loads)), csp=ca.SX.sym("csp", 3 * cfg.ns),
-        task_vel=ca.SX.sym("task_vel", cfg.ntask), lam=ca.SX.sym("lambda", 1), tpc_on=ca.SX.sym("tpc_on", 1),
-        posture=ca.SX.sym("posture", nq), posture_weight=ca.SX.sym("posture_weight", 1),
+        q=ca.SX.sym("q", nq),
+        qd_prev=ca.SX.sym("qd_prev", nq),
+        qd=ca.SX.sym("qd", nq),
+        g_C=ca.SX.sym("g_C", 3),
+        load=ca.SX.sym("load", len(cfg.loads)),
+        csp=ca.SX.sym("csp", 3 * cfg.ns),
+        task_vel=ca.SX.sym("task_vel", cfg.ntask),
+        lam=ca.SX.sym("lambda", 1),
+        tpc_on=ca.SX.sym("tpc_on", 1),
+        posture=ca.SX.sym("posture", nq),
+        posture_weight=ca.SX.sym("posture_weight", 1),
         limit_weight=ca.SX.sym("limit_weight", 1),
     )
 

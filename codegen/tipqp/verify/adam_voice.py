@@ -42,8 +42,11 @@ def _adam_functions(cfg):
     M = kd.mass_matrix(H, s)
     h = kd.bias_force(H, s, vb, sd)
     poses = [kd.forward_kinematics(f, H, s) for f in cfg.frames]
-    return (ca.Function("adam_M", [s], [M]), ca.Function("adam_h", [s, vb, sd, g], [h]),
-            ca.Function("adam_fk", [s], [ca.horzcat(*poses)]))
+    return (
+        ca.Function("adam_M", [s], [M]),
+        ca.Function("adam_h", [s, vb, sd, g], [h]),
+        ca.Function("adam_fk", [s], [ca.horzcat(*poses)]),
+    )
 
 
 def adam_checks(sym, n=200, seed=9, tol=1e-9) -> list[CheckResult]:
@@ -54,8 +57,16 @@ def adam_checks(sym, n=200, seed=9, tol=1e-9) -> list[CheckResult]:
         # its URDF zero (which is exact for joints locked at 0), never at another value.
         # Reported as a skipped row, not silently dropped.
         names = ", ".join(f"{n} = {cfg.locked[n]:g}" for n in nonzero)
-        return [CheckResult("adam-robotics third voice", 0, float("nan"), tol,
-                            f"skipped: adam-robotics cannot lock joints at a non-zero value ({names})", skipped=True)]
+        return [
+            CheckResult(
+                "adam-robotics third voice",
+                0,
+                float("nan"),
+                tol,
+                f"skipped: adam-robotics cannot lock joints at a non-zero value ({names})",
+                skipped=True,
+            )
+        ]
     reason = adam_available()
     if reason:
         return [CheckResult("adam-robotics third voice", 0, np.inf, tol, reason)]
@@ -78,7 +89,9 @@ def adam_checks(sym, n=200, seed=9, tol=1e-9) -> list[CheckResult]:
         e_F = max(e_F, rel_err(F_sym, F_adam))
         p, R = (np.array(x) for x in fk(pin_sel @ q))
         for i in range(len(cfg.frames)):
-            e_fk = max(e_fk, rel_err(p[:, i], Ha[:3, 4 * i + 3]), rel_err(R[:, 3 * i: 3 * i + 3], Ha[:3, 4 * i: 4 * i + 3]))
+            e_fk = max(
+                e_fk, rel_err(p[:, i], Ha[:3, 4 * i + 3]), rel_err(R[:, 3 * i : 3 * i + 3], Ha[:3, 4 * i : 4 * i + 3])
+            )
     return [
         CheckResult("support wrench: CasADi vs adam-robotics (body-fixed floating base)", n, e_F, tol),
         CheckResult("planner frame placements: CasADi vs adam-robotics", n, e_fk, tol),

@@ -25,7 +25,20 @@ def compile_generated(generated: Path, build: Path, robot: str) -> Path:
     if not lib.exists():
         tmp = lib.with_suffix(".tmp.so")
         subprocess.run(
-            ["cc", "-std=c99", "-Wall", "-Wextra", "-Werror", "-O1", "-fPIC", "-shared", str(src), "-o", str(tmp), "-lm"],
+            [
+                "cc",
+                "-std=c99",
+                "-Wall",
+                "-Wextra",
+                "-Werror",
+                "-O1",
+                "-fPIC",
+                "-shared",
+                str(src),
+                "-o",
+                str(tmp),
+                "-lm",
+            ],
             check=True,
         )
         tmp.rename(lib)
@@ -46,7 +59,9 @@ class CFunction:
         # The generated sparsity must be CasADi's: compare the compressed patterns.
         sp_out = getattr(lib, f.name() + "_sparsity_out")
         sp_out.restype = ctypes.POINTER(ctypes.c_longlong)
-        self.patterns_equal = all(self._pattern(sp_out, i) == self._casadi_pattern(f.sparsity_out(i)) for i in range(f.n_out()))
+        self.patterns_equal = all(
+            self._pattern(sp_out, i) == self._casadi_pattern(f.sparsity_out(i)) for i in range(f.n_out())
+        )
 
     @staticmethod
     def _casadi_pattern(s: ca.Sparsity) -> list[int]:

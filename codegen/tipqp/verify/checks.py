@@ -51,8 +51,20 @@ def function_inputs(name, state):
     """The inputs of generated function `name` in its argument order (tipqp.interface FUNCTION_PORTS)."""
     q, qd_prev, qd, g, load, task, lam, csp = state
     # a posture inside the ranges; posture and limit weights 0 on the lambda = 0 corners
-    values = dict(q=q, qd_prev=qd_prev, qd=qd, g_C=g, load=load, task_vel=task, tpc_on=1.0, csp=csp,
-                  posture=np.roll(q, 1), posture_weight=100.0 * lam, limit_weight=10.0 * lam, **{"lambda": lam})
+    values = dict(
+        q=q,
+        qd_prev=qd_prev,
+        qd=qd,
+        g_C=g,
+        load=load,
+        task_vel=task,
+        tpc_on=1.0,
+        csp=csp,
+        posture=np.roll(q, 1),
+        posture_weight=100.0 * lam,
+        limit_weight=10.0 * lam,
+        **{"lambda": lam},
+    )
     return [values[n] for n in port_names(name)]
 
 
@@ -140,10 +152,10 @@ def kinematics_checks(sym, n=200, seed=3, tol=1e-10, rb_all=None) -> list[CheckR
         for i, f in enumerate(frames):
             M = num.data.oMf[fids[f]]
             Rn = np.array(M.rotation)
-            e["fk"] = max(e["fk"], rel_err(p[:, i], M.translation), rel_err(R[:, 3 * i: 3 * i + 3], Rn))
+            e["fk"] = max(e["fk"], rel_err(p[:, i], M.translation), rel_err(R[:, 3 * i : 3 * i + 3], Rn))
             Jl = np.array(pin.getFrameJacobian(num.model, num.data, fids[f], pin.LOCAL_WORLD_ALIGNED)) @ num.S
             Jb = np.array(pin.getFrameJacobian(num.model, num.data, fids[f], pin.LOCAL)) @ num.S
-            Js = J_sym[6 * i: 6 * i + 6]
+            Js = J_sym[6 * i : 6 * i + 6]
             e["jac"] = max(e["jac"], rel_err(Js, Jl))
             # The body (LOCAL) Jacobian from the symbolic one: both halves rotated into the frame.
             e["jloc"] = max(e["jloc"], rel_err(np.vstack([Rn.T @ Js[:3], Rn.T @ Js[3:]]), Jb))
@@ -163,7 +175,9 @@ def kinematics_checks(sym, n=200, seed=3, tol=1e-10, rb_all=None) -> list[CheckR
     nf = len(frames)
     return [
         CheckResult(f"frame placements ({nf} frames) vs Pinocchio numeric", n, e["fk"], tol),
-        CheckResult(f"frame Jacobians LOCAL_WORLD_ALIGNED ({nf} frames, over planner rates) vs Pinocchio", n, e["jac"], tol),
+        CheckResult(
+            f"frame Jacobians LOCAL_WORLD_ALIGNED ({nf} frames, over planner rates) vs Pinocchio", n, e["jac"], tol
+        ),
         CheckResult(f"frame Jacobians LOCAL (body, {nf} frames) vs Pinocchio", n, e["jloc"], tol),
         CheckResult("mass-matrix base rows M6*S (M_s of eq. 42) vs Pinocchio crba", n, e["M6"], tol),
         CheckResult("mass matrix, all rows, vs Pinocchio crba", n, e["M"], tol),
@@ -207,8 +221,13 @@ def static_tpc_sign_check(sym, n=200, seed=5) -> CheckResult:
         inside = _inside(cfg, zmp)
         inside_count += int(inside)
         bad += int(inside != bool(np.all(u <= 0)))
-    return CheckResult("static: ZMP inside CSP <=> all u_j <= 0 (disagreements)", n, float(bad), 0.0,
-                       f"{inside_count} inside, {n - inside_count} outside")
+    return CheckResult(
+        "static: ZMP inside CSP <=> all u_j <= 0 (disagreements)",
+        n,
+        float(bad),
+        0.0,
+        f"{inside_count} inside, {n - inside_count} outside",
+    )
 
 
 def tilted_zmp_on_plane_check(sym, n=200, seed=6, tol=1e-10) -> CheckResult:

@@ -20,8 +20,15 @@ def _cols(cols, prefix):
     return [i for i, c in enumerate(cols) if c.startswith(prefix)]
 
 
-def compiled_vs_reference(scenario: Path, lib: Path, sym, man: dict | None = None, steps: int | None = None,
-                          tol: float = 1e-6, check_solutions: bool = True) -> list[CheckResult]:
+def compiled_vs_reference(
+    scenario: Path,
+    lib: Path,
+    sym,
+    man: dict | None = None,
+    steps: int | None = None,
+    tol: float = 1e-6,
+    check_solutions: bool = True,
+) -> list[CheckResult]:
     """steps None: the whole scenario. man: the manifest of the generated code lib was built from
     (default: generated/<robot>/manifest.json, refused when stale)."""
     sc = load_scenario(scenario, fk=sym.fk, n_steps=steps)
@@ -34,7 +41,11 @@ def compiled_vs_reference(scenario: Path, lib: Path, sym, man: dict | None = Non
     n = min(len(log_c), len(log_r))
     missing = sorted(set(cols_r) - set(cols))
     if missing:
-        return [CheckResult(f"closed loop {sc.name}: compiled vs reference", n, np.inf, tol, f"log columns missing {missing}")]
+        return [
+            CheckResult(
+                f"closed loop {sc.name}: compiled vs reference", n, np.inf, tol, f"log columns missing {missing}"
+            )
+        ]
     # Compare every step both planners solved, warnings included (MARGIN_LOW, TASK_RELAXED: the
     # steps at the edge of stability are the ones that matter); from the first step either one
     # did not solve, the states part (the reference planner stops there).
@@ -52,9 +63,14 @@ def compiled_vs_reference(scenario: Path, lib: Path, sym, man: dict | None = Non
         return float(np.max(np.abs(a - b), initial=0.0))
 
     out = [
-        CheckResult(f"closed loop {sc.name}: steps not solved by both planners", sc.n_steps, float(unsolved), 0.0,
-                    f"run status compiled {st_c} after {len(log_c)} steps, reference {st_r} after {len(log_r)} steps; "
-                    f"{differ} of the {n_ok} compared steps with different statuses"),
+        CheckResult(
+            f"closed loop {sc.name}: steps not solved by both planners",
+            sc.n_steps,
+            float(unsolved),
+            0.0,
+            f"run status compiled {st_c} after {len(log_c)} steps, reference {st_r} after {len(log_r)} steps; "
+            f"{differ} of the {n_ok} compared steps with different statuses",
+        ),
         CheckResult(f"closed loop {sc.name}: compiled vs reference, max |qd| deviation (rad/s)", n_ok, dev("qd_"), tol),
         CheckResult(f"closed loop {sc.name}: compiled vs reference, max |u| deviation (N m s)", n_ok, dev("u_"), tol),
         CheckResult(f"closed loop {sc.name}: compiled vs reference, max |ZMP| deviation (m)", n_ok, dev("zmp_"), tol),
@@ -78,8 +94,9 @@ def moved_world(sc, yaw: float, offset) -> object:
     return replace(sc, base0=base0, ee_ref_p=ref_p, ee_ref_R=ref_R)
 
 
-def left_invariance(scenario: Path, lib: Path, sym, steps: int | None = 100, yaw: float = 2.1,
-                    offset=(3.0, -1.5), tol: float = 1e-6) -> CheckResult:
+def left_invariance(
+    scenario: Path, lib: Path, sym, steps: int | None = 100, yaw: float = 2.1, offset=(3.0, -1.5), tol: float = 1e-6
+) -> CheckResult:
     """Run the compiled planner in the original and in the moved world: joint rates, u and ZMP
     (all in C) must agree; the base pose must be the moved one."""
     sc = load_scenario(scenario, fk=sym.fk, n_steps=steps)
@@ -88,7 +105,9 @@ def left_invariance(scenario: Path, lib: Path, sym, steps: int | None = 100, yaw
     st_b, log_b, _ = run_compiled(sc_b, lib)
     n = min(len(log_a), len(log_b))
     if st_a != st_b or len(log_a) != len(log_b):
-        return CheckResult(f"left invariance {sc.name}", n, np.inf, tol, f"run status {st_a} vs {st_b} in the moved world")
+        return CheckResult(
+            f"left invariance {sc.name}", n, np.inf, tol, f"run status {st_a} vs {st_b} in the moved world"
+        )
     sel = _cols(cols, "qd_") + _cols(cols, "q_") + _cols(cols, "u_") + _cols(cols, "zmp_")
     worst = float(np.max(np.abs(log_a[:n, sel] - log_b[:n, sel])))
     c = {k: i for i, k in enumerate(cols)}
@@ -98,5 +117,10 @@ def left_invariance(scenario: Path, lib: Path, sym, steps: int | None = 100, yaw
     worst = max(worst, float(np.max(np.abs(moved - pb))))
     yaw_err = np.angle(np.exp(1j * (log_b[:n, c["base_yaw"]] - log_a[:n, c["base_yaw"]] - yaw)))
     worst = max(worst, float(np.max(np.abs(yaw_err))))
-    return CheckResult(f"left invariance {sc.name}: world rotated {np.degrees(yaw):.0f} deg + shifted, compiled planner",
-                       n, worst, tol, "q, qd, u, ZMP in C and the moved base pose")
+    return CheckResult(
+        f"left invariance {sc.name}: world rotated {np.degrees(yaw):.0f} deg + shifted, compiled planner",
+        n,
+        worst,
+        tol,
+        "q, qd, u, ZMP in C and the moved base pose",
+    )

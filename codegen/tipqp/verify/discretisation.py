@@ -78,6 +78,10 @@ def convergence_check(sym, dts=(0.04, 0.02, 0.01, 0.005, 0.0025), n_traj=5, seed
         errs.append(worst)
     slope = float(np.polyfit(np.log(dts), np.log(errs), 1)[0])
     pairs = ", ".join(f"dt {d:g}: {e:.3g}" for d, e in zip(dts, errs))
-    return CheckResult("discretisation: |u/dt - Xi^T F^S(continuous)| fitted slope - 1 (first order)",
-                       len(dts) * n_traj, abs(slope - 1.0), 0.1, f"slope {slope:.4f}; {pairs} (N m)")
-
+    return CheckResult(
+        "discretisation: |u/dt - Xi^T F^S(continuous)| fitted slope - 1 (first order)",
+        len(dts) * n_traj,
+        abs(slope - 1.0),
+        0.1,
+        f"slope {slope:.4f}; {pairs} (N m)",
+    )

@@ -45,7 +45,10 @@ def _kkt_residual(Pf, qlin, A, l, u, x):
     # An upper-active row (not an equality) must push with y >= 0, a lower-active one with y <= 0.
     only_u = at_u[act] & ~at_l[act]
     only_l = at_l[act] & ~at_u[act]
-    wrong = int(np.sum(only_u & (y < -1e-6 * max(1.0, np.max(np.abs(y))))) + np.sum(only_l & (y > 1e-6 * max(1.0, np.max(np.abs(y))))))
+    wrong = int(
+        np.sum(only_u & (y < -1e-6 * max(1.0, np.max(np.abs(y)))))
+        + np.sum(only_l & (y > 1e-6 * max(1.0, np.max(np.abs(y)))))
+    )
     r = Aa @ y + grad
     return float(np.max(np.abs(r)) / max(1.0, np.max(np.abs(grad)))), wrong
 
@@ -91,8 +94,22 @@ def check_qp_solutions(sc, sym, osqp_settings, log, cols, tol=1e-6) -> list[Chec
     pose_i = [c["base_x"], c["base_y"], c["base_yaw"]]
     ntask, ns = cfg.ntask, cfg.ns
     csp = np.asarray(sc.csp).reshape(-1)
-    e = dict(task=0.0, tpc=0.0, bounds=0.0, kkt=0.0, sign=0, prim=0.0, dual=0.0, tpc_active=0, tpc_rows=0,
-             tpc_kkt=0.0, tpc_y_min=np.inf, tpc_y_max=-np.inf, tpc_y_pos=0, relaxed=0)
+    e = dict(
+        task=0.0,
+        tpc=0.0,
+        bounds=0.0,
+        kkt=0.0,
+        sign=0,
+        prim=0.0,
+        dual=0.0,
+        tpc_active=0,
+        tpc_rows=0,
+        tpc_kkt=0.0,
+        tpc_y_min=np.inf,
+        tpc_y_max=-np.inf,
+        tpc_y_pos=0,
+        relaxed=0,
+    )
     weight = float(getattr(sc, "task_relax_weight", 0.0))
     qd_prev = np.zeros(cfg.nq)
     status = log[:, c["qp_status"]] if len(log) else np.zeros(0)
@@ -104,8 +121,19 @@ def check_qp_solutions(sc, sym, osqp_settings, log, cols, tol=1e-6) -> list[Chec
         row = log[k]
         q, x, pose = row[q_i], row[qd_i], row[pose_i]
         task = ref.task_twist(q, pose, sc.ee_ref_p[k + 1], sc.ee_ref_R[k + 1], sc.task_gain)
-        P, qlin, A, l, u = sym.functions["qp"](q, qd_prev, sc.g_C, sc.load[k], task, sc.lam[k], float(sc.tpc_on), csp,
-                                               sc.posture_target, sc.posture_weight, sc.limit_weight)
+        P, qlin, A, l, u = sym.functions["qp"](
+            q,
+            qd_prev,
+            sc.g_C,
+            sc.load[k],
+            task,
+            sc.lam[k],
+            float(sc.tpc_on),
+            csp,
+            sc.posture_target,
+            sc.posture_weight,
+            sc.limit_weight,
+        )
         Pu = casadi_to_csc(P)
         Pf = (Pu + sp.triu(Pu, 1).T).toarray()
         A = casadi_to_csc(A).toarray()
@@ -118,18 +146,18 @@ def check_qp_solutions(sc, sym, osqp_settings, log, cols, tol=1e-6) -> list[Chec
             Pf, qlin, l, u = relaxed_data(cfg, Pf, qlin, A, l, u, task, weight)
         else:
             e["task"] = max(e["task"], float(np.max(viol[:ntask], initial=0.0)))
-        e["tpc"] = max(e["tpc"], float(np.max(viol[ntask:ntask + ns], initial=0.0)))
-        e["bounds"] = max(e["bounds"], float(np.max(viol[ntask + ns:], initial=0.0)))
+        e["tpc"] = max(e["tpc"], float(np.max(viol[ntask : ntask + ns], initial=0.0)))
+        e["bounds"] = max(e["bounds"], float(np.max(viol[ntask + ns :], initial=0.0)))
         kkt, wrong = _kkt_residual(Pf, qlin, A, l, u, x)
         e["kkt"] = max(e["kkt"], kkt)
         e["sign"] += wrong
         if ns and sc.tpc_on:
             res, y, act = signed_multipliers(Pf, qlin, A, l, u, x)
-            tpc_act = act[ntask:ntask + ns]
+            tpc_act = act[ntask : ntask + ns]
             if tpc_act.any():
                 e["tpc_active"] += 1
                 e["tpc_rows"] += int(tpc_act.sum())
-                y_t = y[ntask:ntask + ns][tpc_act]
+                y_t = y[ntask : ntask + ns][tpc_act]
                 e["tpc_y_min"] = min(e["tpc_y_min"], float(y_t.min()))
                 e["tpc_y_max"] = max(e["tpc_y_max"], float(y_t.max()))
                 e["tpc_y_pos"] += int(np.sum(y_t > 0.0))
@@ -141,17 +169,38 @@ def check_qp_solutions(sc, sym, osqp_settings, log, cols, tol=1e-6) -> list[Chec
     name = sc.name
     seen = ", ".join(f"{v} {k}" for k, v in by_status.items() if v)
     out = [
-        CheckResult(f"QP solutions {name}: task equality residual |J qd - xdot|", n - e["relaxed"], e["task"], tol,
-                    f"solved steps checked: {seen or 'none'} ({e['relaxed']} relaxed steps against their penalty QP)"),
-        CheckResult(f"QP solutions {name}: TPC rows, max(A_T qd - B_T, 0)", n, e["tpc"], tol,
-                    f"a TPC row active in {e['tpc_active']} steps"),
+        CheckResult(
+            f"QP solutions {name}: task equality residual |J qd - xdot|",
+            n - e["relaxed"],
+            e["task"],
+            tol,
+            f"solved steps checked: {seen or 'none'} ({e['relaxed']} relaxed steps against their penalty QP)",
+        ),
+        CheckResult(
+            f"QP solutions {name}: TPC rows, max(A_T qd - B_T, 0)",
+            n,
+            e["tpc"],
+            tol,
+            f"a TPC row active in {e['tpc_active']} steps",
+        ),
         CheckResult(f"QP solutions {name}: joint bounds (31)-(35), max violation", n, e["bounds"], tol),
-        CheckResult(f"QP solutions {name}: KKT stationarity |Px + q + A'y| (relative, y fitted)", n, e["kkt"], 1e-5,
-                    f"{e['sign']} multipliers of the wrong sign; solver-reported max prim_res {e['prim']:.2e}, dual_res {e['dual']:.2e}"),
+        CheckResult(
+            f"QP solutions {name}: KKT stationarity |Px + q + A'y| (relative, y fitted)",
+            n,
+            e["kkt"],
+            1e-5,
+            f"{e['sign']} multipliers of the wrong sign; solver-reported max prim_res {e['prim']:.2e}, dual_res {e['dual']:.2e}",
+        ),
     ]
     if e["tpc_active"]:
-        out.append(CheckResult(
-            f"QP solutions {name}: active TPC rows, KKT with y >= 0 imposed (relative)", e["tpc_active"], e["tpc_kkt"], 1e-5,
-            f"{e['tpc_rows']} active TPC rows in {e['tpc_active']} steps, multipliers in [{e['tpc_y_min']:.3g}, "
-            f"{e['tpc_y_max']:.3g}], {e['tpc_y_pos']} positive"))
+        out.append(
+            CheckResult(
+                f"QP solutions {name}: active TPC rows, KKT with y >= 0 imposed (relative)",
+                e["tpc_active"],
+                e["tpc_kkt"],
+                1e-5,
+                f"{e['tpc_rows']} active TPC rows in {e['tpc_active']} steps, multipliers in [{e['tpc_y_min']:.3g}, "
+                f"{e['tpc_y_max']:.3g}], {e['tpc_y_pos']} positive",
+            )
+        )
     return out

@@ -25,11 +25,18 @@ def config_of_model(model_dir: Path) -> Path:
     model_dir = Path(model_dir)
     man = read_manifest(model_dir / "manifest.json")
     if man is None:
-        raise TipqpError(model_dir / "manifest.json", None, "the manifest of a generated robot folder", "no readable manifest.json",
-                         hint="pass a folder written by `tipqp generate`, e.g. generated/omms")
+        raise TipqpError(
+            model_dir / "manifest.json",
+            None,
+            "the manifest of a generated robot folder",
+            "no readable manifest.json",
+            hint="pass a folder written by `tipqp generate`, e.g. generated/omms",
+        )
     rel = (man.get("planner_config") or {}).get("path")
     if not rel:
-        raise TipqpError(model_dir / "manifest.json", "planner_config.path", "the config the code was generated from", "none")
+        raise TipqpError(
+            model_dir / "manifest.json", "planner_config.path", "the config the code was generated from", "none"
+        )
     path = Path(rel) if Path(rel).is_absolute() else repo_root() / rel
     if not path.is_file():
         raise TipqpError(model_dir / "manifest.json", "planner_config.path", "an existing planner config", str(path))
@@ -39,10 +46,14 @@ def config_of_model(model_dir: Path) -> Path:
 def freshness(cfg, gdir: Path) -> checks.CheckResult:
     """The manifest's input hash vs the model files now (other tool versions only: holds, noted)."""
     f = check_generated(cfg, gdir)
-    ok = f.state in (FRESH, TOOLS, MODIFIED)   # MODIFIED is file_integrity's row
-    regen = f"tipqp generate --config {cfg.file}" + ("" if gdir.parent == repo_root() / "generated" else f" --out {gdir.parent}")
+    ok = f.state in (FRESH, TOOLS, MODIFIED)  # MODIFIED is file_integrity's row
+    regen = f"tipqp generate --config {cfg.file}" + (
+        "" if gdir.parent == repo_root() / "generated" else f" --out {gdir.parent}"
+    )
     if f.state in (MISSING, STALE):
-        detail = f"STALE: {describe(f)}; run `{regen}`" if f.state == STALE else f"MISSING: {describe(f)}; run `{regen}`"
+        detail = (
+            f"STALE: {describe(f)}; run `{regen}`" if f.state == STALE else f"MISSING: {describe(f)}; run `{regen}`"
+        )
     elif f.state == TOOLS:
         detail = f"model files match; {describe(f)}"
     else:
@@ -55,16 +66,38 @@ def file_integrity(gdir: Path, man: dict) -> checks.CheckResult:
     modified, extra = file_problems(gdir, man)
     files = man.get("files", {})
     bad = modified + extra
-    detail = f"{len(files)} files as generated" if not bad else (
-        (f"MODIFIED since generation: {', '.join(modified[:3])}{' ...' if len(modified) > 3 else ''}; " if modified else "")
-        + (f"NOT GENERATED: {', '.join(extra[:3])}{' ...' if len(extra) > 3 else ''}; " if extra else "")
-        + "regenerate with `tipqp generate --force`")
-    return checks.CheckResult("freshness: generated files vs their manifest sha256 (files modified or added)", len(files),
-                              float(len(bad)), 0.0, detail)
+    detail = (
+        f"{len(files)} files as generated"
+        if not bad
+        else (
+            (
+                f"MODIFIED since generation: {', '.join(modified[:3])}{' ...' if len(modified) > 3 else ''}; "
+                if modified
+                else ""
+            )
+            + (f"NOT GENERATED: {', '.join(extra[:3])}{' ...' if len(extra) > 3 else ''}; " if extra else "")
+            + "regenerate with `tipqp generate --force`"
+        )
+    )
+    return checks.CheckResult(
+        "freshness: generated files vs their manifest sha256 (files modified or added)",
+        len(files),
+        float(len(bad)),
+        0.0,
+        detail,
+    )
 
 
-def all_checks(cfg, samples: int, scenarios=(), gdir: Path | None = None, work: Path | None = None,
-               c_samples: int = C_SAMPLES, runtime_lib: Path | None = None, steps: int | None = None) -> list[checks.CheckResult]:
+def all_checks(
+    cfg,
+    samples: int,
+    scenarios=(),
+    gdir: Path | None = None,
+    work: Path | None = None,
+    c_samples: int = C_SAMPLES,
+    runtime_lib: Path | None = None,
+    steps: int | None = None,
+) -> list[checks.CheckResult]:
     """work: where compiled libraries and exports go (default .build/verify-<robot>)."""
     from .adam_voice import adam_checks
     from .discretisation import convergence_check, finite_difference_check
@@ -114,21 +147,38 @@ def physical_row(scenario: Path, runtime_lib: Path, steps: int | None) -> checks
 
     name = "physical: MuJoCo replay, centre of pressure of the contact forces vs the planner's ZMP (m), rows with every contact loaded"
     if importlib.util.find_spec("mujoco") is None:
-        return checks.CheckResult(name, 0, 0.0, PHYSICAL_TOL_M, "skipped: MuJoCo is not installed (pip install -e '.[sim]')",
-                                  skipped=True)
+        return checks.CheckResult(
+            name, 0, 0.0, PHYSICAL_TOL_M, "skipped: MuJoCo is not installed (pip install -e '.[sim]')", skipped=True
+        )
     cmd = [sys.executable, "-m", "tipqp.sim.physical_check", str(scenario), "--lib", str(runtime_lib)]
     cmd += ["--steps", str(steps)] if steps else []
     s = json.loads(subprocess.run(cmd, check=True, capture_output=True, text=True).stdout.splitlines()[-1])
     if s["rows_compared"] == 0:
-        return checks.CheckResult(name, 0, float("inf"), PHYSICAL_TOL_M,
-                                  f"a contact unloads at t = {s['first_unload_t']} s, before the first row")
+        return checks.CheckResult(
+            name,
+            0,
+            float("inf"),
+            PHYSICAL_TOL_M,
+            f"a contact unloads at t = {s['first_unload_t']} s, before the first row",
+        )
     # a scenario that tips the robot (a ZMP outside or on the CSP's edge) is the planner's
     # margin, not a disagreement: the rows before the unload are compared, the unload is reported
-    tipped = (f"; {s['rows'] - s['rows_compared']} rows not compared: a contact unloads at t = {s['first_unload_t']} s "
-              "(the robot does not stay on its wheels, docs/simulation.md)") if s["rows_compared"] < s["rows"] else ""
-    return checks.CheckResult(name, s["rows_compared"], s["max_cop_zmp_mm"] * 1e-3, PHYSICAL_TOL_M,
-                              f"median {s['median_cop_zmp_mm'] * 1e-3:.1e} m; contacts {s['contact_time_constant_s'] * 1e3:g} ms, "
-                              f"timestep {s['timestep_s'] * 1e3:g} ms{tipped}")
+    tipped = (
+        (
+            f"; {s['rows'] - s['rows_compared']} rows not compared: a contact unloads at t = {s['first_unload_t']} s "
+            "(the robot does not stay on its wheels, docs/simulation.md)"
+        )
+        if s["rows_compared"] < s["rows"]
+        else ""
+    )
+    return checks.CheckResult(
+        name,
+        s["rows_compared"],
+        s["max_cop_zmp_mm"] * 1e-3,
+        PHYSICAL_TOL_M,
+        f"median {s['median_cop_zmp_mm'] * 1e-3:.1e} m; contacts {s['contact_time_constant_s'] * 1e3:g} ms, "
+        f"timestep {s['timestep_s'] * 1e3:g} ms{tipped}",
+    )
 
 
 def _all_frames(cfg, sym) -> list[str]:
@@ -144,8 +194,11 @@ def print_table(results, out=None) -> None:
     print(f"{'check':<{w}}  {'samples':>7}  {'max error':>10}  {'tolerance':>9}  holds", file=out)
     for r in results:
         holds = "skipped" if r.skipped else "yes" if r.holds else "NO"
-        print(f"{r.name:<{w}}  {r.samples:>7}  {r.max_error:>10.3e}  {r.tolerance:>9.1e}  {holds}"
-              + (f"  ({r.detail})" if r.detail else ""), file=out)
+        print(
+            f"{r.name:<{w}}  {r.samples:>7}  {r.max_error:>10.3e}  {r.tolerance:>9.1e}  {holds}"
+            + (f"  ({r.detail})" if r.detail else ""),
+            file=out,
+        )
 
 
 def _scenario_model_matches(cfg, scenario: Path) -> None:
@@ -156,15 +209,24 @@ def _scenario_model_matches(cfg, scenario: Path) -> None:
         raise TipqpError(scenario, "scenario.model", f"the verified robot's config {cfg.file}", str(sc_cfg.file))
 
 
-def run_verify(config: Path | None = None, samples: int = 200, json_path: str | None = None, scenario=None,
-               model: Path | None = None, c_samples: int = C_SAMPLES, work: Path | None = None,
-               steps: int | None = None) -> int:
+def run_verify(
+    config: Path | None = None,
+    samples: int = 200,
+    json_path: str | None = None,
+    scenario=None,
+    model: Path | None = None,
+    c_samples: int = C_SAMPLES,
+    work: Path | None = None,
+    steps: int | None = None,
+) -> int:
     """scenario: one path or a list. model: a generated/<robot> folder (its manifest names the config)."""
     if model is not None:
         model = Path(model).resolve()
         cfg_path = config_of_model(model)
         if config is not None and Path(config).resolve() != cfg_path.resolve():
-            raise TipqpError(model / "manifest.json", "planner_config.path", f"the --config given ({config})", str(cfg_path))
+            raise TipqpError(
+                model / "manifest.json", "planner_config.path", f"the --config given ({config})", str(cfg_path)
+            )
         config = cfg_path
     cfg = load_planner_config(config)
     scenarios = [] if scenario is None else [scenario] if isinstance(scenario, (str, Path)) else list(scenario)
@@ -182,6 +244,8 @@ def run_verify(config: Path | None = None, samples: int = 200, json_path: str | 
         Path(json_path).write_text(json.dumps([r.as_dict() for r in results], indent=2) + "\n")
     failed = [r for r in results if not r.holds]
     skipped = [r for r in results if r.skipped]
-    print(f"{len(results) - len(failed) - len(skipped)} passed, {len(failed)} failed"
-          + (f", {len(skipped)} skipped (reason in the row)" if skipped else ""))
+    print(
+        f"{len(results) - len(failed) - len(skipped)} passed, {len(failed)} failed"
+        + (f", {len(skipped)} skipped (reason in the row)" if skipped else "")
+    )
     return 1 if failed else 0

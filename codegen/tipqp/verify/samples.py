@@ -40,8 +40,13 @@ def corner_states(cfg, seed: int = 0):
     rng = np.random.default_rng(seed)
     lo, hi = _ranges(cfg)
     nq = cfg.nq
-    q_patterns = [lo, hi, np.where(np.arange(nq) % 2 == 0, lo, hi), np.where(np.arange(nq) % 2 == 0, hi, lo),
-                  np.clip(np.zeros(nq), lo, hi)]
+    q_patterns = [
+        lo,
+        hi,
+        np.where(np.arange(nq) % 2 == 0, lo, hi),
+        np.where(np.arange(nq) % 2 == 0, hi, lo),
+        np.clip(np.zeros(nq), lo, hi),
+    ]
     qd_patterns = [np.zeros(nq), cfg.qd_max, -cfg.qd_max, 10.0 * cfg.qd_max * np.where(np.arange(nq) % 2 == 0, 1, -1)]
     gravities = [np.array([0.0, 0.0, -9.81]), 9.81 * np.array([0.5, -0.3, -0.81]) / np.linalg.norm([0.5, -0.3, -0.81])]
     nload = len(cfg.loads)
