@@ -114,7 +114,8 @@ def test_verify_counts_the_active_tpc_rows_of_the_static_binding_scenario(tmp_pa
     _, log, cols = run_compiled(sc, omms_runtime_lib)
     u = log[:, [cols.index(f"u_{j + 1}") for j in range(sc.cfg.ns)]]
     # from step 69 (t = 1.725 s) the ZMP sits on p1, apart from a withdrawal of up to 8.5 mm around t = 2.7 s
-    assert active == int(np.sum(u.max(axis=1) >= -1e-9)) >= 30  # measured 36 of the first 120 steps
+    # a binding row sits at -delta (the tightening of docs/model.md M15, up to ~1e-8 N m s), not at 0
+    assert active == int(np.sum(u.max(axis=1) >= -1e-6)) >= 30  # measured 36 of the first 120 steps
     signed = by["QP solutions binding_static_tpc: active TPC rows, KKT with y >= 0 imposed (relative)"]
     assert signed["holds"] and signed["samples"] == active and signed["max_error"] < 1e-9, signed
     assert (
