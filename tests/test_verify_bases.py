@@ -100,7 +100,10 @@ def test_verify_passes_with_locked_joints(tmp_path, capsys):
     adam = by["adam-robotics third voice"]
     assert adam["skipped"] is True and adam["samples"] == 0
     assert "joint_6 = 0.7" in adam["detail"] and "cannot lock" in adam["detail"]
-    assert "skipped" in text and "1 skipped" in text
+    # and MuJoCo's physical row reads only generated/<robot>, not a folder generated elsewhere
+    physical = next(r for n, r in by.items() if n.startswith("physical:"))
+    assert physical["skipped"] is True and "skipped" in physical["detail"]
+    assert "2 skipped" in text
     _closed_loop_holds(by)
 
 
@@ -113,7 +116,7 @@ def _closed_loop_holds(by):
 def test_verify_passes_on_a_planar_base(tmp_path, capsys):
     rc, by, text, _ = _verify(tmp_path, _planar_config, capsys)
     assert rc == 0, text
-    assert all(r["holds"] and not r["skipped"] for r in by.values()), text
+    assert all(r["holds"] and (not r["skipped"] or n.startswith("physical:")) for n, r in by.items()), text
     # wheels locked at 0 are welded in adam too, so the third voice runs on the arm joints
     for name in (
         "support wrench: CasADi vs adam-robotics (body-fixed floating base)",
@@ -170,5 +173,5 @@ def test_verify_passes_on_a_fixed_base(tmp_path, capsys):
         tmp_path, lambda root: _write(root, 'type = "fixed"', ARM, {w: 0.0 for w in WHEELS}), capsys, samples=30
     )
     assert rc == 0, text
-    assert all(r["holds"] and not r["skipped"] for r in by.values()), text
+    assert all(r["holds"] and (not r["skipped"] or n.startswith("physical:")) for n, r in by.items()), text
     assert by["support wrench: CasADi vs adam-robotics (body-fixed floating base)"]["max_error"] < 1e-12

@@ -152,7 +152,23 @@ def physical_row(scenario: Path, runtime_lib: Path, steps: int | None) -> checks
         )
     cmd = [sys.executable, "-m", "tipqp.sim.physical_check", str(scenario), "--lib", str(runtime_lib)]
     cmd += ["--steps", str(steps)] if steps else []
-    s = json.loads(subprocess.run(cmd, check=True, capture_output=True, text=True).stdout.splitlines()[-1])
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    if proc.returncode == 2:
+        # the simulator's one-line user error: it cannot model this robot or scenario (a planner
+        # config it does not support); the row is skipped with that reason, never failed
+        why = next((ln for ln in proc.stderr.splitlines() if ln.strip()), "no reason given").strip()
+        return checks.CheckResult(
+            name, 0, 0.0, PHYSICAL_TOL_M, f"skipped: the simulator cannot model it: {why}", skipped=True
+        )
+    if proc.returncode != 0 or not proc.stdout.strip():
+        return checks.CheckResult(
+            name,
+            0,
+            float("inf"),
+            PHYSICAL_TOL_M,
+            f"the MuJoCo replay failed (exit {proc.returncode}): {proc.stderr.strip()[-300:]}",
+        )
+    s = json.loads(proc.stdout.splitlines()[-1])
     if s["rows_compared"] == 0:
         return checks.CheckResult(
             name,
