@@ -12,7 +12,9 @@ from ..model.fields import Table, load_toml
 from ..model.planner_config import PlannerConfig, load_planner_config
 from ..model.polygon import check_csp
 from .frames import rz
-from .profiles import lambda_profile, quintic
+from .loads import load_table, read_load_laws
+from .profiles import lambda_profile
+from .tasks import read_task, task_reference
 
 # A bound on the per-step arrays (about 0.7 GB of log for the OMMS at this size): a typo in
 # duration must not try to allocate hundreds of GiB.
@@ -133,22 +135,10 @@ def load_scenario(path: Path, fk=None, n_steps: int | None = None) -> Scenario:
     )
     lt.finish()
 
-    ld = top.table("load")
-    law = ld.string("law", choices=["none", "ramp"])
-    rate = ld.number("rate", 0.0)
-    ld.finish()
-    nload = len(cfg.loads)
-    load = np.zeros((n, nload)) if law == "none" else np.outer(rate * t, np.ones(nload))
+    laws = read_load_laws(top.table("load"), [ld.frame for ld in cfg.loads], path)
+    load = load_table(laws, t, dt)
 
-    task = top.table("task")
-    tkind = task.string("kind", choices=["hold", "reach_plane_x", "reach_plane_x_and_back"])
-    gain = task.number("feedback_gain", 1.0, lo=0.0, hi=1.0, lo_open=True)
-    target = task.number("target_x", 0.0)
-    period = task.number("period", duration, lo=0.0, lo_open=True)
-    # The paper keeps the task a hard equality; a weight > 0 lets the runtime fall back to the
-    # task as a penalty when the equality is infeasible (tip-over and joint limits stay hard).
-    relax = task.number("relax_weight", 0.0, lo=0.0)
-    task.finish()
+    task = read_task(top.table("task"), cfg, duration, path)
 
     posture, posture_weight = None, 0.0
     if top.has("posture"):
@@ -171,19 +161,7 @@ def load_scenario(path: Path, fk=None, n_steps: int | None = None) -> Scenario:
     Rz = rz(base0[2])
     p0 = np.array([base0[0], base0[1], 0.0]) + p_C @ Rz.T
     R0 = np.einsum("ij,ejk->eik", Rz, R_C)
-    tk = np.arange(n + 1) * dt
-    ref_p = np.repeat(p0[None], n + 1, axis=0)
-    if tkind == "reach_plane_x":
-        goal = p0.copy()
-        goal[:, 0] = target
-        ref_p = p0[None] + quintic(tk / period)[:, None, None] * (goal - p0)[None]
-    elif tkind == "reach_plane_x_and_back":
-        # out to the plane in one period, back to the start in the next; then held (a closed path)
-        goal = p0.copy()
-        goal[:, 0] = target
-        s = quintic(tk / period) - quintic(tk / period - 1.0)
-        ref_p = p0[None] + s[:, None, None] * (goal - p0)[None]
-    ref_R = np.repeat(R0[None], n + 1, axis=0)
+    ref_p, ref_R = task_reference(task, p0, R0, np.arange(n + 1) * dt)
     return Scenario(
         path,
         path.stem,
@@ -193,7 +171,7 @@ def load_scenario(path: Path, fk=None, n_steps: int | None = None) -> Scenario:
         base0,
         g_C,
         tpc,
-        gain,
+        task.gain,
         csp,
         lam,
         load,
@@ -202,7 +180,7 @@ def load_scenario(path: Path, fk=None, n_steps: int | None = None) -> Scenario:
         title,
         margin_threshold=margin_threshold,
         continue_on_fault=continue_on_fault,
-        task_relax_weight=relax,
+        task_relax_weight=task.relax,
         posture=posture,
         posture_weight=posture_weight,
         limit_weight=limit_weight,
