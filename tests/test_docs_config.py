@@ -3,7 +3,7 @@
 import ast
 import re
 
-from tipqp.model import fields, planner_config
+from tipqp.model import fields, joint_locking, planner_config
 from tipqp.model.planner_config import load_planner_config
 from tipqp.paths import repo_root
 
@@ -48,9 +48,11 @@ def test_every_key_the_committed_configs_read_is_documented(monkeypatch):
 
 def test_every_key_named_in_the_reader_is_documented():
     """Also the keys of base types no committed robot uses (differential, planar, fixed)."""
-    tree = ast.parse(open(planner_config.__file__).read())
+    # joint_locking reads the joints table's locking keys for planner_config
+    trees = [ast.parse(open(m.__file__).read()) for m in (planner_config, joint_locking)]
     keys = {
         node.args[0].value
+        for tree in trees
         for node in ast.walk(tree)
         if isinstance(node, ast.Call)
         and isinstance(node.func, ast.Attribute)
@@ -59,7 +61,7 @@ def test_every_key_named_in_the_reader_is_documented():
         and isinstance(node.args[0], ast.Constant)
         and isinstance(node.args[0].value, str)
     }
-    assert {"track_width", "rate_names", "csp_margin", "urdf"} <= keys
+    assert {"track_width", "rate_names", "csp_margin", "urdf", "lock_unplanned"} <= keys
     doc = _reference()
     missing = sorted(k for k in keys if not re.search(rf"`(?:[a-z_]+\.)?{re.escape(k)}(?:[.`]| =)", doc))
     assert not missing, f"add these keys to docs/model.md's configuration reference: {missing}"

@@ -12,6 +12,7 @@ from ..errors import TipqpError
 from . import base_kinematics as bk
 from . import exact
 from .fields import Table, check_number, load_toml
+from .joint_locking import read_lock_spec, resolve_locked
 from .names import check_robot_name, check_suffix, check_suffixes
 from .polygon import check_csp
 from .urdf_inertials import check_urdf_inertials
@@ -120,11 +121,11 @@ def load_planner_config(path: Path) -> PlannerConfig:
     check_suffixes(suffixes, path, "joints.suffixes")
     if len(set(names)) != nq:
         raise TipqpError(path, "joints.names", "distinct joint names", names)
-    locked = _locked_joints(jt, urdf_joints, urdf, path)
+    lock_spec = read_lock_spec(jt, path)
     for i, n in enumerate(names):
         if n in virtual:
             continue
-        if n in locked:
+        if n in lock_spec.entries:
             raise TipqpError(path, f"joints.names[{i}]", "a joint that is not also in joints.locked", n)
         j = urdf_joints.get(n)
         if j is None:
@@ -133,15 +134,7 @@ def load_planner_config(path: Path) -> PlannerConfig:
             raise TipqpError(
                 path, f"joints.names[{i}]", "a 1-DoF joint (revolute, continuous, prismatic)", f"{n} of type {j.type}"
             )
-    actuated = [n for n, j in urdf_joints.items() if j.type not in ("fixed",)]
-    missing = sorted(set(actuated) - set(names) - set(locked))
-    if missing:
-        raise TipqpError(
-            path,
-            "joints.names",
-            f"every movable joint of {urdf.name} listed or in joints.locked",
-            f"{missing[0]} missing",
-        )
+    locked = resolve_locked(lock_spec, urdf_joints, names, virtual, urdf, path)
     qdd = np.array(jt.vector("acceleration_limits", nq, lo=0.0, lo_open=True))
     l = jt.number("range_scale_low", lo=0.0, hi=1.0, lo_open=True)
     h = jt.number("range_scale_high", lo=0.0, hi=1.0, lo_open=True)
@@ -271,20 +264,6 @@ def _check_end_effectors(ees: list[EndEffector], path: Path) -> None:
             "an empty array",
         )
     check_suffixes([e.suffix for e in ees], path, "end_effector", ".suffix")
-
-
-def _locked_joints(jt: Table, urdf_joints: dict, urdf: Path, path: Path) -> dict[str, float]:
-    """joints.locked = { name = value }: movable URDF joints held at a value (reduced model)."""
-    raw = jt.raw("locked", {})
-    if not isinstance(raw, dict):
-        raise TipqpError(path, "joints.locked", "a table { joint_name = value }", raw)
-    out = {}
-    for name in sorted(raw):
-        j = urdf_joints.get(name)
-        if j is None or j.type not in ("revolute", "continuous", "prismatic"):
-            raise TipqpError(path, f"joints.locked.{name}", f"a 1-DoF joint of {urdf.name}", name)
-        out[name] = check_number(raw[name], path, f"joints.locked.{name}")
-    return out
 
 
 def _parse_base(base: Table, btype: str, virtual: list, names: list, path: Path):
