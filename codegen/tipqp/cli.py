@@ -9,6 +9,7 @@ from pathlib import Path
 
 from .errors import TipqpError
 from .paths import repo_root
+from .verify.skip import SKIPPABLE as SKIPPABLE_CHECKS
 
 DEFAULT_CONFIG = "scenarios/omms/planner.toml"
 
@@ -169,6 +170,7 @@ def cmd_verify(args) -> int:
         c_samples=args.c_samples,
         steps=args.steps,
         work=Path(args.work) if args.work else None,
+        skip=args.skip,
     )
 
 
@@ -308,6 +310,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     v.add_argument("--steps", type=int, help="with --scenario: only the first N steps (default: the whole scenario)")
     v.add_argument("--work", help="folder for the compiled libraries and exports (default .build/verify-<robot>)")
+    v.add_argument(
+        "--skip",
+        action="append",
+        metavar="NAME",
+        help="do not run these rows (repeatable): " + ", ".join(SKIPPABLE_CHECKS),
+    )
     v.set_defaults(func=cmd_verify)
 
     bn = sub.add_parser(

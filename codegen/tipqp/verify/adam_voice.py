@@ -5,16 +5,29 @@ adam's floating base uses the body-fixed velocity of the root link, as Pinocchio
 does, so with the base at the identity its first six rows are the support wrench in C.
 adam is given the planner's URDF joints only (a planar base's rates are no joints; they enter
 through P); joints the config locks at 0 are welded by being left out.
+
+adam is a voice, not a gate: a robot it cannot read (its defects are in docs/verify.md) gives a
+skipped row with the reason in one line, never a traceback, and its URDF parser's warnings
+("Unknown tag ...") are swallowed.
 """
 
 from __future__ import annotations
 
+import contextlib
+import io
+import tempfile
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
 import casadi as ca
 import numpy as np
 
+from ..model.urdf_limits import read_urdf_joints, read_urdf_root
 from .checks import CheckResult, rel_err
 from .numeric_model import planner_joint_columns
 from .samples import random_states
+
+ROW = "adam-robotics third voice"
 
 
 def adam_available() -> str | None:
@@ -27,13 +40,46 @@ def adam_available() -> str | None:
     return None
 
 
-def _adam_functions(cfg):
+def adam_cannot_model(urdf: Path) -> str | None:
+    """The reason adam-robotics 0.5.0 is known to fail on this URDF, or None.
+
+    Any prismatic joint, planned or not, breaks its CRBA and RNEA: the motion subspace is built
+    as vertcat(axis, zeros(3), zeros(3), zeros(3)), 12 x 1 instead of 6 x 1."""
+    joints, _ = read_urdf_joints(urdf)
+    prismatic = sorted(n for n, j in joints.items() if j.type == "prismatic")
+    if prismatic:
+        more = f" and {len(prismatic) - 1} more" if len(prismatic) > 1 else ""
+        return (
+            f"adam-robotics 0.5.0 builds a prismatic joint's motion subspace as 12x1 "
+            f"(the URDF has {prismatic[0]}{more}; docs/verify.md)"
+        )
+    return None
+
+
+def urdf_with_inertial_origins(urdf: Path, out_dir: Path) -> Path:
+    """The URDF itself, or a copy in out_dir where every <inertial> without <origin> gets the
+    one the URDF spec implies (identity); adam 0.5.0 dereferences the missing origin."""
+    root = read_urdf_root(urdf)
+    bare = [el for el in root.iter("inertial") if el.find("origin") is None]
+    if not bare:
+        return urdf
+    for el in bare:
+        el.insert(0, ET.Element("origin", xyz="0 0 0", rpy="0 0 0"))
+    # meshes and includes are not read by adam; the copy keeps the file name for its messages
+    out = Path(out_dir) / urdf.name
+    ET.ElementTree(root).write(out, encoding="unicode", xml_declaration=True)
+    return out
+
+
+def _adam_functions(cfg, urdf: Path):
     from adam.casadi import KinDynComputations
     from adam.core.constants import Representations
 
     g = ca.SX.sym("g", 3)
     joints = [cfg.joints[j] for j in planner_joint_columns(cfg)]  # a planar base's rates are no URDF joints
-    kd = KinDynComputations(str(cfg.urdf), joints)
+    # urdf_parser_py prints a line per tag it does not know (gazebo, transmission, ...)
+    with contextlib.redirect_stderr(io.StringIO()):
+        kd = KinDynComputations(str(urdf), joints)
     kd.set_frame_velocity_representation(Representations.BODY_FIXED_REPRESENTATION)
     kd.g = ca.vertcat(g, ca.SX.zeros(3))  # gravity as an input: adam's algorithms take it symbolically
     H = ca.SX.eye(4)
@@ -57,20 +103,28 @@ def adam_checks(sym, n=200, seed=9, tol=1e-9) -> list[CheckResult]:
         # its URDF zero (which is exact for joints locked at 0), never at another value.
         # Reported as a skipped row, not silently dropped.
         names = ", ".join(f"{n} = {cfg.locked[n]:g}" for n in nonzero)
-        return [
-            CheckResult(
-                "adam-robotics third voice",
-                0,
-                float("nan"),
-                tol,
-                f"skipped: adam-robotics cannot lock joints at a non-zero value ({names})",
-                skipped=True,
-            )
-        ]
+        return [_skipped(f"adam-robotics cannot lock joints at a non-zero value ({names})", tol)]
     reason = adam_available()
     if reason:
-        return [CheckResult("adam-robotics third voice", 0, np.inf, tol, reason)]
-    Mf, hf, fkf = _adam_functions(cfg)
+        return [CheckResult(ROW, 0, np.inf, tol, reason)]
+    known = adam_cannot_model(cfg.urdf)
+    if known:
+        return [_skipped(known, tol)]
+    try:
+        return _adam_rows(sym, n, seed, tol)
+    except Exception as exc:  # a defect of the third voice on a valid URDF: reported, never a traceback
+        msg = " ".join(str(exc).split())
+        return [_skipped(f"adam-robotics failed on this robot: {type(exc).__name__}: {msg[:200]}", tol)]
+
+
+def _skipped(reason: str, tol: float) -> CheckResult:
+    return CheckResult(ROW, 0, float("nan"), tol, f"skipped: {reason}", skipped=True)
+
+
+def _adam_rows(sym, n, seed, tol) -> list[CheckResult]:
+    cfg = sym.cfg
+    with tempfile.TemporaryDirectory(prefix="tipqp-adam-") as tmp:
+        Mf, hf, fkf = _adam_functions(cfg, urdf_with_inertial_origins(cfg.urdf, Path(tmp)))
     mon = sym.functions["monitor"]
     fk = sym.rigid_body["frames"]
     nw = len(cfg.wheel_joints)

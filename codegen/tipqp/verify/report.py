@@ -16,6 +16,7 @@ from ..symbolic.exporter import export_rigid_body
 from ..symbolic.model import load_symbolic_model
 from . import checks
 from .c_functions import compile_generated
+from .skip import check_skip_names
 
 C_SAMPLES = 1000  # random states per generated function (check 1), on top of the corners
 
@@ -88,6 +89,10 @@ def file_integrity(gdir: Path, man: dict) -> checks.CheckResult:
     )
 
 
+def skipped_row(name: str) -> checks.CheckResult:
+    return checks.CheckResult(f"{name}: not run", 0, float("nan"), 0.0, "skipped: --skip " + name, skipped=True)
+
+
 def all_checks(
     cfg,
     samples: int,
@@ -97,11 +102,14 @@ def all_checks(
     c_samples: int = C_SAMPLES,
     runtime_lib: Path | None = None,
     steps: int | None = None,
+    skip=(),
 ) -> list[checks.CheckResult]:
-    """work: where compiled libraries and exports go (default .build/verify-<robot>)."""
+    """work: where compiled libraries and exports go (default .build/verify-<robot>).
+    skip: names from SKIPPABLE whose rows are not run (one skipped row each instead)."""
     from .adam_voice import adam_checks
     from .discretisation import convergence_check, finite_difference_check
 
+    skip = set(check_skip_names(skip))
     gdir = Path(gdir) if gdir else generated_dir(cfg)
     work = Path(work) if work else work_dir() / f"verify-{cfg.robot}"
     results = [freshness(cfg, gdir)]
@@ -110,30 +118,44 @@ def all_checks(
     man = read_manifest(gdir / "manifest.json")
     results.append(file_integrity(gdir, man))
     sym = load_symbolic_model(cfg, work / "export")
-    lib = compile_generated(gdir, work, cfg.robot)
-    results += checks.generated_vs_casadi(sym, lib, c_samples)
-    num_frames = _all_frames(cfg, sym)
-    rb_all = export_rigid_body(cfg.urdf, num_frames, work / "export-all-frames", locked=cfg.locked)
-    rb_all_info = rb_all.pop("model_info")
-    results += checks.kinematics_checks(sym, samples, rb_all=(rb_all, rb_all_info))
-    results += checks.support_wrench_checks(sym, samples)
-    results += adam_checks(sym, samples)
-    results.append(finite_difference_check(sym, samples))
-    results.append(convergence_check(sym))
-    results.append(checks.static_zmp_check(sym, samples))
-    results.append(checks.static_tpc_sign_check(sym, samples))
-    results.append(checks.tilted_zmp_on_plane_check(sym, samples))
+
+    def group(name, run):
+        if name in skip:
+            results.append(skipped_row(name))
+            return
+        rows = run()
+        results.extend(rows if isinstance(rows, list) else [rows])
+
+    group("c-functions", lambda: checks.generated_vs_casadi(sym, compile_generated(gdir, work, cfg.robot), c_samples))
+    group("kinematics", lambda: checks.kinematics_checks(sym, samples, rb_all=_rb_all_frames(cfg, sym, work)))
+    group("support-wrench", lambda: checks.support_wrench_checks(sym, samples))
+    group("adam", lambda: adam_checks(sym, samples))
+    group("finite-difference", lambda: finite_difference_check(sym, samples))
+    group("convergence", lambda: convergence_check(sym))
+    group("static-zmp", lambda: checks.static_zmp_check(sym, samples))
+    group("static-tpc", lambda: checks.static_tpc_sign_check(sym, samples))
+    group("tilted-zmp", lambda: checks.tilted_zmp_on_plane_check(sym, samples))
     if scenarios:
         from ..build import build_runtime
         from .closed_loop import compiled_vs_reference, left_invariance
 
-        if runtime_lib is None:
+        if runtime_lib is None and not {"closed-loop", "left-invariance", "physical"} <= skip:
             runtime_lib = build_runtime(gdir, work / f"runtime-{man['input_hash'][:12]}", cfg.robot)
         for sc in scenarios:
-            results += compiled_vs_reference(Path(sc), runtime_lib, sym, man, steps=steps)
-            results.append(left_invariance(Path(sc), runtime_lib, sym, steps=min(steps or 100, 100)))
-            results.append(physical_row(Path(sc), runtime_lib, steps))
+            group("closed-loop", lambda sc=sc: compiled_vs_reference(Path(sc), runtime_lib, sym, man, steps=steps))
+            group(
+                "left-invariance",
+                lambda sc=sc: left_invariance(Path(sc), runtime_lib, sym, steps=min(steps or 100, 100)),
+            )
+            group("physical", lambda sc=sc: physical_row(Path(sc), runtime_lib, steps))
     return results
+
+
+def _rb_all_frames(cfg, sym, work: Path):
+    """(functions, info) of an export with every body frame, for the kinematics rows."""
+    rb_all = export_rigid_body(cfg.urdf, _all_frames(cfg, sym), work / "export-all-frames", locked=cfg.locked)
+    info = rb_all.pop("model_info")
+    return rb_all, info
 
 
 PHYSICAL_TOL_M = 1e-4  # docs/simulation.md: the replayed CoP within 0.1 mm of the ZMP
@@ -234,8 +256,11 @@ def run_verify(
     c_samples: int = C_SAMPLES,
     work: Path | None = None,
     steps: int | None = None,
+    skip=(),
 ) -> int:
-    """scenario: one path or a list. model: a generated/<robot> folder (its manifest names the config)."""
+    """scenario: one path or a list. model: a generated/<robot> folder (its manifest names the config).
+    skip: --skip names (SKIPPABLE)."""
+    skip = check_skip_names(skip)
     if model is not None:
         model = Path(model).resolve()
         cfg_path = config_of_model(model)
@@ -254,7 +279,7 @@ def run_verify(
         raise TipqpError(None, "--c-samples", "a number of random inputs >= 0 (the corners are always run)", c_samples)
     if steps is not None and steps < 1:
         raise TipqpError(None, "--steps", "a positive number of steps", steps)
-    results = all_checks(cfg, samples, scenarios, gdir=model, work=work, c_samples=c_samples, steps=steps)
+    results = all_checks(cfg, samples, scenarios, gdir=model, work=work, c_samples=c_samples, steps=steps, skip=skip)
     print_table(results)
     if json_path:
         Path(json_path).write_text(json.dumps([r.as_dict() for r in results], indent=2) + "\n")
