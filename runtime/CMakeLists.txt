@@ -62,10 +62,11 @@ target_compile_options(${LIB} PRIVATE -O2 ${STRICT} ${SAN})
 target_compile_definitions(${LIB} PRIVATE "TIPQP_VERSION=\"${TIPQP_VERSION_VALUE}\"")
 target_link_libraries(${LIB} PRIVATE m)
 
-# export exactly the public API of include/tipqp/planner.h and tools.h (run, log_cols); OSQP's osqp_*
-# and CasADi's symbols stay local so they cannot interpose with another OSQP in the same process
+# export exactly the public API of include/tipqp/planner.h and tools.h (run, log_cols, and the generated
+# fk with its work sizes, so that a tool anchors a task without the symbolic model); OSQP's osqp_* and
+# CasADi's other symbols stay local so they cannot interpose with another OSQP in the same process
 # (e.g. Python's osqp)
-set(EXPORTS memory_size init release step dims status_str version abi run log_cols)
+set(EXPORTS memory_size init release step dims status_str version abi run log_cols fk fk_work)
 set(MAP "{\n  global:\n")
 foreach(s ${EXPORTS})
   string(APPEND MAP "    tipqp_${TIPQP_ROBOT}_${s};\n")

@@ -161,10 +161,10 @@ def test_progress_bar_does_not_change_the_log(omms_sym, omms_runtime_lib):
 def test_skeleton_matches_the_papers_wrist_centres(omms_sym):
     from tipqp.scenario.snapshots import Skeleton
 
-    sk = Skeleton(omms_sym)
+    sk = Skeleton(omms_sym.cfg, omms_sym.fk)
     q0 = np.radians([0, 0, 0, 5, 0, 0, -90, 0, 0, -45, -5, 0, 0, 90, 0, 0, 45])
-    P = np.array(sk.bodies(sk.pin_q(q0))).T
-    names = omms_sym.info["bodies"]
+    P = sk.origins(q0)
+    names = sk.names
     # reading-the-paper: the wrist centres (joints 6-7 origins) at (0.2889, +/-0.1276, 0.5534) in C.
     assert P[names.index("left_link_7")] == pytest.approx([0.2889, 0.1276, 0.5534], abs=2e-4)
     assert P[names.index("right_link_7")] == pytest.approx([0.2889, -0.1276, 0.5534], abs=2e-4)

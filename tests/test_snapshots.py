@@ -8,7 +8,7 @@ import pinocchio as pin
 from test_bases_config import ARM, WHEELS, _write
 
 from tipqp.model.planner_config import load_planner_config
-from tipqp.scenario.snapshots import Skeleton
+from tipqp.scenario.snapshots import Skeleton, to_pinocchio_q
 from tipqp.symbolic.model import load_symbolic_model
 from tipqp.verify.numeric_model import NumericModel
 
@@ -18,6 +18,11 @@ def _check_against_pinocchio(sym, skel, q, base):
     num = NumericModel(sym.cfg)
     pin.forwardKinematics(num.model, num.data, num.q_pin(q))
     origins = np.array([num.data.oMi[j].translation for j in range(1, num.model.njoints)])
+    # the skeleton's own model (double precision) names and places the bodies as the exporter's SX one
+    assert skel.names == list(sym.info["bodies"])
+    np.testing.assert_allclose(
+        skel.origins(q), np.array(sym.rigid_body["bodies"](to_pinocchio_q(sym)(q))).T, atol=1e-12
+    )
     lines = skel.lines(q, base, sym.cfg.csp)
     cy, sy = np.cos(base[2]), np.sin(base[2])
     R = np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1.0]])
@@ -36,7 +41,7 @@ def _check_against_pinocchio(sym, skel, q, base):
 
 
 def test_omms_two_arms_three_wheels(omms_sym):
-    skel = Skeleton(omms_sym)
+    skel = Skeleton(omms_sym.cfg, omms_sym.fk)
     assert [len(a) for a in skel.arms] == [7, 7] and skel.arm_ee == [0, 1] and len(skel.wheels) == 3
     q = np.random.default_rng(1).uniform(-1, 1, omms_sym.cfg.nq)
     _check_against_pinocchio(omms_sym, skel, q, [0.4, -0.2, 0.7])
@@ -44,8 +49,8 @@ def test_omms_two_arms_three_wheels(omms_sym):
 
 def test_mecanum6_one_arm_four_wheels(mecanum6_sym):
     """The arm of the mecanum robot (links named link_1..link_6) is drawn, out to its tool."""
-    skel = Skeleton(mecanum6_sym)
-    names = mecanum6_sym.info["bodies"]
+    skel = Skeleton(mecanum6_sym.cfg, mecanum6_sym.fk)
+    names = skel.names
     assert [[names[i] for i in a] for a in skel.arms] == [[f"link_{k}" for k in range(1, 7)]]
     assert skel.arm_ee == [0] and len(skel.wheels) == 4
     q = np.random.default_rng(2).uniform(-1, 1, mecanum6_sym.cfg.nq)
@@ -68,9 +73,9 @@ def test_locked_and_planar_variants(tmp_path):
         )
     )
     sym = load_symbolic_model(cfg, a / "export")
-    skel = Skeleton(sym)
+    skel = Skeleton(sym.cfg, sym.fk)
     # link_6 (locked) is merged into link_5, which now carries the tool frame; link_4's EE is mid-chain
-    assert [[sym.info["bodies"][i] for i in c] for c in skel.arms] == [[f"link_{k}" for k in range(1, 6)]]
+    assert [[skel.names[i] for i in c] for c in skel.arms] == [[f"link_{k}" for k in range(1, 6)]]
     assert skel.arm_ee == [0] and len(skel.wheels) == 2
     _check_against_pinocchio(sym, skel, np.random.default_rng(3).uniform(-1, 1, cfg.nq), [0.0, 0.0, 0.0])
     b = tmp_path / "planar"
@@ -84,6 +89,6 @@ def test_locked_and_planar_variants(tmp_path):
         )
     )
     sym = load_symbolic_model(cfg, b / "export")
-    skel = Skeleton(sym)
+    skel = Skeleton(sym.cfg, sym.fk)
     assert len(skel.arms) == 1 and len(skel.arms[0]) == 6 and skel.wheels == []
     _check_against_pinocchio(sym, skel, np.random.default_rng(4).uniform(-1, 1, cfg.nq), [0.2, 0.1, 1.0])

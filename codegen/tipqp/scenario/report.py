@@ -135,7 +135,7 @@ def write_report(
     from .snapshots import Skeleton
 
     fig_dir.mkdir(parents=True, exist_ok=True)
-    skel = Skeleton(sym)
+    skel = Skeleton(sym.cfg, sym.fk)
     for key, _, _ in EXPERIMENTS:
         run = runs[key]
         draw_figure(

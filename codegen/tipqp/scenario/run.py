@@ -10,7 +10,6 @@ import numpy as np
 from ..errors import TipqpError
 from ..interface import STATUS, is_solved
 from ..runtime_build import require_fresh
-from ..symbolic.model import load_symbolic_model
 from .figure import draw_figure, joint_groups, joint_limits, write_csv
 from .output_dir import check_output, fresh_output
 from .progress import ProgressBar, run_scenario_with_progress
@@ -116,13 +115,22 @@ def run_scenario(
     cfg = load_scenario_config(path)
     check_labels(cfg)
     man = require_fresh(cfg)
-    sym = load_symbolic_model(cfg)
-    sc = load_scenario(path, fk=sym.fk, n_steps=steps)
     if planner == "compiled":
+        # only generated/<robot>/ and its library: the task anchor and the figure's end-effector
+        # points from the generated fk in the library, never the symbolic model (the exporter)
+        from ..runtime.library_fk import LibraryFk
         from ..runtime_build import build_for_config
 
-        status, log, cols = run_compiled(sc, build_for_config(sc.cfg.file), man["input_hash"], no_timing, progress)
+        lib = build_for_config(cfg.file)
+        fk = LibraryFk(lib, cfg.robot, cfg.nq, len(cfg.end_effectors))
+        sc = load_scenario(path, fk=fk, n_steps=steps)
+        status, log, cols = run_compiled(sc, lib, man["input_hash"], no_timing, progress)
     else:
+        from ..symbolic.model import load_symbolic_model
+
+        sym = load_symbolic_model(cfg)
+        fk = sym.fk
+        sc = load_scenario(path, fk=fk, n_steps=steps)
         status, log, cols = run_reference(sc, sym, man)
         if no_timing:
             log[:, cols.index("step_us")] = 0.0
@@ -135,7 +143,7 @@ def run_scenario(
             sc.csp,
             tmp / "figure.png",
             sc.title or sc.name,
-            skeleton=Skeleton(sym),
+            skeleton=Skeleton(sc.cfg, fk),
             suffixes=sc.cfg.suffixes,
             groups=joint_groups(sc.cfg),
             limits=joint_limits(sc.cfg),

@@ -1,8 +1,10 @@
 """Stick-figure poses of the robot from forward kinematics, for panel (f) of the paper's figures.
 
-The exporter's `bodies(q)` gives every joint origin in C (Pinocchio's oMi); `fk(q)` gives the
-end-effector points. A pose is drawn as polylines in the world frame (C at t = 0, as the task
-is): trunk axis, each chain of joint origins from the trunk to a leaf link (out to its
+The joint origins come from Pinocchio's numeric model of the config (model/reduced_model.py: the
+model the exporter instantiates on SX, here in double precision), the end-effector points from
+the generated `fk` (through the compiled library or the symbolic model), so a compiled run draws
+its figure without the exporter. A pose is drawn as polylines in the world frame (C at t = 0, as
+the task is): trunk axis, each chain of joint origins from the trunk to a leaf link (out to its
 end-effector), spokes to the wheel centres, and the CSP on the support plane. The chains come
 from the kinematic tree (Pinocchio's parents), not from link names, so any robot is drawn.
 """
@@ -15,7 +17,7 @@ from .frames import to_world
 
 
 def to_pinocchio_q(sym):
-    """q (planner order, e.g. wheels first) -> the joint-angle vector Pinocchio's functions take
+    """q (planner order, e.g. wheels first) -> the joint-angle vector the exporter's functions take
     (URDF tree order); joints Pinocchio does not have (a planar base's virtual rates) are dropped."""
     by_name = {j["name"]: int(j["idx_v"]) - 6 for j in sym.info["joints"]}
     n = int(sym.info["nv"]) - 6
@@ -30,49 +32,39 @@ def to_pinocchio_q(sym):
     return f
 
 
-def body_tree(cfg, body_names: list[str]) -> tuple[list[int], dict[str, int]]:
-    """(parent body of each body, -1 for the root; body each frame hangs on) of the exporter's
-    model, rebuilt with Pinocchio (same URDF, free flyer, locked joints: same tree and order).
-
-    Body k of the exporter's `bodies(q)` is the link of joint k + 1 (joint 0 is the universe).
-    """
-    import pinocchio as pin
-
-    from ..model.reduced_model import build_reduced_model
-
-    model = build_reduced_model(cfg)
-    names = []
-    for j in range(1, model.njoints):
-        # the exporter names a body by the first BODY frame on its joint
-        names.append(
-            next((f.name for f in model.frames if f.type == pin.FrameType.BODY and f.parentJoint == j), model.names[j])
-        )
-    if names != list(body_names):
-        raise RuntimeError(f"the exporter's bodies {list(body_names)} differ from Pinocchio's reduced model {names}")
-    parents = [int(model.parents[j]) - 1 for j in range(1, model.njoints)]
-    frame_body = {}
-    for f in model.frames:
-        # a BODY frame wins over a joint frame of the same name, as in the exporter
-        if f.name not in frame_body or f.type == pin.FrameType.BODY:
-            frame_body[f.name] = int(f.parentJoint) - 1
-    return parents, frame_body
-
-
 class Skeleton:
     """The robot's tree as polylines: one chain of joint origins from the trunk to each leaf
-    link (an arm, a torso and its arms, ...), spokes to the wheel centres, the CSP."""
+    link (an arm, a torso and its arms, ...), spokes to the wheel centres, the CSP.
 
-    def __init__(self, sym):
-        cfg = sym.cfg
-        self.bodies = sym.rigid_body["bodies"]
-        self.pin_q = to_pinocchio_q(sym)
-        self.fk = sym.fk
-        names = list(sym.info["bodies"])
-        parents, frame_body = body_tree(cfg, names)
+    fk(q) -> (ee_p (nee, 3), ee_R): the generated forward kinematics (LibraryFk or SymbolicModel.fk).
+    """
+
+    def __init__(self, cfg, fk):
+        import pinocchio as pin
+
+        from ..model.reduced_model import build_reduced_model
+
+        model = build_reduced_model(cfg)
+        self.model, self.data, self.fk = model, model.createData(), fk
+        # body k is the link of joint k + 1 (joint 0 is the universe, joint 1 the free flyer),
+        # named, as the exporter does, by the first BODY frame on its joint
+        self.names = [
+            next((f.name for f in model.frames if f.type == pin.FrameType.BODY and f.parentJoint == j), model.names[j])
+            for j in range(1, model.njoints)
+        ]
+        parents = [int(model.parents[j]) - 1 for j in range(1, model.njoints)]
+        frame_body: dict[str, int] = {}
+        for f in model.frames:
+            # a BODY frame wins over a joint frame of the same name, as in the exporter
+            if f.name not in frame_body or f.type == pin.FrameType.BODY:
+                frame_body[f.name] = int(f.parentJoint) - 1
+        # planner joint j -> its Pinocchio joint (a planar base's virtual rates have none)
+        self.slots = [
+            (j, model.joints[model.getJointId(n)]) for j, n in enumerate(cfg.joints) if model.existJointName(n)
+        ]
+        names = self.names
         self.root = names.index(cfg.root_link) if cfg.root_link in names else 0
-        joint_of = {j["name"]: int(j["idx_v"]) - 6 for j in sym.info["joints"]}
-        # the exporter's joint list starts after the free flyer: joint entry i carries body i + 1
-        wheel_bodies = {joint_of[w] + 1 for w in cfg.wheel_joints if w in joint_of}
+        wheel_bodies = {int(model.getJointId(w)) - 1 for w in cfg.wheel_joints if model.existJointName(w)}
         self.wheels = sorted(wheel_bodies)
         children = {i for i in parents if i >= 0}
         self.arms, self.arm_ee = [], []
@@ -91,9 +83,22 @@ class Skeleton:
                 next((k for k, e in enumerate(cfg.end_effectors) if frame_body.get(e.frame) == leaf), None)
             )
 
+    def origins(self, q) -> np.ndarray:
+        """(nbodies, 3) joint origins in C of the pose `q` (planner order), the trunk at the identity."""
+        import pinocchio as pin
+
+        qp = pin.neutral(self.model)  # free flyer at the identity: C is the world here
+        for j, jm in self.slots:
+            if jm.nq == 2:  # continuous joint: Pinocchio stores (cos, sin)
+                qp[jm.idx_q : jm.idx_q + 2] = [np.cos(q[j]), np.sin(q[j])]
+            else:
+                qp[jm.idx_q] = q[j]
+        pin.forwardKinematics(self.model, self.data, qp)
+        return np.array([self.data.oMi[k].translation for k in range(1, self.model.njoints)])
+
     def lines(self, q, base, csp) -> list[tuple[str, np.ndarray]]:
         """(kind, points (k, 3)) polylines of the pose `q` with C at `base` = (x, y, yaw)."""
-        P = np.array(self.bodies(self.pin_q(q))).T  # (nbodies, 3) joint origins in C
+        P = self.origins(q)
         ee_p, _ = self.fk(q)
         c = P[self.root]
         tops = [P[a[0]] for a in self.arms if a]

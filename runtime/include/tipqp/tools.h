@@ -75,6 +75,11 @@ size_t TIPQP_API(log_cols)(void);
 tipqp_status TIPQP_API(run)(tipqp_planner *p, const tipqp_scenario *sc, double *log, size_t log_rows,
                             size_t *rows_written);
 
+/* The library also exports the generated TIPQP_API(fk) and TIPQP_API(fk_work) (CasADi's calling
+ * convention, declared in generated/<robot>/tipqp_<robot>_casadi.h: fk(q[nq]) -> ee_p[3 nee],
+ * ee_R[9 nee] column-major, in C). Stateless and independent of the planner slot: `tipqp run`
+ * anchors a scenario's task at the start pose with it, so a compiled run needs no symbolic model. */
+
 #ifdef __cplusplus
 }
 #endif

@@ -1,0 +1,60 @@
+"""A compiled `tipqp run` needs only generated/<robot>/ and the built library (issue 13): with the
+symbolic model and the exporter made unavailable, it anchors the task with the generated fk
+through the library and writes, byte for byte, the log of a run anchored by the symbolic model."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import tipqp.symbolic.exporter
+import tipqp.symbolic.model
+from tipqp.generate.manifest import read_manifest
+from tipqp.paths import repo_root
+from tipqp.runtime.library_fk import LibraryFk
+from tipqp.runtime_build import build_for_config, generated_dir
+from tipqp.scenario.figure import write_csv
+from tipqp.scenario.run import run_compiled, run_scenario
+from tipqp.scenario.scenario import load_scenario
+
+
+def _unavailable(*_args, **_kwargs):
+    raise AssertionError("a compiled run reached the symbolic model or the exporter")
+
+
+@pytest.mark.parametrize(
+    "scenario, sym_fixture",
+    [("fig7.toml", "omms_sym"), ("mecanum6_reach.toml", "mecanum6_sym")],
+)
+def test_compiled_run_without_the_exporter_writes_the_same_log(scenario, sym_fixture, request, tmp_path, monkeypatch):
+    sym = request.getfixturevalue(sym_fixture)
+    path = repo_root() / "scenarios" / scenario
+    lib = build_for_config(sym.cfg.file)
+    man = read_manifest(generated_dir(sym.cfg) / "manifest.json")
+    # the log as before: the task anchored at the start pose with the symbolic model's fk
+    sc = load_scenario(path, fk=sym.fk)
+    _, log, cols = run_compiled(sc, lib, man["input_hash"], no_timing=True, progress=False)
+    write_csv(log, cols, tmp_path / "before.csv")
+
+    for module, name in (
+        (tipqp.symbolic.model, "load_symbolic_model"),
+        (tipqp.symbolic.model, "export_rigid_body"),
+        (tipqp.symbolic.exporter, "export_rigid_body"),
+        (tipqp.symbolic.exporter, "exporter_binary"),
+    ):
+        monkeypatch.setattr(module, name, _unavailable)
+    summary = run_scenario(path, tmp_path / "out", no_timing=True, progress=False)
+    assert summary["steps"] == len(log) > 100
+    assert (tmp_path / "out" / "log.csv").read_bytes() == (tmp_path / "before.csv").read_bytes()
+    assert (tmp_path / "out" / "figure.png").stat().st_size > 20000
+
+
+def test_library_fk_is_the_symbolic_fk_to_the_bit(omms_sym):
+    fk = LibraryFk(build_for_config(omms_sym.cfg.file), "omms", omms_sym.cfg.nq, len(omms_sym.cfg.end_effectors))
+    rng = np.random.default_rng(13)
+    for q in rng.uniform(-np.pi, np.pi, (200, omms_sym.cfg.nq)):
+        (p, R), (p_ref, R_ref) = fk(q), omms_sym.fk(q)
+        assert p.shape == p_ref.shape and R.shape == R_ref.shape
+        assert np.array_equal(p, p_ref) and np.array_equal(R, R_ref)
+    with pytest.raises(ValueError, match="shape"):
+        fk(np.zeros(omms_sym.cfg.nq + 1))
