@@ -31,6 +31,7 @@ RANK = {
     "verify": 6,
     "bench": 6,
     "sim": 6,
+    "tools": 6,
     "cli": 7,
     "__main__": 7,
 }

@@ -174,6 +174,14 @@ def cmd_verify(args) -> int:
     )
 
 
+def cmd_inspect(args) -> int:
+    from .tools.inspect_report import inspect
+
+    if (args.ee is None) != (args.pose is None):
+        raise TipqpError(None, "--ee/--pose", "both (a frame and its target pose) or neither", "one of them")
+    return inspect(_config_path(args.config), q_text=args.q, ee=args.ee, pose_text=args.pose)
+
+
 def cmd_simulate(args) -> int:
     from .sim.simulate import simulate
 
@@ -317,6 +325,15 @@ def build_parser() -> argparse.ArgumentParser:
         help="do not run these rows (repeatable): " + ", ".join(SKIPPABLE_CHECKS),
     )
     v.set_defaults(func=cmd_verify)
+
+    ins = sub.add_parser(
+        "inspect", help="joints, masses, centre of mass, frames and static ZMP at a configuration; a small IK"
+    )
+    ins.add_argument("--config", help=f"planner config TOML (default {DEFAULT_CONFIG})")
+    ins.add_argument("--q", help="configuration: nq comma-separated values, deg (m for prismatic joints); default 0")
+    ins.add_argument("--ee", help="with --pose: the frame the IK moves (e.g. an end-effector)")
+    ins.add_argument("--pose", help="x,y,z (m, in C) or x,y,z,roll,pitch,yaw (deg): the IK target of --ee")
+    ins.set_defaults(func=cmd_inspect)
 
     bn = sub.add_parser(
         "bench", help="time the compiled step, its parts, the references and regeneration (docs/benchmarks.md)"

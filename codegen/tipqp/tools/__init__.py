@@ -1,0 +1,1 @@
+"""Tools around a robot's config: `tipqp init` (a starter planner.toml) and `tipqp inspect`."""
