@@ -57,7 +57,7 @@ def read_load_laws(ld: Table, frames: list[str], path: Path) -> list[LoadLaw]:
         ft = ld.table("frame")
         for name in ft.data:
             if name not in frames:
-                known = ", ".join(map(repr, frames)) or "none (the configuration has no [[load]])"
+                known = ", ".join(frames) or "none (the configuration has no [[load]])"
                 raise TipqpError(
                     path, f"{ft.prefix}.{name}", f"a load frame of the configuration ({known})", repr(name)
                 )

@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from scipy.interpolate import CubicSpline
 from scipy.spatial.transform import Rotation
 
 from ..errors import TipqpError
@@ -26,6 +27,8 @@ TIME_SLACK = 1e-9
 POSITION_COLUMNS = ("x", "y", "z")
 OFFSET_COLUMNS = ("dx", "dy", "dz")
 RPY_COLUMNS = ("roll_deg", "pitch_deg", "yaw_deg")
+# Rotation vectors flip near 180 deg: a spline through a flip would turn the hand the long way round.
+MAX_SPLINE_ANGLE_DEG = 170.0
 
 
 @dataclass(frozen=True)
@@ -35,6 +38,7 @@ class Waypoint:
     xyz: np.ndarray | None = None
     rpy: np.ndarray | None = None  # rad, roll-pitch-yaw about fixed axes (URDF's rpy); None: not given
     axes: str = "world"  # the axes an offset (and its rotation) is expressed in
+    source: tuple[Path, str] | None = None  # a CSV row: its file and "row i (line l)", for errors
 
 
 @dataclass(frozen=True)
@@ -105,8 +109,8 @@ def _read_track(tt: Table, dim: int, duration: float, path: Path) -> Track:
         if tt.has("axes") and samples[0].what == "position":
             raise TipqpError(path, f"{tt.prefix}.axes", "no `axes` with world positions (x, y, z columns)", axes)
         return Track(samples=samples)
-    tt.finish()
     raw = tt.raw("waypoints")
+    tt.finish()
     if not isinstance(raw, list) or not raw or not all(isinstance(w, dict) for w in raw):
         raise TipqpError(path, f"{tt.prefix}.waypoints", "a non-empty array of tables", raw)
     wps: list[Waypoint] = []
@@ -167,7 +171,12 @@ def _read_samples(table: CsvTable, dim: int, axes: str) -> list[Waypoint]:
     xyz = np.stack([cols[c] for c in names], axis=1)
     rpy = np.radians(np.stack([cols[c] for c in RPY_COLUMNS], axis=1)) if rpy_given else None
     what = "position" if pos else "offset"
-    return [Waypoint(float(t), what, xyz[i], None if rpy is None else rpy[i], axes) for i, t in enumerate(cols["t"])]
+    return [
+        Waypoint(
+            float(t), what, xyz[i], None if rpy is None else rpy[i], axes, (table.file, table.where(i, "roll_deg"))
+        )
+        for i, t in enumerate(cols["t"])
+    ]
 
 
 def task_reference(spec: TaskSpec, p0: np.ndarray, R0: np.ndarray, tk: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -202,19 +211,17 @@ def _pose(w: Waypoint, p0: np.ndarray, R0: np.ndarray, prev: tuple[np.ndarray, n
 
 
 def _track_reference(track: Track, p0: np.ndarray, R0: np.ndarray, tk: np.ndarray):
-    """Knots from the start pose at t = 0; waypoints are joined by the quintic (zero velocity and
-    acceleration at each), CSV samples linearly (their own law), reached by the quintic from the start
-    when the first sample is later than t = 0."""
-    linear = bool(track.samples)
-    points = track.samples if linear else track.waypoints
-    times, ps, Rs, quint = [0.0], [p0], [R0], []
-    first_is_start = not (linear and points[0].t == 0.0)
-    for w in points:
+    if track.samples:
+        return _sampled_reference(track.samples, p0, R0, tk)
+    return _waypoint_reference(track.waypoints, p0, R0, tk)
+
+
+def _waypoint_reference(waypoints: list[Waypoint], p0: np.ndarray, R0: np.ndarray, tk: np.ndarray):
+    """Knots from the start pose at t = 0, joined by the quintic: zero velocity and acceleration at
+    each waypoint, so a hold or a turn of direction needs no jump in the joint rates."""
+    times, ps, Rs = [0.0], [p0], [R0]
+    for w in waypoints:
         p, R = _pose(w, p0, R0, (ps[-1], Rs[-1]))
-        if w.t == 0.0:  # a CSV row at t = 0 replaces the start pose
-            ps[0], Rs[0] = p, R
-            continue
-        quint.append(not linear or (len(times) == 1 and first_is_start))
         times.append(w.t)
         ps.append(p)
         Rs.append(R)
@@ -226,11 +233,48 @@ def _track_reference(track: Track, p0: np.ndarray, R0: np.ndarray, tk: np.ndarra
         sel = seg == i
         if not sel.any():
             continue
-        u = (tk[sel] - times[i]) / (times[i + 1] - times[i])
-        s = quintic(u) if quint[i] else np.clip(u, 0.0, 1.0)
+        s = quintic((tk[sel] - times[i]) / (times[i + 1] - times[i]))
         out_p[sel] = ps[i] + s[:, None] * (ps[i + 1] - ps[i])
         out_R[sel] = _slerp(Rs[i], Rs[i + 1], s)
     return out_p, out_R
+
+
+def _sampled_reference(samples: list[Waypoint], p0: np.ndarray, R0: np.ndarray, tk: np.ndarray):
+    """A cubic spline through the start pose (t = 0; a row at t = 0 replaces it) and every row, at rest
+    at both ends (clamped): it passes through each sample with continuous velocity and acceleration.
+    Joining the rows by straight lines would step the velocity at every row, a jump in the joint rates
+    the acceleration bounds refuse (measured: 10 of 280 steps task-scaled on mecanum6_csv.toml).
+    Rotations are splined as rotation vectors relative to the first knot's."""
+    times, ps, Rs = [0.0], [p0], [R0]
+    for w in samples:
+        p, R = _pose(w, p0, R0, (ps[-1], Rs[-1]))
+        if w.t == 0.0:
+            ps[0], Rs[0] = p, R
+            continue
+        times.append(w.t)
+        ps.append(p)
+        Rs.append(R)
+    if len(times) == 1:
+        return np.repeat(ps[0][None], len(tk), axis=0), np.repeat(Rs[0][None], len(tk), axis=0)
+    T = np.array(times)
+    rv = np.array([Rotation.from_matrix(Rs[0].T @ R).as_rotvec() for R in Rs])
+    angle = np.degrees(np.linalg.norm(rv, axis=1))
+    for i in np.flatnonzero(angle > MAX_SPLINE_ANGLE_DEG):
+        rows = [w for w in samples if w.t > 0.0]
+        file, where = rows[i - 1].source or (None, f"sample at t = {times[i]:g} s")
+        raise TipqpError(
+            file,
+            where.replace("column 'roll_deg'", "columns roll_deg, pitch_deg, yaw_deg"),
+            f"an orientation within {MAX_SPLINE_ANGLE_DEG:g} deg of the trajectory's first (rotations are splined "
+            "as rotation vectors from it; split the motion into waypoints)",
+            f"{angle[i]:.6g} deg",
+        )
+    tc = np.clip(tk, 0.0, T[-1])  # held after the last row
+    out_p = CubicSpline(T, np.array(ps), bc_type="clamped")(tc)
+    if not rv.any():
+        return out_p, np.repeat(Rs[0][None], len(tk), axis=0)
+    rel = Rotation.from_rotvec(CubicSpline(T, rv, bc_type="clamped")(tc)).as_matrix()
+    return out_p, np.einsum("ij,sjk->sik", Rs[0], rel)
 
 
 def _slerp(Ra: np.ndarray, Rb: np.ndarray, s: np.ndarray) -> np.ndarray:
