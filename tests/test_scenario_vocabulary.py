@@ -232,6 +232,11 @@ WP = '[task]\nkind = "waypoints"\n[task.ee.left_ee]\nwaypoints = [{}]\n'
         (WP.format("{ t = 1.0, offset = [0.1, 0.0, 0.0], axes = 'tool' }"), "waypoints[0].axes", "'world', 'start'"),
         (WP.format("{ t = 1.0, hold = true }") + "csv = 'x.csv'\n", "task.ee.left_ee", "either `waypoints` or `csv`"),
         ('[task]\nkind = "waypoints"\ntarget_x = 1.0\n', "task.target_x", "no such key with kind 'waypoints'"),
+        (
+            WP.format("{ t = 1.0, hold = true }").replace("waypoints", "hold", 1),
+            "task.ee",
+            "only with kind = 'waypoints'",
+        ),
         ('[task]\nkind = "waypoints"\n[task.ee.left_ee]\ncsv = "none.csv"\n', "task.ee.left_ee.csv", "a CSV file"),
     ],
 )
@@ -320,3 +325,22 @@ def test_a_bad_load_law_is_one_error_line(tmp_path, omms_sym, load, field, expec
     (tmp_path / "load.csv").write_text("t,left\n0,0\n")
     e = _refused(_omms_scenario(tmp_path, HOLD, load), omms_sym)
     assert field in e.field and expected in e.expected, str(e)
+
+
+def test_the_cli_prints_a_bad_csv_cell_on_one_line(tmp_path):
+    """`tipqp run` with a bad trajectory row: exit 2, one line naming the CSV, row, line and column
+    (the reference planner: the compiled one would first build the library the anchor needs)."""
+    import subprocess
+    import sys
+
+    (tmp_path / "bad.csv").write_text("t,dx,dy,dz\n0.5,0.1,0.0,0.0\n1.0,0.2,0.1.5,0.0\n")
+    path = _omms_scenario(tmp_path, '[task]\nkind = "waypoints"\n[task.ee.left_ee]\ncsv = "bad.csv"\n')
+    r = subprocess.run(
+        [sys.executable, "-m", "tipqp", "run", str(path), "--out", str(tmp_path / "out"), "--planner", "reference"],
+        capture_output=True,
+        text=True,
+    )
+    lines = r.stderr.strip().splitlines()
+    assert r.returncode == 2 and len(lines) == 1 and "Traceback" not in r.stderr, r.stderr
+    assert str(tmp_path / "bad.csv") in lines[0] and "row 2 (line 3), column 'dy'" in lines[0], lines[0]
+    assert not (tmp_path / "out").exists()

@@ -66,6 +66,8 @@ def read_task(task: Table, cfg: PlannerConfig, duration: float, path: Path) -> T
     # task as a penalty when the equality is infeasible (tip-over and joint limits stay hard).
     relax = task.number("relax_weight", 0.0, lo=0.0)
     if kind != "waypoints":
+        if task.has("ee"):
+            raise TipqpError(path, "task.ee", "per end-effector tables only with kind = 'waypoints'", repr(kind))
         target = task.number("target_x", 0.0)
         period = task.number("period", duration, lo=0.0, lo_open=True)
         task.finish()
