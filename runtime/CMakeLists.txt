@@ -44,6 +44,7 @@ set(OSQP_INCLUDES "${OSQP_DIR}" "${OSQP_DIR}/inc/public" "${OSQP_DIR}/inc/privat
 if(TIPQP_SANITIZE)
   set(SAN -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
 endif()
+include("${CMAKE_CURRENT_SOURCE_DIR}/cmake/tipqp_daqp.cmake")  # the DAQP backend, optional until wired
 
 # OSQP's own sources: -O2 but default warnings only (they are OSQP's, not ours to fix)
 add_library(tipqp_osqp OBJECT ${OSQP_SOURCES})
