@@ -107,10 +107,11 @@ def test_verify_passes_with_locked_joints(tmp_path, capsys):
     _closed_loop_holds(by)
 
 
-def _closed_loop_holds(by):
+def _closed_loop_holds(by, units="rad/s"):
     loop = {n: r for n, r in by.items() if n.startswith(("closed loop", "QP solutions", "left invariance"))}
     assert len(loop) == 9 and all(r["samples"] == 80 for r in loop.values()), sorted(loop)
-    assert by["closed loop reach: compiled vs reference, max |qd| deviation (rad/s)"]["max_error"] < 1e-6
+    # the row names its rates' units: rad/s, and m/s too for a planar base's (vx, vy)
+    assert by[f"closed loop reach: compiled vs reference, max |qd| deviation ({units})"]["max_error"] < 1e-6
 
 
 def test_verify_passes_on_a_planar_base(tmp_path, capsys):
@@ -137,7 +138,7 @@ def test_verify_closed_loop_on_a_planar_base(tmp_path, capsys):
         samples=20,
     )
     assert rc == 0, text
-    _closed_loop_holds(by)
+    _closed_loop_holds(by, "rad/s, m/s")
 
 
 def test_planar_rates_enter_the_free_flyer_through_P(tmp_path):

@@ -59,6 +59,9 @@ class PlannerConfig:
     base: dict = field(default_factory=dict)
     locked: dict = field(default_factory=dict)  # URDF joint -> value held (reduced model)
     virtual_joints: list = field(default_factory=list)  # planner rates with no URDF joint (planar base)
+    # per planned joint: its URDF type, or virtual_linear / virtual_angular for a planar base's
+    # (vx, vy) / wz; says metres or radians (scenario/joint_units.py)
+    joint_types: list = field(default_factory=list)
 
     @property
     def nq(self) -> int:
@@ -234,6 +237,10 @@ def load_planner_config(path: Path) -> PlannerConfig:
         base=base_info,
         locked=locked,
         virtual_joints=list(virtual),
+        joint_types=[
+            urdf_joints[n].type if n not in virtual else ("virtual_angular" if n == virtual[2] else "virtual_linear")
+            for n in names
+        ],
     )
 
 

@@ -14,6 +14,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from .joint_units import rate_unit  # noqa: E402
+
 ARM_NAMES = {"l": "left arm", "r": "right arm"}
 
 # Step markers of panels (d) and (e): kind -> (legend label, colour). Issue 14: the figure shows
@@ -85,28 +87,32 @@ def _mark(axes, log, cols) -> None:
                 )
 
 
-def joint_groups(cfg) -> list[tuple[str, list[str]]]:
-    """(title, suffixes) of the rate panels: the base's rates, then one group per arm.
+def joint_groups(cfg) -> list[tuple[str, list[str], list[str]]]:
+    """(title, suffixes, rate units) of the rate panels: the base's rates, then one group per arm.
 
     Arms are told apart by the letters their joint suffixes start with (l1..l7, r1..r7,
-    a1..a6), so any robot's log fills the panels without a per-robot figure.
+    a1..a6), so any robot's log fills the panels without a per-robot figure. A prismatic
+    joint's rate is m/s, a planar base's (vx, vy) too.
     """
     nb = len(cfg.wheel_joints)
-    groups = [("wheel rotation rates" if cfg.base.get("type") != "planar" else "base twist rates", cfg.suffixes[:nb])]
+    units = dict(zip(cfg.suffixes, map(rate_unit, cfg.joint_types)))
+    base = ("wheel rotation rates" if cfg.base.get("type") != "planar" else "base twist rates", cfg.suffixes[:nb])
     arms: dict[str, list[str]] = {}
     for s in cfg.suffixes[nb:]:
         arms.setdefault(s.rstrip("0123456789") or s, []).append(s)
-    for key, sfx in arms.items():
-        groups.append((f"{ARM_NAMES.get(key, f'arm {key}')} joint rates", sfx))
-    return groups
+    named = [base] + [(f"{ARM_NAMES.get(key, f'arm {key}')} joint rates", sfx) for key, sfx in arms.items()]
+    return [(title, sfx, [units[s] for s in sfx]) for title, sfx in named]
 
 
-def _rates(ax, t, log, cols, suffixes, title, unit="rad/s"):
-    for s in suffixes:
-        ax.plot(t, log[:, cols.index(f"qd_{s}")], lw=1.2, label=s)
+def _rates(ax, t, log, cols, suffixes, title, units=None):
+    """One line per joint; a panel mixing rad/s and m/s says which joint is which in its legend."""
+    units = units or ["rad/s"] * len(suffixes)
+    mixed = len(set(units)) > 1
+    for s, u in zip(suffixes, units):
+        ax.plot(t, log[:, cols.index(f"qd_{s}")], lw=1.2, label=f"{s} ({u})" if mixed else s)
     ax.set_title(title, loc="left", fontsize=10)
     ax.set_xlabel("t (s)")
-    ax.set_ylabel(unit)
+    ax.set_ylabel(", ".join(dict.fromkeys(units)))
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7, ncol=2, loc="best")
 
@@ -185,18 +191,23 @@ def build_figure(
             ("left arm joint rates", pick("l")),
             ("right arm joint rates", pick("r")),
         ]
-    for ax, label, (name, sfx) in zip((a, b, c), "abc", groups):
-        _rates(ax, t, log, cols, sfx, f"({label}) {name}")
+    # (title, suffixes) from a caller that predates units: rad/s, as the OMMS's joints
+    groups = [(g[0], list(g[1]), list(g[2]) if len(g) > 2 else ["rad/s"] * len(g[1])) for g in groups]
+    if len(groups) > 3:
+        # more than two arms share panel (c), and its axis label names every unit in it
+        rest = groups[2:]
+        groups = groups[:2] + [
+            (" + ".join(g[0] for g in rest), sum((g[1] for g in rest), []), sum((g[2] for g in rest), []))
+        ]
+    for ax, label, (name, sfx, units) in zip((a, b, c), "abc", groups):
+        _rates(ax, t, log, cols, sfx, f"({label}) {name}", units)
     # A robot with fewer than two arms uses panel (c) for how close its joints come to their
-    # limits (what ends a run when the task cannot be held); more than two arms share panel (c).
+    # limits (what ends a run when the task cannot be held).
     if len(groups) < 3:
         if limits:
             _ranges(c, t, range_fractions(log, cols, limits))
         else:
             c.set_axis_off()
-    elif len(groups) > 3:
-        for name, sfx in groups[3:]:
-            _rates(c, t, log, cols, sfx, c.get_title(loc="left") + f" + {name}")
 
     d.plot(t, log[:, cols.index("u_norm")], color="k", lw=1.4)
     d.set_title("(d) norm of the virtual power vector u", loc="left", fontsize=10)

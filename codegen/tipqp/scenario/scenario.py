@@ -12,6 +12,7 @@ from ..model.fields import Table, load_toml
 from ..model.planner_config import PlannerConfig, load_planner_config
 from ..model.polygon import check_csp
 from .frames import rz
+from .joint_units import check_in_range, read_joint_vector
 from .loads import load_table, read_load_laws
 from .profiles import lambda_profile
 from .tasks import read_task, task_reference
@@ -92,7 +93,7 @@ def load_scenario(path: Path, fk=None, n_steps: int | None = None) -> Scenario:
     n = total if n_steps is None else min(n_steps, total)
 
     ini = top.table("initial")
-    q0 = np.radians(ini.vector("q_deg", cfg.nq))
+    q0, q0_field = read_joint_vector(ini, "q", cfg, required=True)
     base0 = np.array(ini.vector("base_pose", 3, [0.0, 0.0, 0.0]))
     g_C = np.array(ini.vector("gravity", 3, [0.0, 0.0, -9.81]))
     ini.finish()
@@ -109,7 +110,7 @@ def load_scenario(path: Path, fk=None, n_steps: int | None = None) -> Scenario:
             f"(normal {list(map(float, cfg.normal))}; without it the ZMP is undefined)",
             [float(x) for x in g_C],
         )
-    _check_in_range(cfg, q0, path, "initial.q_deg")
+    check_in_range(cfg, q0, path, q0_field)
 
     csp = cfg.csp
     if top.has("support"):
@@ -144,9 +145,9 @@ def load_scenario(path: Path, fk=None, n_steps: int | None = None) -> Scenario:
     if top.has("posture"):
         pt = top.table("posture")
         posture_weight = pt.number("weight", lo=0.0)
-        if pt.has("target_deg"):
-            posture = np.radians(pt.vector("target_deg", cfg.nq))
-            _check_in_range(cfg, posture, path, "posture.target_deg")
+        posture, posture_field = read_joint_vector(pt, "target", cfg, required=False)
+        if posture is not None:
+            check_in_range(cfg, posture, path, posture_field)
         pt.finish()
     limit_weight = 0.0
     if top.has("limit_avoidance"):
@@ -191,14 +192,3 @@ def check_steps(n_steps) -> None:
     """--steps: None (the whole scenario) or at least one step."""
     if n_steps is not None and (isinstance(n_steps, bool) or not isinstance(n_steps, int) or n_steps < 1):
         raise TipqpError(None, "--steps", "an integer >= 1", n_steps)
-
-
-def _check_in_range(cfg: PlannerConfig, q: np.ndarray, path: Path, field: str) -> None:
-    for j in range(cfg.nq):
-        if not cfg.q_lo[j] - 1e-12 <= q[j] <= cfg.q_hi[j] + 1e-12:
-            raise TipqpError(
-                path,
-                f"{field}[{j}]",
-                f"{cfg.joints[j]} within its scaled range [{np.degrees(cfg.q_lo[j]):.6g}, {np.degrees(cfg.q_hi[j]):.6g}] deg",
-                float(np.degrees(q[j])),
-            )

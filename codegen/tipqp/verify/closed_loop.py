@@ -10,6 +10,7 @@ import numpy as np
 
 from ..interface import is_solved
 from ..scenario.frames import rz
+from ..scenario.joint_units import is_linear
 from ..scenario.run import run_compiled, run_reference
 from ..scenario.scenario import load_scenario
 from .checks import CheckResult
@@ -71,7 +72,13 @@ def compiled_vs_reference(
             f"run status compiled {st_c} after {len(log_c)} steps, reference {st_r} after {len(log_r)} steps; "
             f"{differ} of the {n_ok} compared steps with different statuses",
         ),
-        CheckResult(f"closed loop {sc.name}: compiled vs reference, max |qd| deviation (rad/s)", n_ok, dev("qd_"), tol),
+        CheckResult(
+            f"closed loop {sc.name}: compiled vs reference, max |qd| deviation "
+            f"({'rad/s, m/s' if any(map(is_linear, sc.cfg.joint_types)) else 'rad/s'})",
+            n_ok,
+            dev("qd_"),
+            tol,
+        ),
         CheckResult(f"closed loop {sc.name}: compiled vs reference, max |u| deviation (N m s)", n_ok, dev("u_"), tol),
         CheckResult(f"closed loop {sc.name}: compiled vs reference, max |ZMP| deviation (m)", n_ok, dev("zmp_"), tol),
     ]
