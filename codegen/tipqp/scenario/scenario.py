@@ -46,7 +46,7 @@ class Scenario:
     margin_threshold: float = 0.0  # N m s; > 0: a step whose tip-over margin is below it reports MARGIN_LOW
     continue_on_fault: bool = False  # keep running (fallback command) after a failed step
     task_relax_weight: float = 0.0  # > 0: an infeasible task is re-solved as a penalty (TASK_RELAXED)
-    posture: np.ndarray | None = None  # nominal angles of the posture term (None: q0)
+    posture: np.ndarray | None = None  # nominal positions (rad or m) of the posture term (None: q0)
     posture_weight: float = 0.0  # > 0: the posture term of docs/model.md M13; 0: the paper's cost
     limit_weight: float = 0.0  # > 0: the limit weighting of docs/model.md M14; 0: the paper's cost
 
