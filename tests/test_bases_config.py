@@ -183,7 +183,7 @@ def test_fixed_base_has_no_base_rates(tmp_path):
             "joints.names[0]",
         ),  # planned and locked
         (
-            'type = "differential"\nwheel_joints = ["wheel_fl_joint", "wheel_fr_joint"]\nwheel_radius = 0.05\ntrack_width = 0.38',
+            'type = "differential"\nwheel_joints = ["wheel_fl_joint", "wheel_fr_joint"]\nwheel_radius = 0.05\ntrack_width = 0.38\naxle_x = 0.22',
             WHEELS[:2] + ARM,
             {"wheel_rl_joint": 0.0, "wheel_rr_joint": 0.0},
             'csp = "wheels"',

@@ -120,26 +120,6 @@ def fixed_P() -> np.ndarray:
     return np.zeros((6, 0))
 
 
-def wheel_contact_points(base: dict) -> np.ndarray | None:
-    """Ground contact points (n x 3, in C) of a wheeled base, or None for a planar/fixed base."""
-    kind = base["type"]
-    r = base.get("wheel_radius")
-    if kind == "omni":
-        d = float(base["contact_radius"])
-        pts = []
-        for ang in base["wheel_angles_deg"]:
-            s, c = exact.sin_cos_deg(ang)
-            pts.append([d * c, d * s, -r])
-        return np.array(pts)
-    if kind == "mecanum":
-        c = np.asarray(base["wheel_positions"], dtype=float)
-        return np.hstack([c, np.full((len(c), 1), -r)])
-    if kind == "differential":
-        w, x = base["track_width"], base.get("axle_x", 0.0)
-        return np.array([[x, w / 2.0, -r], [x, -w / 2.0, -r]])
-    return None
-
-
 def shrink_polygon(points, normal, margin: float, file, name: str) -> np.ndarray:
     """Convex hull of points on the support plane, each edge moved inwards by margin (m).
 

@@ -11,12 +11,14 @@ import numpy as np
 from ..errors import TipqpError
 from . import base_kinematics as bk
 from . import exact
+from . import support_geometry as sg
 from .fields import Table, check_number, load_toml
 from .joint_locking import read_lock_spec, resolve_locked
 from .names import check_robot_name, check_suffix, check_suffixes
 from .polygon import check_csp
 from .urdf_inertials import check_urdf_inertials
 from .urdf_limits import read_urdf_joints, read_urdf_root
+from .urdf_tree import read_urdf_tree
 from .validate_base import check_wheel_joints
 
 
@@ -102,9 +104,12 @@ def load_planner_config(path: Path) -> PlannerConfig:
     root_link = robot.string("root_link")
     robot.finish()
     urdf_joints, urdf_links = read_urdf_joints(urdf)
-    check_urdf_inertials(urdf, read_urdf_root(urdf))
+    urdf_xml = read_urdf_root(urdf)
+    check_urdf_inertials(urdf, urdf_xml)
     if root_link not in urdf_links:
         raise TipqpError(path, "robot.root_link", f"a link of {urdf.name}", root_link)
+    tree = read_urdf_tree(urdf, urdf_xml)
+    sg.check_root_link(path, tree, root_link)
 
     base = top.table("base")
     btype = base.string("type", choices=list(BASE_TYPES))
@@ -158,6 +163,12 @@ def load_planner_config(path: Path) -> PlannerConfig:
 
     wheels, P, base_info = _parse_base(base, btype, virtual, names, path)
     check_wheel_joints(path, urdf, urdf_joints, wheels)
+    # the wheels measured in C from the URDF; the typed geometry must agree (model/support_geometry.py)
+    contacts = None
+    if btype in ("omni", "mecanum", "differential"):
+        measured = sg.measure_wheels(path, tree, wheels, locked)
+        sg.check_base_geometry(path, tree, base_info, measured)
+        contacts = sg.wheel_contacts(base_info, measured)
     if virtual:
         # The planar base's rates are the trunk twist itself: no range, the stated speed limits.
         vmax = base_info["velocity_limits"]
@@ -175,10 +186,24 @@ def load_planner_config(path: Path) -> PlannerConfig:
     normal = np.array([c / exact.norm3(normal_raw) for c in normal_raw])
     csp_raw = sup.raw("csp")
     if csp_raw == "wheels":
-        csp = _csp_from_contacts(sup, base_info, normal, path)
+        csp = _csp_from_contacts(sup, contacts, normal, path)
     else:
         csp = check_csp(csp_raw, normal, path, "support.csp")
+        if contacts is not None and sg.normal_is_wheel_plane(normal):
+            # a tilted support.normal is a deliberate ramp model (docs/model.md M12); a level one is
+            # the plane the wheels touch, and a CSP beside it would misplace the ZMP
+            sg.check_on_plane(path, "support.csp", csp.tolist(), contacts, normal, "CSP vertices")
     sup.finish()
+    sg.check_no_planned_support(
+        path,
+        tree,
+        names,
+        set(wheels),
+        locked,
+        csp[0],
+        normal,
+        {n: (j.lower, j.upper) for n, j in urdf_joints.items()},
+    )
 
     ctl = top.table("control")
     dt = ctl.number("sample_time", lo=0.0, lo_open=True)
@@ -360,19 +385,24 @@ def _exact_P(make, path: Path, field_name: str, *args) -> np.ndarray:
     return P
 
 
-def _csp_from_contacts(sup: Table, base_info: dict, normal: np.ndarray, path: Path) -> np.ndarray:
-    """support.csp = "wheels": the convex hull of the wheel contacts (plus support.extra_contacts,
-    e.g. casters) shrunk inwards by support.csp_margin (m), counter-clockwise about the normal."""
-    pts = bk.wheel_contact_points(base_info)
-    if pts is None:
+def _csp_from_contacts(sup: Table, contacts: np.ndarray | None, normal: np.ndarray, path: Path) -> np.ndarray:
+    """support.csp = "wheels": the convex hull of the wheel contacts measured in the URDF (plus
+    support.extra_contacts, e.g. casters, on their plane) shrunk inwards by support.csp_margin (m),
+    counter-clockwise about the normal."""
+    if contacts is None:
         raise TipqpError(path, "support.csp", "explicit vertices (the base has no wheels)", "wheels")
+    if not sg.normal_is_wheel_plane(normal):
+        raise TipqpError(
+            path, "support.normal", 'the wheel-contact plane\'s normal [0, 0, 1] with csp = "wheels"', list(normal)
+        )
+    pts = contacts
     extra = sup.raw("extra_contacts", [])
     if extra:
         if not isinstance(extra, list) or not all(isinstance(p, list) and len(p) == 3 for p in extra):
             raise TipqpError(path, "support.extra_contacts", "a list of points [x, y, z] in C", extra)
-        pts = np.vstack(
-            [pts, [[check_number(c, path, f"support.extra_contacts[{i}]") for c in p] for i, p in enumerate(extra)]]
-        )
+        typed = [[check_number(c, path, f"support.extra_contacts[{i}]") for c in p] for i, p in enumerate(extra)]
+        sg.check_on_plane(path, "support.extra_contacts", typed, contacts, normal, "extra contacts")
+        pts = np.vstack([pts, typed])
     margin = sup.number("csp_margin", 0.0, lo=0.0)
     csp = bk.shrink_polygon(pts, normal, margin, path, "support.csp_margin")
     return check_csp(csp.tolist(), normal, path, "support.csp")

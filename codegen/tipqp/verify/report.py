@@ -108,6 +108,7 @@ def all_checks(
     skip: names from SKIPPABLE whose rows are not run (one skipped row each instead)."""
     from .adam_voice import adam_checks
     from .discretisation import convergence_check, finite_difference_check
+    from .support_plane import support_plane_check
 
     skip = set(check_skip_names(skip))
     gdir = Path(gdir) if gdir else generated_dir(cfg)
@@ -133,6 +134,7 @@ def all_checks(
     group("finite-difference", lambda: finite_difference_check(sym, samples))
     group("convergence", lambda: convergence_check(sym))
     group("static-zmp", lambda: checks.static_zmp_check(sym, samples))
+    group("support-plane", lambda: support_plane_check(sym, samples))
     group("static-tpc", lambda: checks.static_tpc_sign_check(sym, samples))
     group("tilted-zmp", lambda: checks.tilted_zmp_on_plane_check(sym, samples))
     if scenarios:

@@ -14,6 +14,7 @@ SKIPPABLE = (
     "finite-difference",
     "convergence",
     "static-zmp",
+    "support-plane",
     "static-tpc",
     "tilted-zmp",
     "closed-loop",
