@@ -85,7 +85,7 @@ def test_inspect_ik_reaches_a_pose_and_prints_a_start_configuration(capsys):
     assert main(["inspect", "--config", str(OMMS_CFG), "--ee", "left_ee", "--pose", pose]) == 0
     out = capsys.readouterr().out
     assert "reached after" in out
-    q_deg = _vec(out, "q_deg =")
+    q_deg = _vec(out, "  q =")
     assert len(q_deg) == 17 and np.all(q_deg[10:] == 0.0)  # the right arm is left where it was
     q = _q_full(model, dict(zip(names, np.radians(q_deg))))
     pin.framesForwardKinematics(model, data, q)
@@ -101,9 +101,10 @@ def test_inspect_ik_reaches_a_pose_and_prints_a_start_configuration(capsys):
 def test_inspect_ik_out_of_reach_and_input_errors(capsys):
     assert main(["inspect", "--config", str(OMMS_CFG), "--ee", "left_ee", "--pose", "3,0,0"]) == 1
     out = capsys.readouterr().out
-    assert "NOT reached" in out and "q_deg = [" in out
+    assert "NOT reached" in out and "  q = [" in out
     for argv in (
         ["--q", "1,2,3"],
+        ["--q", "0,0,0,90" + ",0" * 13],  # left_joint_1 beyond its scaled 28.5 deg
         ["--ee", "left_ee"],
         ["--ee", "nope", "--pose", "0,0,0"],
         ["--ee", "left_ee", "--pose", "1,2"],

@@ -18,10 +18,10 @@ import pinocchio as pin
 
 from ..errors import TipqpError
 from ..model.planner_config import load_planner_config
+from ..scenario.joint_units import check_in_range, is_linear, written_unit
+from ..scenario.joint_units import to_written as written
 from .ik import chain_joints, rpy_matrix, solve_ik
 from .robot_model import RobotModel, csp_margin, static_zmp
-
-LINEAR = ("prismatic", "virtual_linear")
 
 
 def _numbers(text: str, flag: str, counts: tuple[int, ...], what: str) -> list[float]:
@@ -34,13 +34,13 @@ def _numbers(text: str, flag: str, counts: tuple[int, ...], what: str) -> list[f
     return vals
 
 
-def to_planner(types: list[str], written: list[float]) -> np.ndarray:
+def to_planner(types: list[str], values: list[float]) -> np.ndarray:
     """Scenario units (deg, or m for prismatic joints) -> the planner's (rad, m)."""
-    return np.array([v if t in LINEAR else math.radians(v) for v, t in zip(written, types)])
+    return np.array([v if is_linear(t) else math.radians(v) for v, t in zip(values, types)])
 
 
 def to_written(types: list[str], q) -> list[float]:
-    return [float(v) if t in LINEAR else math.degrees(float(v)) for v, t in zip(q, types)]
+    return [written(t, v) for t, v in zip(types, q)]
 
 
 def mid_range(cfg) -> np.ndarray:
@@ -50,12 +50,8 @@ def mid_range(cfg) -> np.ndarray:
     return np.where(bounded, 0.5 * (np.where(bounded, lo, 0.0) + np.where(bounded, hi, 0.0)), 0.0)
 
 
-def _unit(t: str) -> str:
-    return "m" if t in LINEAR else "deg"
-
-
 def _fmt(v) -> str:
-    return "[" + ", ".join(f"{float(c) + 0.0:.6f}" for c in v) + "]"
+    return "[" + ", ".join(f"{round(float(c), 6) + 0.0:.6f}" for c in v) + "]"
 
 
 def _rpy_deg(R) -> str:
@@ -72,28 +68,23 @@ def inspect(config: Path, q_text: str | None = None, ee: str | None = None, pose
     q = np.zeros(cfg.nq) if q_text is None else to_planner(types, _numbers(q_text, "--q", (cfg.nq,), what))
     if q_text is None:
         q = np.clip(q, cfg.q_lo, cfg.q_hi)  # every joint at 0, or its nearest bound
-    for j in range(cfg.nq):
-        if not cfg.q_lo[j] - 1e-12 <= q[j] <= cfg.q_hi[j] + 1e-12:
-            lo, hi = to_written([types[j]] * 2, [cfg.q_lo[j], cfg.q_hi[j]])
-            raise TipqpError(
-                None,
-                f"--q[{j}]",
-                f"{cfg.joints[j]} within its scaled range [{lo:.6g}, {hi:.6g}] {_unit(types[j])}",
-                f"{to_written([types[j]], [q[j]])[0]:.6g}",
-            )
+    check_in_range(cfg, q, None, "--q")
     status = 0
     if ee is not None:
         if not rm.has_frame(ee):
             raise TipqpError(None, "--ee", f"a frame of {cfg.urdf.name}", ee)
         target = _numbers(pose_text or "", "--pose", (3, 6), "x,y,z (m, in C) or x,y,z,roll,pitch,yaw (deg)")
         R_t = rpy_matrix(*np.radians(target[3:])) if len(target) == 6 else None
-        # without --q the joints moving the frame start at mid-range: all at 0 is often a
-        # straight arm (singular) on its limits
-        start = q.copy()
-        if q_text is None:
-            chain = chain_joints(rm, ee, q)
-            start[chain] = mid_range(cfg)[chain]
-        res = solve_ik(rm, ee, target[:3], R_t, start)
+        # the joints moving the frame start at --q, then (if that does not reach the pose, or
+        # without --q) at mid-range: all at 0 is often a straight arm (singular) on its limits
+        mid = q.copy()
+        chain = chain_joints(rm, ee, q)
+        mid[chain] = mid_range(cfg)[chain]
+        res = solve_ik(rm, ee, target[:3], R_t, q if q_text is not None else mid)
+        if not res.converged and q_text is not None:
+            again = solve_ik(rm, ee, target[:3], R_t, mid)
+            if again.converged or again.position_error < res.position_error:
+                res = again
         q = res.q
         status = 0 if res.converged else 1
     _report(cfg, rm, q, out)
@@ -108,9 +99,8 @@ def inspect(config: Path, q_text: str | None = None, ee: str | None = None, pose
             f"rotation error {res.rotation_error:.3e} rad",
             file=out,
         )
-        key = "q" if any(t == "prismatic" for t in types) else "q_deg"
-        print("  start configuration for the scenario's [initial]:", file=out)
-        print(f"  {key} = [" + ", ".join(f"{v + 0.0:.10g}" for v in to_written(types, q)) + "]", file=out)
+        print("  start configuration for the scenario's [initial] (deg, m for prismatic joints):", file=out)
+        print("  q = [" + ", ".join(f"{v + 0.0:.10g}" for v in to_written(types, q)) + "]", file=out)
     return status
 
 
@@ -120,7 +110,7 @@ def _report(cfg, rm: RobotModel, q: np.ndarray, out) -> None:
     print(f"\nplanned joints ({cfg.nq}): value, scaled range (deg or m)", file=out)
     for j, n in enumerate(cfg.joints):
         v, lo, hi = to_written([types[j]] * 3, [q[j], cfg.q_lo[j], cfg.q_hi[j]])
-        print(f"  {j:3d} {n:<32} {types[j]:<16} {v:12.6f}  [{lo:.6g}, {hi:.6g}] {_unit(types[j])}", file=out)
+        print(f"  {j:3d} {n:<32} {types[j]:<16} {v:12.6f}  [{lo:.6g}, {hi:.6g}] {written_unit(types[j])}", file=out)
     if cfg.locked:
         print(f"\nlocked joints ({len(cfg.locked)}): held at (rad, or m for prismatic joints)", file=out)
         for n, v in cfg.locked.items():

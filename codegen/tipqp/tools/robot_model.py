@@ -12,15 +12,6 @@ import numpy as np
 import pinocchio as pin
 
 from ..model.reduced_model import build_reduced_model
-from ..model.urdf_limits import read_urdf_joints
-
-
-def joint_types(cfg) -> list[str]:
-    """The URDF type of each planned joint; a planar base's rates are `virtual_linear` (vx, vy)
-    and `virtual_angular` (wz)."""
-    urdf, _ = read_urdf_joints(cfg.urdf)
-    virtual = {n: ("virtual_angular" if k == 2 else "virtual_linear") for k, n in enumerate(cfg.virtual_joints)}
-    return [virtual.get(n) or urdf[n].type for n in cfg.joints]
 
 
 class RobotModel:
@@ -28,7 +19,7 @@ class RobotModel:
         self.cfg = cfg
         self.model = build_reduced_model(cfg)
         self.data = self.model.createData()
-        self.types = joint_types(cfg)
+        self.types = list(cfg.joint_types)
         self.cols = [j for j, n in enumerate(cfg.joints) if n not in cfg.virtual_joints]
         self.idx_v = [int(self.model.joints[self.model.getJointId(cfg.joints[j])].idx_v) for j in self.cols]
 
