@@ -174,6 +174,21 @@ def cmd_verify(args) -> int:
     )
 
 
+def cmd_init(args) -> int:
+    from .tools.init_config import init_config
+
+    out = Path(args.out)
+    s, problem = init_config(Path(args.urdf), out, force=args.force)
+    arms = "; ".join(f"{a.side}: {a.joints[0]} .. {a.joints[-1]} -> {a.ee_candidates[0]}" for a in s.arms)
+    print(f"wrote {out}: {len(s.wheels)} wheels, {len(s.arms)} arms ({arms or 'none'})")
+    todo = sum("TODO" in line for line in out.read_text().splitlines())
+    if problem:
+        print(f"{todo} TODO lines; it does not load yet: {problem}")
+        return 1
+    print(f"{todo} TODO lines; it loads (tipqp generate --config {out})")
+    return 0
+
+
 def cmd_inspect(args) -> int:
     from .tools.inspect_report import inspect
 
@@ -325,6 +340,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="do not run these rows (repeatable): " + ", ".join(SKIPPABLE_CHECKS),
     )
     v.set_defaults(func=cmd_verify)
+
+    it = sub.add_parser("init", help="write a commented starter planner.toml for a URDF (wheels, arms, locks, CSP)")
+    it.add_argument("urdf", help="the robot's URDF")
+    it.add_argument("--out", default="planner.toml", help="config to write (default planner.toml)")
+    it.add_argument("--force", action="store_true", help="overwrite an existing file")
+    it.set_defaults(func=cmd_init)
 
     ins = sub.add_parser(
         "inspect", help="joints, masses, centre of mass, frames and static ZMP at a configuration; a small IK"
