@@ -184,6 +184,7 @@ def test_csv_poses_with_angles_and_a_late_first_row(tmp_path, omms_sym):
         ("t,dx,dy\n1.0,0.1,0.0\n", "header", "t, x, y, z"),
         ("t,dx,dy,dz,speed\n1.0,0.1,0.0,0.0,3\n", "header, column 5", "one of"),
         ("t,dx,dy,dz\n1.0,0.1,0.0\n", "row 1 (line 2)", "4 cells"),
+        ("t,dx,dy,dz\n1.0,0.1,0.0,0\n2.0,0.1,0.0,1e7\n", "row 2 (line 3), column 'dz'", "within +-1e+06 m"),
         ("t,dx,dy,dz,yaw_deg\n1.0,0.1,0.0,0.0,3\n", "header", "all of roll_deg, pitch_deg, yaw_deg"),
         (
             "t,dx,dy,dz,roll_deg,pitch_deg,yaw_deg\n1.0,0,0,0,0,0,10\n2.0,0,0,0,0,0,175\n",
@@ -229,6 +230,7 @@ WP = '[task]\nkind = "waypoints"\n[task.ee.left_ee]\nwaypoints = [{}]\n'
             "only with `offset`",
         ),
         (WP.format("{ t = 1.0, offset = [0.1, 0.0] }"), "waypoints[0].offset", "3 numbers"),
+        (WP.format("{ t = 1.0, position = [0.1, 1e300, 0.0] }"), "waypoints[0].position[1]", "<= 1000000.0"),
         (WP.format("{ t = 1.0, offset = [0.1, 0.0, 0.0], axes = 'tool' }"), "waypoints[0].axes", "'world', 'start'"),
         (WP.format("{ t = 1.0, hold = true }") + "csv = 'x.csv'\n", "task.ee.left_ee", "either `waypoints` or `csv`"),
         ('[task]\nkind = "waypoints"\ntarget_x = 1.0\n', "task.target_x", "no such key with kind 'waypoints'"),

@@ -27,6 +27,8 @@ TIME_SLACK = 1e-9
 POSITION_COLUMNS = ("x", "y", "z")
 OFFSET_COLUMNS = ("dx", "dy", "dz")
 RPY_COLUMNS = ("roll_deg", "pitch_deg", "yaw_deg")
+# As initial.base_pose: beyond this a position reaches the C runtime with no metre left in its sums.
+MAX_POSITION_M = 1e6
 # Rotation vectors flip near 180 deg: a spline through a flip would turn the hand the long way round.
 MAX_SPLINE_ANGLE_DEG = 170.0
 
@@ -139,7 +141,7 @@ def _read_waypoint(w: Table, dim: int, duration: float, before: list[Waypoint], 
             raise TipqpError(path, f"{w.prefix}.hold", "true (or no `hold` key)", False)
         w.finish()
         return Waypoint(t, "hold")
-    xyz = np.array(w.vector(what, 3))
+    xyz = np.array(w.vector(what, 3, lo=-MAX_POSITION_M, hi=MAX_POSITION_M))
     rpy = None
     if w.has("rpy_deg"):
         if dim != 6:
@@ -170,6 +172,12 @@ def _read_samples(table: CsvTable, dim: int, axes: str) -> list[Waypoint]:
         expected = "all of roll_deg, pitch_deg, yaw_deg" if dim == 6 else "no orientation columns for a position task"
         raise TipqpError(table.file, "header", expected, ", ".join(cols))
     names = POSITION_COLUMNS if pos else OFFSET_COLUMNS
+    for c in names:
+        big = np.flatnonzero(np.abs(cols[c]) > MAX_POSITION_M)
+        if big.size:
+            raise TipqpError(
+                table.file, table.where(int(big[0]), c), f"a number within +-{MAX_POSITION_M:g} m", cols[c][big[0]]
+            )
     xyz = np.stack([cols[c] for c in names], axis=1)
     rpy = np.radians(np.stack([cols[c] for c in RPY_COLUMNS], axis=1)) if rpy_given else None
     what = "position" if pos else "offset"
