@@ -27,6 +27,7 @@ RANK = {
     "runtime": 4,
     "build": 4,
     "runtime_build": 4,
+    "osqp_sources": 4,
     "scenario": 5,
     "verify": 6,
     "bench": 6,
@@ -35,8 +36,8 @@ RANK = {
     "cli": 7,
     "__main__": 7,
 }
-# parts of one rank that form one layer (the runtime's Python side and its two build helpers)
-SAME_LAYER = [{"runtime", "build", "runtime_build"}, {"cli", "__main__"}]
+# parts of one rank that form one layer (the runtime's Python side and its three build helpers)
+SAME_LAYER = [{"runtime", "build", "runtime_build", "osqp_sources"}, {"cli", "__main__"}]
 
 
 def modules() -> dict[str, Path]:

@@ -20,7 +20,7 @@ from scipy.spatial.transform import Rotation
 
 from tipqp.build import build_runtime  # noqa: E402
 from tipqp.errors import TipqpError  # noqa: E402
-from tipqp.generate.osqp_code import DEFAULT_SETTINGS, casadi_to_csc, write_osqp  # noqa: E402
+from tipqp.generate.osqp_code import DEFAULT_SETTINGS, casadi_to_csc, package_sources, write_osqp  # noqa: E402
 from tipqp.runtime.binding import STATUS, Planner, PlannerError  # noqa: E402
 
 G = np.array([0.0, 0.0, -9.81])
@@ -145,7 +145,9 @@ def test_osqp_codegen_is_deterministic_and_clean(tmp_path):
     r1 = write_osqp(tmp_path / "a" / "osqp", P, q, A, lo, hi, None, "tipqp_toy_")
     r2 = write_osqp(tmp_path / "b" / "osqp", P, q, A, lo, hi, None, "tipqp_toy_")
     assert r1 == r2  # same files, same sha256
-    assert "LICENSE" in r1["files"] and "tipqp_toy_workspace.c" in r1["files"]
+    # the folder holds the toy's workspace only; OSQP's own sources are the package's, by sha256
+    assert r1["files"] == ["osqp_configure.h", "tipqp_osqp_config.h", "tipqp_toy_workspace.c", "tipqp_toy_workspace.h"]
+    assert r1["sources"]["sha256"] == package_sources() and "src/osqp_api.c" in r1["sources"]["sha256"]
     for junk in ("emosqp.c", "Makefile", "setup.py", "bindings.cpp", "CMakeLists.txt"):
         assert junk not in r1["files"]
     for f in r1["files"]:

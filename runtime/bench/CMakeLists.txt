@@ -10,7 +10,6 @@ set(TIPQP_GENERATED_DIR "" CACHE PATH "generated/<robot> folder written by tipqp
 # and links that object here instead of compiling it a second time
 set(TIPQP_BENCH_CASADI_OBJECT "" CACHE FILEPATH "prebuilt object of tipqp_<robot>_casadi.c (optional)")
 set(GEN "${TIPQP_GENERATED_DIR}")
-set(OSQP_DIR "${GEN}/osqp")
 if(NOT EXISTS "${GEN}/robot.h")
   message(FATAL_ERROR "TIPQP_GENERATED_DIR='${GEN}' lacks robot.h: run `tipqp generate` first")
 endif()
@@ -22,9 +21,12 @@ set(CMAKE_C_EXTENSIONS OFF)
 
 # generated sources listed by the caller from the manifest (tipqp.build.generated_sources), never globbed
 set(TIPQP_CASADI_SOURCES "" CACHE STRING "generated CasADi C files (;-list of absolute paths)")
-set(TIPQP_OSQP_SOURCES "" CACHE STRING "OSQP C files of the generated folder (;-list of absolute paths)")
-if(NOT TIPQP_CASADI_SOURCES OR NOT TIPQP_OSQP_SOURCES)
-  message(FATAL_ERROR "pass -DTIPQP_CASADI_SOURCES=... and -DTIPQP_OSQP_SOURCES=... (tipqp bench does)")
+# OSQP's own sources are not in the generated folder (the same for every robot): tipqp build stages
+# them from the pinned osqp package, checked against the manifest's sha256 (codegen/tipqp/osqp_sources.py)
+set(TIPQP_OSQP_SOURCES "" CACHE STRING "OSQP's C files and the folder's workspace (;-list of absolute paths)")
+set(TIPQP_OSQP_INCLUDE_DIRS "" CACHE STRING "the folder's osqp/ and the staged OSQP inc/public, inc/private (;-list)")
+if(NOT TIPQP_CASADI_SOURCES OR NOT TIPQP_OSQP_SOURCES OR NOT TIPQP_OSQP_INCLUDE_DIRS)
+  message(FATAL_ERROR "pass -DTIPQP_CASADI_SOURCES=, -DTIPQP_OSQP_SOURCES= and -DTIPQP_OSQP_INCLUDE_DIRS= (tipqp bench does)")
 endif()
 set(CASADI_SOURCES ${TIPQP_CASADI_SOURCES})
 if(TIPQP_BENCH_CASADI_OBJECT)
@@ -33,7 +35,7 @@ endif()
 set(OSQP_SOURCES ${TIPQP_OSQP_SOURCES})
 file(GLOB RUNTIME_SOURCES CONFIGURE_DEPENDS "${RT}/src/*.c")
 set(STRICT -Wall -Wextra -Werror)
-set(OSQP_INCLUDES "${OSQP_DIR}" "${OSQP_DIR}/inc/public" "${OSQP_DIR}/inc/private")
+set(OSQP_INCLUDES ${TIPQP_OSQP_INCLUDE_DIRS})
 
 add_library(bench_osqp OBJECT ${OSQP_SOURCES})
 target_include_directories(bench_osqp PRIVATE ${OSQP_INCLUDES})

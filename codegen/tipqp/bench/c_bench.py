@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..build import generated_sources
+from ..build import generated_sources, osqp_include_dirs
 from ..cmake_build import cmake_build, parallel_jobs
 from ..errors import TipqpError
 from ..paths import repo_root
@@ -45,6 +45,7 @@ def build_bench(generated_dir: Path, build_dir: Path, casadi_object: Path | None
             f"-DTIPQP_BENCH_CASADI_OBJECT={obj}",
             "-DTIPQP_CASADI_SOURCES=" + ";".join(casadi_sources),
             "-DTIPQP_OSQP_SOURCES=" + ";".join(osqp_sources),
+            "-DTIPQP_OSQP_INCLUDE_DIRS=" + ";".join(osqp_include_dirs(generated_dir)),
         ],
         what="the bench",
         where=generated_dir,

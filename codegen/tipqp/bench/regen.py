@@ -91,8 +91,10 @@ def measure_compile(gendir: Path, objdir: Path) -> dict:
     """gcc -c of the CasADi file alone (the part that grows with the robot), then of OSQP's."""
     gendir, objdir = Path(gendir), Path(objdir)
     objdir.mkdir(parents=True, exist_ok=True)
-    osqp = gendir / "osqp"
-    inc = [f"-I{gendir}", f"-I{osqp}", f"-I{osqp / 'inc' / 'public'}", f"-I{osqp / 'inc' / 'private'}"]
+    from ..osqp_sources import osqp_sources
+
+    solver, osqp_inc = osqp_sources(gendir)
+    inc = [f"-I{gendir}"] + [f"-I{d}" for d in osqp_inc]
     res = {}
     casadi_c = sorted(gendir.glob("*_casadi.c"))
     t = time.perf_counter()
@@ -102,7 +104,7 @@ def measure_compile(gendir: Path, objdir: Path) -> dict:
     res["casadi_obj_bytes"] = sum((objdir / (c.stem + ".o")).stat().st_size for c in casadi_c)
     res["gcc_peak_rss_mib_casadi"] = _rss_kib(resource.RUSAGE_CHILDREN) / 1024
     t = time.perf_counter()
-    for c in sorted((osqp / "src").glob("*.c")) + sorted(osqp.glob("*workspace.c")):
+    for c in [Path(f) for f in solver] + sorted((gendir / "osqp").glob("*workspace.c")):
         subprocess.run(
             ["gcc", "-std=c99", "-O2", "-fPIC", *inc, "-c", str(c), "-o", str(objdir / ("osqp_" + c.stem + ".o"))],
             check=True,

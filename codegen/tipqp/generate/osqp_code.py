@@ -15,7 +15,11 @@ src/codegen.c and the packaged codegen_src):
 * it keeps explicit zeros of the CSC input (checked below by parsing the written pattern), so
   nominal values that happen to be exactly zero are passed as they are;
 * next to the C sources it writes emosqp.c (a demo main), a Makefile and, unless
-  extension_name=None, Python-extension files; none is needed by the runtime's CMake build.
+  extension_name=None, Python-extension files; none is needed by the runtime's CMake build;
+* the solver's own sources it writes (src/, inc/) are verbatim copies of the package's
+  osqp/codegen/codegen_src, the same for every robot: they are checked byte for byte against the
+  package, recorded by sha256 in the manifest (`sources`) and left out of the generated folder;
+  `tipqp build` takes them from the installed (pinned) package, checked against those sums.
 """
 
 from __future__ import annotations
@@ -188,12 +192,49 @@ def _config_header(prefix: str, settings: dict) -> str:
     return "\n".join(lines)
 
 
-def _license_text() -> str:
+# the solver's own sources inside OSQP's codegen output and the package's codegen_src
+SOURCE_DIRS = ("src", "inc/public", "inc/private")
+
+
+def codegen_src_dir() -> Path:
+    """The installed osqp package's codegen_src: the solver sources its codegen copies."""
+    return Path(osqp.__file__).resolve().parent / "codegen" / "codegen_src"
+
+
+def package_sources() -> dict[str, str]:
+    """{path under codegen_src (src/x.c, inc/public/x.h, ...): sha256} of the installed package."""
+    root = codegen_src_dir()
+    out = {}
+    for d in SOURCE_DIRS:
+        for f in sorted((root / d).glob("*")):
+            if f.is_file() and f.suffix in (".c", ".h"):
+                out[f"{d}/{f.name}"] = hashlib.sha256(f.read_bytes()).hexdigest()
+    if not any(k.startswith("src/") for k in out):
+        raise OsqpCodegenError(f"{root}: no OSQP C sources in the installed osqp package")
+    return out
+
+
+def license_file() -> Path:
     dist = importlib.metadata.distribution("osqp")
     for f in dist.files or ():
         if Path(str(f)).name.upper().startswith("LICENSE"):
-            return Path(dist.locate_file(f)).read_text()
+            return Path(dist.locate_file(f))
     raise OsqpCodegenError("the installed osqp distribution has no LICENSE file")
+
+
+def _take_out_sources(gen: Path) -> dict[str, str]:
+    """Remove the solver sources from OSQP's output after checking they are the package's."""
+    written = {}
+    for d in SOURCE_DIRS:
+        for f in sorted((gen / d).glob("*")):
+            written[f"{d}/{f.name}"] = hashlib.sha256(f.read_bytes()).hexdigest()
+    package = package_sources()
+    if written != package:
+        differ = sorted(k for k in set(written) | set(package) if written.get(k) != package.get(k))
+        raise OsqpCodegenError(f"OSQP's codegen wrote other solver sources than its codegen_src: {differ[:3]}")
+    for d in ("src", "inc"):
+        shutil.rmtree(gen / d)
+    return written
 
 
 def _safe_to_replace(outdir: Path) -> bool:
@@ -256,7 +297,7 @@ def write_osqp(
         _check_pattern(text, prefix, "A", A)
         ws.write_text(_fix_settings(text, prefix, solver.settings))
         (gen / "tipqp_osqp_config.h").write_text(_config_header(prefix, used))
-        (gen / "LICENSE").write_text(_license_text())
+        sources = _take_out_sources(gen)
         if outdir.exists():
             shutil.rmtree(outdir)
         gen.rename(outdir)
@@ -273,4 +314,6 @@ def write_osqp(
         "settings": used,
         "files": files,
         "sha256": {f: hashlib.sha256((outdir / f).read_bytes()).hexdigest() for f in files},
+        # compiled with this folder, taken from the package at build time (tipqp.osqp_sources)
+        "sources": {"from": "osqp/codegen/codegen_src", "sha256": sources},
     }
