@@ -114,10 +114,16 @@ def _closed_loop_holds(by, units="rad/s"):
     assert by[f"closed loop reach: compiled vs reference, max |qd| deviation ({units})"]["max_error"] < 1e-6
 
 
+WHEEL_PLANE = "static ZMP on the wheel-contact plane"
+
+
 def test_verify_passes_on_a_planar_base(tmp_path, capsys):
     rc, by, text, _ = _verify(tmp_path, _planar_config, capsys)
     assert rc == 0, text
-    assert all(r["holds"] and (not r["skipped"] or n.startswith("physical:")) for n, r in by.items()), text
+    # skipped only: MuJoCo's row, and the wheel-contact plane of a base without wheels
+    assert all(r["holds"] and (not r["skipped"] or n.startswith(("physical:", WHEEL_PLANE))) for n, r in by.items()), (
+        text
+    )
     # wheels locked at 0 are welded in adam too, so the third voice runs on the arm joints
     for name in (
         "support wrench: CasADi vs adam-robotics (body-fixed floating base)",
@@ -174,5 +180,8 @@ def test_verify_passes_on_a_fixed_base(tmp_path, capsys):
         tmp_path, lambda root: _write(root, 'type = "fixed"', ARM, {w: 0.0 for w in WHEELS}), capsys, samples=30
     )
     assert rc == 0, text
-    assert all(r["holds"] and (not r["skipped"] or n.startswith("physical:")) for n, r in by.items()), text
+    # skipped only: MuJoCo's row, and the wheel-contact plane of a base without wheels
+    assert all(r["holds"] and (not r["skipped"] or n.startswith(("physical:", WHEEL_PLANE))) for n, r in by.items()), (
+        text
+    )
     assert by["support wrench: CasADi vs adam-robotics (body-fixed floating base)"]["max_error"] < 1e-12
