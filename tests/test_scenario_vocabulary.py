@@ -346,3 +346,39 @@ def test_the_cli_prints_a_bad_csv_cell_on_one_line(tmp_path):
     assert r.returncode == 2 and len(lines) == 1 and "Traceback" not in r.stderr, r.stderr
     assert str(tmp_path / "bad.csv") in lines[0] and "row 2 (line 3), column 'dy'" in lines[0], lines[0]
     assert not (tmp_path / "out").exists()
+
+
+def test_mutated_csv_files_give_one_error_line_or_a_reference(tmp_path, omms_sym):
+    """Random edits of a valid trajectory (cells replaced, deleted, rows swapped or cut): every load
+    either gives a finite reference on the step grid or one TipqpError naming the CSV or the scenario."""
+    rng = np.random.default_rng(15)
+    good = [["t", "dx", "dy", "dz", "roll_deg", "pitch_deg", "yaw_deg"]]
+    good += [[f"{0.5 * i:g}", f"{0.01 * i:g}", "0", f"{-0.005 * i:g}", "0", "0", f"{i:g}"] for i in range(1, 9)]
+    junk = ["", "nan", "-inf", "1e400", "x", "0.1.2", " ", "#", "1e7", "-0.5", "5", '"3"', "t"]
+    path = _omms_scenario(tmp_path, '[task]\nkind = "waypoints"\n[task.ee.left_ee]\ncsv = "m.csv"\n')
+    outcomes = {"ok": 0, "refused": 0}
+    for _ in range(120):
+        rows = [list(r) for r in good]
+        for _ in range(rng.integers(1, 4)):
+            r = int(rng.integers(len(rows)))
+            op = rng.integers(4)
+            if op == 0 and rows[r]:
+                rows[r][int(rng.integers(len(rows[r])))] = str(rng.choice(junk))
+            elif op == 1 and rows[r]:
+                del rows[r][int(rng.integers(len(rows[r])))]
+            elif op == 2:
+                s = int(rng.integers(len(rows)))
+                rows[r], rows[s] = rows[s], rows[r]
+            else:
+                rows = rows[: r + 1]
+        (tmp_path / "m.csv").write_text("".join(",".join(r) + "\n" for r in rows))
+        try:
+            sc = load_scenario(path, fk=omms_sym.fk)
+        except TipqpError as e:
+            assert e.file in (str(tmp_path / "m.csv"), str(path)) and "\n" not in str(e), str(e)
+            outcomes["refused"] += 1
+            continue
+        assert np.isfinite(sc.ee_ref_p).all() and np.isfinite(sc.ee_ref_R).all()
+        assert sc.ee_ref_p.shape == (321, 2, 3)
+        outcomes["ok"] += 1
+    assert outcomes["ok"] > 0 and outcomes["refused"] > 0, outcomes
