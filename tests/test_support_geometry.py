@@ -193,3 +193,15 @@ def test_leg_joints_named_as_wheels_are_refused(tmp_path):
         "a continuous joint",
         "hip_fl of type revolute",
     )
+
+
+def test_cli_refusal_is_one_line_exit_2(tmp_path, capsys):
+    from tipqp.cli import main
+
+    rc = main(["generate", "--config", str(write_differential(tmp_path, track="0.60")), "--out", str(tmp_path / "g")])
+    err = capsys.readouterr().err
+    assert rc == 2 and "Traceback" not in err, err
+    first = err.splitlines()[0]
+    assert first.startswith("tipqp: error: ") and "field 'base.track_width'" in first, err
+    assert "expected 0.4044 m, the distance between wheel_left_joint and wheel_right_joint" in first, err
+    assert not (tmp_path / "g").exists()
