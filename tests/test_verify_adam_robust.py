@@ -130,3 +130,12 @@ def test_verify_skip_unknown_name_is_one_line(quad_generated, capsys):
     err = capsys.readouterr().err
     assert rc == 2
     assert err.count("\n") == 1 and "--skip" in err and "adamm" in err and "physical" in err
+
+
+def test_docs_list_every_skip_name():
+    from tipqp.paths import repo_root
+    from tipqp.verify.skip import SKIPPABLE
+
+    doc = (repo_root() / "docs" / "verify.md").read_text()
+    listed = re.findall(r"^\| `([a-z-]+)` \|", doc, re.M)
+    assert listed == list(SKIPPABLE)
