@@ -30,7 +30,9 @@ def _joint(name, jtype, parent, child, xyz, axis="0 0 1", rpy="0 0 0", limits=Tr
 def differential_urdf(right_axis: str = "0 1 0", suspension: bool = False) -> str:
     out = ['<?xml version="1.0"?>\n<robot name="diff">\n', '<link name="base_footprint"/>\n']
     out.append(_joint("footprint_joint", "fixed", "base_footprint", "base_link", f"0 0 {R_WHEEL!r}"))
-    out.append(f'<link name="base_link">{_inertial(25.0, 0.15)}</link>\n')
+    # a published URDF's mesh, by a package path not installed here (Pinocchio's geometry parser refuses it)
+    mesh = '<collision><geometry><mesh filename="package://absent/base.stl"/></geometry></collision>'
+    out.append(f'<link name="base_link">{_inertial(25.0, 0.15)}{mesh}</link>\n')
     for side, y, axis in (("left", TRACK / 2, "0 1 0"), ("right", -TRACK / 2, right_axis)):
         parent = "base_link"
         if suspension:

@@ -4,8 +4,8 @@ The other static check compares the ZMP with the centre of mass on the config's 
 plane, so a config whose plane is not the one the wheels stand on (frame C silently the URDF
 root, a CSP at the wrong height) passed it. This one finds the plane from the URDF through
 Pinocchio alone: each wheel joint's placement and spin axis in the free flyer's frame, the
-radius from the wheel link's collision cylinder or sphere (Pinocchio's geometry model; the
-config's radius only when the URDF has none), the contact the lowest point of the wheel circle
+radius from the wheel link's collision cylinder or sphere (Pinocchio's geometry model of the
+URDF without its meshes; the config's radius only when the URDF has no such shape), the contact the lowest point of the wheel circle
 with the robot standing on level ground (gravity along -z of C). The standing robot's ZMP (zero
 rates, no load) must be its centre of mass projected along gravity onto that plane, and the
 contacts must lie on one level plane.
@@ -26,8 +26,8 @@ NAME = "static ZMP on the wheel-contact plane measured in the URDF = centre of m
 def _wheel_radii(num: NumericModel, wheels: list[str]) -> dict[str, float]:
     """joint -> radius of the largest collision cylinder or sphere on its child link (Pinocchio's parser)."""
     try:
-        geom = pin.buildGeomFromUrdf(num.model, str(num.cfg.urdf), pin.GeometryType.COLLISION)
-    except Exception:  # meshes it cannot find: no shapes to measure, the typed radius is used
+        geom = _collision_model(num)
+    except Exception:  # a URDF Pinocchio's geometry parser refuses: no shapes measured, the typed radius is used
         return {}
     out: dict[str, float] = {}
     for w in wheels:
@@ -39,6 +39,23 @@ def _wheel_radii(num: NumericModel, wheels: list[str]) -> dict[str, float]:
             if go.parentJoint == jid and radius is not None and kind in ("Cylinder", "Sphere"):
                 out[w] = max(out.get(w, 0.0), float(radius))
     return out
+
+
+def _collision_model(num: NumericModel):
+    """Pinocchio's collision model of the URDF with its mesh shapes left out: a published URDF names
+    meshes by package:// paths that need not be installed, and only cylinders and spheres are read."""
+    import tempfile
+    import xml.etree.ElementTree as ET
+
+    tree = ET.parse(num.cfg.urdf)
+    for link in tree.getroot().findall("link"):
+        for col in link.findall("collision"):
+            if col.find("geometry/mesh") is not None:
+                link.remove(col)
+    with tempfile.TemporaryDirectory() as d:
+        copy = f"{d}/collision.urdf"
+        tree.write(copy)
+        return pin.buildGeomFromUrdf(num.model, copy, pin.GeometryType.COLLISION)
 
 
 def support_plane_check(sym, n: int = 200, seed: int = 7, tol: float = 1e-9) -> CheckResult:
