@@ -44,14 +44,30 @@ def test_replay_writes_the_results(tmp_path):
     s = json.loads((out / "summary.json").read_text())
     assert s["mode"] == "replay" and s["rows"] == 6 and s["rows_compared"] == 6
     assert s["max_cop_zmp_mm"] < 0.1 and s["first_unload_t"] is None and not s["tipped"]
+    assert s["support"] == "wheels" and len(s["contacts"]) == 3 and s["csp_inside_support_mm"] > 0.0
     head = (out / "sim.csv").read_text().splitlines()
     assert head[0].split(",")[:4] == ["t", "f_1", "f_2", "f_3"] and len(head) == 7
     # an existing result folder is replaced only with --force
     one_line_error(tipqp("simulate", FIG7, "--out", out, "--steps", 2, cwd=tmp_path), "an existing folder")
-    r = tipqp("simulate", FIG7, "--out", out, "--steps", 2, "--force", "--mode", "closed-loop", cwd=tmp_path)
+    r = tipqp(
+        "simulate",
+        FIG7,
+        "--out",
+        out,
+        "--steps",
+        2,
+        "--force",
+        "--mode",
+        "closed-loop",
+        "--support",
+        "csp",
+        cwd=tmp_path,
+    )
     assert r.returncode == 0, r.stderr
     s = json.loads((out / "summary.json").read_text())
     assert s["mode"] == "closed-loop" and s["rows"] == 2
+    # on the CSP's vertices: the contacts are the scenario's polygon
+    assert s["support"] == "csp" and abs(s["csp_inside_support_mm"]) < 1e-9 and s["contacts"][0] == [0.15, 0.0, -0.06]
 
 
 def test_input_errors_are_one_line(tmp_path):

@@ -1,6 +1,8 @@
 """The MuJoCo model and the servo references of `tipqp simulate` (tipqp.sim), without running a
 scenario: the builder for both shipped robots, the rate interpolation, the edge geometry."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -12,6 +14,7 @@ from tipqp.paths import repo_root  # noqa: E402
 from tipqp.sim.contacts import centre_of_pressure, edge_distances, first_crossing  # noqa: E402
 from tipqp.sim.mjcf import ContactModel, ModelError, build_mjcf, check_level  # noqa: E402
 from tipqp.sim.reference import MidpointRates, RampRates  # noqa: E402
+from tipqp.sim.support import csp_inside, default_kind, support_for  # noqa: E402
 
 
 @pytest.fixture(scope="module", params=["omms", "mecanum6"])
@@ -142,3 +145,46 @@ def test_edges_cop_and_crossing():
     assert first_crossing(np.array([0.0, 1.0, 2.0]), np.array([2.0, 1.0, -1.0])) == pytest.approx(1.5, abs=1e-5)
     assert first_crossing(np.array([0.0, 1.0]), np.array([1.0, -1e-9])) is None  # on the edge, not across
     assert first_crossing(np.array([0.0, 1.0]), np.array([1.0, 1.0])) is None
+
+
+def test_support_is_the_wheels_contact_points(robot):
+    cfg, pm = robot
+    sup = support_for(cfg, cfg.csp)
+    assert sup.kind == default_kind(cfg) == "wheels"
+    # each wheel touches the floor wheel_radius below its URDF joint origin (both robots' wheels
+    # hang from the root link, whose frame is C)
+    origins = np.array([pm.jointPlacements[pm.getJointId(w)].translation for w in cfg.wheel_joints])
+    assert np.allclose(sup.points, origins - [0.0, 0.0, cfg.base["wheel_radius"]], atol=1e-12)
+    # counter-clockwise hull, every point on or inside it
+    assert np.min(edge_distances(sup.points[:, :2], sup.polygon)) > -1e-12
+    e = np.roll(sup.polygon[:, :2], -1, axis=0) - sup.polygon[:, :2]
+    assert np.all(e[:, 0] * np.roll(e, -1, axis=0)[:, 1] - e[:, 1] * np.roll(e, -1, axis=0)[:, 0] > 0.0)
+    m = mujoco.MjModel.from_xml_string(build_mjcf(cfg, sup.points).xml)
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)
+    for i, p in enumerate(sup.points):
+        gid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, f"contact_{i + 1}")
+        assert np.allclose(d.geom_xpos[gid] - [0, 0, m.geom_size[gid][0]], [p[0], p[1], 0.0], atol=1e-12)
+
+
+def test_the_csp_lies_inside_the_wheels_by_its_margin(omms_cfg, mecanum6_cfg):
+    # mecanum6: csp = "wheels" moved 3 cm inwards; the OMMS's default CSP: p2, p3 3 mm inside
+    # the rear wheels' edge (x = -0.147 vs -0.15), p1 at x = 0.15 well inside wheel 1 (x = 0.3)
+    assert csp_inside(support_for(mecanum6_cfg, mecanum6_cfg.csp), mecanum6_cfg.csp) == pytest.approx(0.03, abs=1e-12)
+    assert csp_inside(support_for(omms_cfg, omms_cfg.csp), omms_cfg.csp) == pytest.approx(0.003, abs=1e-12)
+    on_csp = support_for(omms_cfg, omms_cfg.csp, "csp")
+    assert on_csp.kind == "csp" and np.array_equal(on_csp.points, omms_cfg.csp)
+    assert csp_inside(on_csp, omms_cfg.csp) == pytest.approx(0.0, abs=1e-12)
+
+
+def test_support_errors_are_one_line(omms_cfg):
+    with pytest.raises(TipqpError, match="--support"):
+        support_for(omms_cfg, omms_cfg.csp, "tyres")
+    planar = replace(omms_cfg, base={"type": "planar"})
+    assert default_kind(planar) == "csp"
+    with pytest.raises(TipqpError, match="base.type"):
+        support_for(planar, omms_cfg.csp, "wheels")
+    low = np.array(omms_cfg.csp)
+    low[:, 2] = -0.05  # a CSP on another plane than the wheels' contacts
+    with pytest.raises(TipqpError, match="base.wheel_radius"):
+        support_for(omms_cfg, low)

@@ -19,12 +19,21 @@ def test_skipped_with_the_reason_without_mujoco(monkeypatch, omms_runtime_lib):
     assert r.skipped and r.holds and "pip install -e '.[sim]'" in r.detail
 
 
-def test_compares_the_rows_where_the_robot_stands_and_names_the_unload(omms_runtime_lib):
+def test_compares_the_rows_where_the_robot_stands_and_names_the_unload(omms_runtime_lib, tmp_path):
     pytest.importorskip("mujoco", reason="MuJoCo is the optional extra sim: pip install -e '.[sim]'")
     ok = physical_row(SCEN / "fig7.toml", omms_runtime_lib, 20)
     assert ok.holds and not ok.skipped and ok.samples == 20 and 0.0 < ok.max_error < PHYSICAL_TOL_M
     assert "not compared" not in ok.detail
-    # the ZMP leaves the CSP at 1.70 s (row 68): the 69 rows before are compared, the unload named
-    tips = physical_row(SCEN / "fig8_small_csp_no_tpc.toml", omms_runtime_lib, None)
-    assert tips.holds and tips.samples == 69 and tips.max_error < PHYSICAL_TOL_M
-    assert "31 rows not compared: a contact unloads at t = 1.70" in tips.detail
+    # the simulated robot stands on its wheels: the small CSP's overload (ZMP 15 mm outside the
+    # CSP) leaves every contact loaded, and every row is compared
+    out = physical_row(SCEN / "fig8_small_csp_no_tpc.toml", omms_runtime_lib, None)
+    assert out.holds and out.samples == 100 and out.max_error < PHYSICAL_TOL_M and "not compared" not in out.detail
+    # the dynamic reach without the TPC with 150 t N on each hand (not 17 t N) tips the robot over
+    # wheel 1 at t = 4.426 s (row 177): the 178 rows before are compared, the unload named
+    src = SCEN / "binding_reach_no_tpc.toml"
+    heavy = tmp_path / "heavy_reach.toml"
+    text = src.read_text().replace("rate = 17.0", "rate = 150.0")
+    heavy.write_text(text.replace('model = "omms/planner.toml"', f'model = "{SCEN / "omms" / "planner.toml"}"'))
+    tips = physical_row(heavy, omms_runtime_lib, 185)
+    assert tips.holds and tips.samples == 178 and tips.max_error < PHYSICAL_TOL_M
+    assert "7 rows not compared: a contact unloads at t = 4.42" in tips.detail

@@ -104,13 +104,21 @@ def cmd_run(args) -> int:
 
 
 def cmd_report(args) -> int:
+    import importlib.util
+
     from .scenario.report import report
 
+    physical = None
+    if importlib.util.find_spec("mujoco") is not None:
+        from .sim.claims import report_claims as physical
+    else:
+        print("tipqp: note: the physical claims need MuJoCo (pip install -e '.[sim]'); left out", file=sys.stderr)
     claims = report(
         Path(args.md) if args.md else None,
         steps=args.steps,
         progress=args.progress,
         work=Path(args.logs) if args.logs else None,
+        extra_claims=physical,
     )
     for c in claims:
         print(f"{'holds' if c.holds else 'DOES NOT HOLD'}: {c.experiment}: {c.claim}: {c.measured}")
@@ -200,7 +208,9 @@ def cmd_inspect(args) -> int:
 def cmd_simulate(args) -> int:
     from .sim.simulate import simulate
 
-    summary = simulate(Path(args.scenario), Path(args.out), mode=args.mode, steps=args.steps, force=args.force)
+    summary = simulate(
+        Path(args.scenario), Path(args.out), mode=args.mode, steps=args.steps, force=args.force, support=args.support
+    )
     for k, v in summary.items():
         print(f"{k}: {v}")
     return 0
@@ -379,6 +389,11 @@ def build_parser() -> argparse.ArgumentParser:
         help="replay the planner's log (default) or run the compiled planner in the loop on the simulated state",
     )
     sm.add_argument("--steps", type=int, help="only the first N control steps")
+    sm.add_argument(
+        "--support",
+        choices=["wheels", "csp"],
+        help="contacts at the wheels' contact points (default for a wheeled base) or at the CSP's vertices",
+    )
     sm.add_argument("--force", action="store_true", help="overwrite an existing output folder")
     sm.set_defaults(func=cmd_simulate)
     return p

@@ -252,8 +252,14 @@ def render(md: Path, fig_dir: Path, runs: dict, claims: list, sweep_points: list
 
 
 def report(
-    md: Path | None = None, steps: int | None = None, progress: bool | None = None, work: Path | None = None
+    md: Path | None = None,
+    steps: int | None = None,
+    progress: bool | None = None,
+    work: Path | None = None,
+    extra_claims=None,
 ) -> list:
+    """extra_claims(runs, lib, input_hash) -> [Claim]: claims of a layer above this one on these
+    runs (cli passes tipqp.sim.claims.report_claims, the MuJoCo replays, when MuJoCo is installed)."""
     from ..runtime_build import build_for_config, require_fresh
     from ..symbolic.model import load_symbolic_model
     from .run import load_scenario_config
@@ -261,10 +267,13 @@ def report(
     root = repo_root()
     md = Path(md) if md else root / "docs" / "experiments.md"
     cfg = load_scenario_config(root / "scenarios" / "fig6.toml")
-    require_fresh(cfg)
+    man = require_fresh(cfg)
     sym = load_symbolic_model(cfg)
-    runs = run_all(root / "scenarios", sym, build_for_config(cfg.file), steps=steps, progress=progress)
+    lib = build_for_config(cfg.file)
+    runs = run_all(root / "scenarios", sym, lib, steps=steps, progress=progress)
     claims = all_claims(runs, sym)
+    if extra_claims is not None:
+        claims += extra_claims(runs, lib, man["input_hash"])
     from .sweep import DEFAULT_LAMBDAS
     from .sweep import sweep as run_lambda_sweep
 

@@ -5,13 +5,13 @@ from __future__ import annotations
 import numpy as np
 
 
-def centre_of_pressure(forces: np.ndarray, csp: np.ndarray) -> np.ndarray:
-    """CoP in C (x, y) of per-vertex normal forces (n, ns); NaN where no contact carries load.
-    The contacts are points fixed on the trunk at the CSP vertices (1 mm spheres), so their
-    position in C is the vertex: a tilt of 1e-5 rad moves them by 1e-8 m."""
+def centre_of_pressure(forces: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """CoP in C (x, y) of per-contact normal forces (n, nc); NaN where no contact carries load.
+    The contacts are points fixed on the trunk (1 mm spheres), so their position in C is the
+    support point's: a tilt of 1e-5 rad moves them by 1e-8 m."""
     total = forces.sum(axis=1)
     with np.errstate(invalid="ignore", divide="ignore"):
-        cop = forces @ np.asarray(csp, dtype=float)[:, :2] / total[:, None]
+        cop = forces @ np.asarray(points, dtype=float)[:, :2] / total[:, None]
     cop[~(total > 0.0)] = np.nan
     return cop
 

@@ -7,12 +7,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..interface import is_solved
 from .engine import Simulation
 from .mjcf import ContactModel, ModelError
 from .reference import MidpointRates, RampRates, base_world_rates
-
-# tipqp_status values that still give a command the planner stands behind (planner.h)
-GOOD_STATUS = (0, 12, 13)
+from .support import Support
 
 
 @dataclass
@@ -68,9 +67,10 @@ def replay(
     status: int,
     contact: ContactModel = ContactModel(),
     error: ModelError = ModelError(),
+    support: Support | None = None,
 ) -> SimResult:
     cfg = sc.cfg
-    sim = Simulation(cfg, sc.csp, sc.g_C, sc.base0, sc.file, contact, error)
+    sim = Simulation(cfg, sc.csp, sc.g_C, sc.base0, sc.file, contact, error, support)
     idx = sim.sm.planner_index
     qd = log[:, [_col(cols, f"qd_{s}") for s in cfg.suffixes]]
     base = log[:, [_col(cols, c) for c in ("base_x", "base_y", "base_yaw")]]
@@ -90,16 +90,21 @@ def replay(
 
 
 def closed_loop(
-    sc, planner, contact: ContactModel = ContactModel(), error: ModelError = ModelError(), planner_csp=None
+    sc,
+    planner,
+    contact: ContactModel = ContactModel(),
+    error: ModelError = ModelError(),
+    planner_csp=None,
+    support: Support | None = None,
 ) -> SimResult:
-    """planner: a tipqp.runtime.binding.Planner of this robot. The contacts are at the scenario's
-    CSP; planner_csp (default the same) is the polygon the planner is told (a margin study
-    gives it a shrunk one)."""
+    """planner: a tipqp.runtime.binding.Planner of this robot. The contacts are at support's
+    points; planner_csp (default the scenario's CSP) is the polygon the planner is told (a margin
+    study gives it a shrunk one)."""
     from ..scenario.reference_planner import log_columns, se2_step
 
     cfg = sc.cfg
     dt = cfg.dt
-    sim = Simulation(cfg, sc.csp, sc.g_C, sc.base0, sc.file, contact, error)
+    sim = Simulation(cfg, sc.csp, sc.g_C, sc.base0, sc.file, contact, error, support)
     idx = sim.sm.planner_index
     loads_true = _load_fn(sc, error.load_scale)
     to_servo = sim.servo.to_servo
@@ -135,7 +140,7 @@ def closed_loop(
             posture_weight=sc.posture_weight,
             limit_weight=sc.limit_weight,
         )
-        if r.status not in GOOD_STATUS and result == 0:
+        if not is_solved(r.status) and result == 0:
             result, first_fault = r.status, t_k
         pos_err, rot_err = _task_errors(r, sc.ee_ref_p[k], sc.ee_ref_R[k])
         row = {
@@ -159,7 +164,11 @@ def closed_loop(
             row[f"ee_pos_err_{ee.suffix}"], row[f"ee_rot_err_{ee.suffix}"] = pos_err[e], rot_err[e]
         for j, s in enumerate(cfg.suffixes):
             row[f"qd_{s}"], row[f"q_{s}"] = r.qd[j], q[j]
-        rows.append([row[c] for c in cols])
+        # the reference is always the on-time one (step k asks for row k + 1): the time it is on is
+        # t_k; any other column of the compiled run's log is a field of the step's output
+        if "ref_t" in cols:
+            row["ref_t"] = t_k
+        rows.append([row[c] if c in row else getattr(r, c) for c in cols])
         q_cmd = q + dt * r.qd
         ref.command(t_k, np.concatenate([to_servo(r.qd[idx]), (se2_step(pose, r.V_C, dt) - pose) / dt]))
         sim.advance(t_k + dt, ref, loads_true)

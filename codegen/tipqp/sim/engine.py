@@ -10,6 +10,7 @@ from ..errors import TipqpError
 from .contacts import centre_of_pressure
 from .mjcf import ContactModel, ModelError, build_mjcf, check_level
 from .servo import Servo
+from .support import Support, support_for
 
 TIPPED_RAD = 0.2  # trunk tilt beyond which the robot has fallen: the run stops there
 SETTLE_TIME_CONSTANTS = 50  # the contacts settle under the start pose before t = 0
@@ -34,17 +35,30 @@ class Trace:
     forces: list = field(default_factory=list)
     trunk: list = field(default_factory=list)
 
-    def arrays(self, csp):
-        """t, forces (n, ns), CoP in C (n, 2; NaN without contact), tilt (rad), pose (x, y, yaw)."""
+    def arrays(self, points):
+        """t, forces (n, nc), CoP in C (n, 2; NaN without contact) of the contacts at points,
+        tilt (rad), pose (x, y, yaw)."""
         t, f, q = (np.array(x) for x in (self.t, self.forces, self.trunk))
         w, x, y, z = q[:, 3], q[:, 4], q[:, 5], q[:, 6]
         pose = np.stack([q[:, 0], q[:, 1], np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))], axis=1)
         tilt = np.arccos(np.clip(1.0 - 2.0 * (x * x + y * y), -1.0, 1.0))
-        return t, f, centre_of_pressure(f, csp), tilt, pose
+        return t, f, centre_of_pressure(f, points), tilt, pose
 
 
 class Simulation:
-    def __init__(self, cfg, csp, g_C, base0, scenario_file, contact: ContactModel, error: ModelError):
+    def __init__(
+        self,
+        cfg,
+        csp,
+        g_C,
+        base0,
+        scenario_file,
+        contact: ContactModel,
+        error: ModelError,
+        support: Support | None = None,
+    ):
+        """csp: the scenario's polygon (the planner's); support: what the robot stands on
+        (default support.support_for's)."""
         self.mj = import_mujoco()
         check_level(cfg, g_C, csp, scenario_file)
         ratio = cfg.dt / contact.timestep
@@ -59,7 +73,8 @@ class Simulation:
         self.per_step = self.substeps // self.hold  # trace rows per planner step
         self.cfg, self.contact, self.error = cfg, contact, error
         self.csp = np.asarray(csp, dtype=float)
-        self.sm = build_mjcf(cfg, self.csp, contact, error, base_pose=base0)
+        self.support = support or support_for(cfg, self.csp)
+        self.sm = build_mjcf(cfg, self.support.points, contact, error, base_pose=base0)
         self.m = self.mj.MjModel.from_xml_string(self.sm.xml)
         self.m.opt.gravity[:] = [0.0, 0.0, -float(np.linalg.norm(g_C))]
         self.d = self.mj.MjData(self.m)

@@ -2,9 +2,10 @@
 
 The URDF is read by Pinocchio (the same parse tipqp's generator sees, fixed links merged into
 their parent body, locked joints removed as in the exporter) and each joint body is written out
-as a MuJoCo body with the same placement, axis and inertia. Only the small spheres at the CSP
-vertices touch the floor: the wheels are bodies (mass, spin inertia) that roll nowhere, so the
-normal forces and the centre of pressure do not depend on how traction is shared among them.
+as a MuJoCo body with the same placement, axis and inertia. Only small spheres at the support
+points (support.py: the wheel contacts, or the CSP's vertices) touch the floor: the wheels are
+bodies (mass, spin inertia) that roll nowhere, so the normal forces and the centre of pressure do
+not depend on how traction is shared among them.
 """
 
 from __future__ import annotations
@@ -44,7 +45,7 @@ class SimModel:
     joint_names: list[str]  # the planner joints that are MuJoCo hinges/slides, planner order
     planner_index: list[int]  # their index in the planner's q
     load_sites: list[str]
-    contact_geoms: list[str]  # one per CSP vertex, in CSP order
+    contact_geoms: list[str]  # one per support point, in the order given
     support_height: float  # z of the support plane in C (the floor is at world z = 0)
     trunk: str = "trunk"
 
@@ -113,16 +114,17 @@ def _joint_axes(model):
 
 def build_mjcf(
     cfg,
-    csp: np.ndarray,
+    points: np.ndarray,
     contact: ContactModel = ContactModel(),
     error: ModelError = ModelError(),
     base_pose=(0.0, 0.0, 0.0),
 ) -> SimModel:
     """MJCF text: floor plane at z = 0, trunk (frame C) on a free joint starting at base_pose
-    with its support plane on the floor, every other planned joint a hinge or slide."""
+    with its support plane on the floor, every other planned joint a hinge or slide; a contact
+    sphere touching the floor at each of points (in C, on one horizontal plane)."""
     model = _pin_model(cfg)
     axes = _joint_axes(model)
-    z_support = float(csp[0][2])
+    z_support = float(points[0][2])
     virtual = set(cfg.virtual_joints)
     planned = {n: i for i, n in enumerate(cfg.joints) if n not in virtual}
     children: dict[int, list[int]] = {}
@@ -191,7 +193,7 @@ def build_mjcf(
     contact_names = []
     condim = 1 if contact.friction == 0.0 else 3
     fric = max(contact.friction, 0.0)
-    for i, v in enumerate(np.asarray(csp, dtype=float)):
+    for i, v in enumerate(np.asarray(points, dtype=float)):
         gname = f"contact_{i + 1}"
         contact_names.append(gname)
         centre = v + np.array([0.0, 0.0, CONTACT_RADIUS])

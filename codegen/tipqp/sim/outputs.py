@@ -5,13 +5,16 @@ from __future__ import annotations
 import numpy as np
 
 from .contacts import edge_distances, first_crossing
+from .support import csp_inside
 
 
 def analyse(res, csp) -> dict:
-    """Per planner row: the CoP (at the row's sample) vs the planner's ZMP, edge margins, tilt;
-    over the whole trace: the first time a contact carries no load."""
+    """Per planner row: the CoP (at the row's sample) vs the planner's ZMP, edge margins to the
+    planner's CSP and to the polygon of the real contacts, tilt; over the whole trace: the first
+    time a contact carries no load."""
     cols, log = res.cols, res.log
-    t, F, cop, tilt, _pose = res.sim.trace.arrays(csp)
+    support = res.sim.support
+    t, F, cop, tilt, _pose = res.sim.trace.arrays(support.points)
     n = int(np.sum(res.sample_index < len(t)))
     idx = res.sample_index[:n]
     zmp = log[:n, [cols.index("zmp_x"), cols.index("zmp_y")]]
@@ -23,6 +26,7 @@ def analyse(res, csp) -> dict:
     err = np.linalg.norm(cop[idx] - zmp, axis=1)
     zmp_margin = edge_distances(zmp, csp).min(axis=1)
     cop_d = edge_distances(cop[idx], csp)
+    cop_s = edge_distances(cop[idx], support.polygon).min(axis=1)
     zmp_d = edge_distances(zmp, csp)
     t_unload = float(t[unloaded[0]]) if unloaded.size else None
     which = int(np.argmax(F[unloaded[0]] <= 0.0)) + 1 if unloaded.size else None
@@ -39,12 +43,16 @@ def analyse(res, csp) -> dict:
             loaded=loaded,
             zmp_margin=zmp_margin,
             cop_margin=cop_d.min(axis=1),
+            cop_support_margin=cop_s,
             forces=F[idx],
             tilt=tilt[idx],
         ),
         "trace": dict(t=t, forces=F, cop=cop, tilt=tilt),
         "summary": {
             "mode": res.mode,
+            "support": support.kind,
+            "contacts": support.points.tolist(),
+            "csp_inside_support_mm": float(csp_inside(support, csp) * 1e3),
             "planner_status": int(res.status),
             "planner_first_fault_t": res.first_fault_t,
             "rows_compared": int(loaded.sum()),
@@ -53,6 +61,8 @@ def analyse(res, csp) -> dict:
             "median_cop_zmp_mm": float(np.median(ok) * 1e3) if ok.size else None,
             "min_zmp_margin_mm": float(zmp_margin.min() * 1e3),
             "min_cop_margin_mm": float(np.nanmin(cop_d[loaded]) * 1e3) if loaded.any() else None,
+            "min_cop_support_margin_mm": float(np.nanmin(cop_s[loaded]) * 1e3) if loaded.any() else None,
+            "min_contact_force_n": float(F[idx][loaded].min()) if loaded.any() else None,
             "margin_needed_mm": float(max(shift.max(), 0.0) * 1e3) if shift.size else None,
             "zmp_crossing_t": crossing,
             "first_unload_t": t_unload,
@@ -67,11 +77,21 @@ def analyse(res, csp) -> dict:
     }
 
 
-def sim_columns(ns: int) -> list[str]:
+def sim_columns(nc: int) -> list[str]:
     return (
         ["t"]
-        + [f"f_{i + 1}" for i in range(ns)]
-        + ["cop_x", "cop_y", "zmp_x", "zmp_y", "cop_zmp_mm", "zmp_margin_mm", "cop_margin_mm", "tilt_deg"]
+        + [f"f_{i + 1}" for i in range(nc)]
+        + [
+            "cop_x",
+            "cop_y",
+            "zmp_x",
+            "zmp_y",
+            "cop_zmp_mm",
+            "zmp_margin_mm",
+            "cop_margin_mm",
+            "cop_support_margin_mm",
+            "tilt_deg",
+        ]
     )
 
 
@@ -86,6 +106,7 @@ def sim_table(a: dict) -> np.ndarray:
             r["err"] * 1e3,
             r["zmp_margin"] * 1e3,
             r["cop_margin"] * 1e3,
+            r["cop_support_margin"] * 1e3,
             np.degrees(r["tilt"]),
         ]
     )

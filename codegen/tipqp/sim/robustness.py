@@ -1,8 +1,9 @@
 """How far inside the CSP the planner must keep the ZMP when its model is wrong.
 
-Closed loop on a scenario where the TPC binds: the contacts stay at the scenario's CSP, the
-planner is given that CSP moved inwards by m, and m is bisected to the smallest value for which
-every contact keeps a load over the whole run. Run as
+Closed loop on a scenario where the TPC binds: the contacts stay at the scenario's CSP (the
+robot stands on exactly that polygon: support "csp"), the planner is given that CSP moved
+inwards by m, and m is bisected to the smallest value for which every contact keeps a load over
+the whole run. Run as
 
     python -m tipqp.sim.robustness scenarios/binding_static_tpc.toml --steps 120
 
@@ -64,7 +65,7 @@ def outcome(prep, contact, error, m_mm) -> tuple[str, dict]:
     more than this scenario's task can keep)."""
     from .simulate import run
 
-    a = run(prep, "closed-loop", contact, error, planner_csp=shrink(prep.sc.csp, m_mm * 1e-3))
+    a = run(prep, "closed-loop", contact, error, planner_csp=shrink(prep.sc.csp, m_mm * 1e-3), support="csp")
     s = a["summary"]
     unload, fault = s["first_unload_t"], s["planner_first_fault_t"]
     if unload is not None and (fault is None or unload < fault):

@@ -68,20 +68,26 @@ def run(
     contact: ContactModel | None = None,
     error: ModelError = ModelError(),
     planner_csp=None,
+    support: str | None = None,
+    log=None,
 ) -> dict:
     """Simulate; returns outputs.analyse's dict plus 'result' (drivers.SimResult).
-    planner_csp (closed loop): the polygon the planner is given instead of the contacts' own."""
+    planner_csp (closed loop): the polygon the planner is given instead of the scenario's CSP.
+    support: "wheels" or "csp" (support.py; None: the robot's default). log (replay): the
+    planner's (status, log, cols) of this scenario when already run, e.g. by `tipqp report`."""
     from ..scenario.run import run_compiled
     from .drivers import closed_loop, replay
     from .outputs import analyse
+    from .support import support_for
 
     sc = prep.sc
     contact = contact or default_contact(sc)
+    where = support_for(sc.cfg, sc.csp, support)
     if mode == "replay":
-        status, log, cols = run_compiled(sc, prep.lib, prep.input_hash, no_timing=True, progress=False)
-        res = replay(sc, log, cols, status, contact, error)
+        status, log_rows, cols = log or run_compiled(sc, prep.lib, prep.input_hash, no_timing=True, progress=False)
+        res = replay(sc, log_rows, cols, status, contact, error, where)
     elif mode == "closed-loop":
-        res = closed_loop(sc, _planner(prep), contact, error, planner_csp)
+        res = closed_loop(sc, _planner(prep), contact, error, planner_csp, where)
     else:
         raise TipqpError(None, "--mode", " or ".join(MODES), mode)
     a = analyse(res, sc.csp)
@@ -109,23 +115,27 @@ def simulate(
     force: bool = False,
     contact: ContactModel | None = None,
     error: ModelError = ModelError(),
+    support: str | None = None,
 ) -> dict:
     from ..scenario.figure import write_csv
     from ..scenario.output_dir import check_output, fresh_output
     from ..scenario.scenario import check_steps
     from .outputs import draw, sim_columns, sim_table
+    from .support import SUPPORTS
 
     # refused --out, --steps or --mode cost nothing and touch nothing
     target = check_output(out, force)
     check_steps(steps)
     if mode not in MODES:
         raise TipqpError(None, "--mode", " or ".join(MODES), mode)
+    if support is not None and support not in SUPPORTS:
+        raise TipqpError(None, "--support", " or ".join(SUPPORTS), support)
     prep = prepare(path, steps)
-    a = run(prep, mode, contact, error)
+    a = run(prep, mode, contact, error, support=support)
     res = a["result"]
     with fresh_output(out, target, force) as tmp:
         write_csv(res.log, res.cols, tmp / "log.csv")
-        write_csv(sim_table(a), sim_columns(prep.sc.cfg.ns), tmp / "sim.csv")
+        write_csv(sim_table(a), sim_columns(len(res.sim.support.points)), tmp / "sim.csv")
         (tmp / "model.xml").write_text(res.sim.sm.xml)
         draw(a, tmp / "figure.png", prep.sc.title or prep.sc.name)
         (tmp / "summary.json").write_text(json.dumps(a["summary"], indent=2) + "\n")
