@@ -194,9 +194,9 @@ def render(s: Survey, urdf_rel: str) -> str:
         "# To plan one, move it into joints.names (with a suffix, an acceleration limit and a weight).",
     ]
     for n in locked:
-        j = s.joints[n]
-        if j.type not in LOCKABLE:
-            out.append(f"# TODO: {n} is a {j.type} joint: tipqp can neither plan nor lock it")
+        jtype = s.joints[n].type
+        if jtype not in LOCKABLE:
+            out.append(f"# TODO: {n} is a {jtype} joint: tipqp can neither plan nor lock it")
             continue
         why = "  (between C and an arm: plan it to use it)" if n in on_the_way else ""
         out.append(f"{_key(n)} = {_num(s.lock_value(n))}  # {_range(s, n)}{why}")

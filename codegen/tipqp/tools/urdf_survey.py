@@ -142,10 +142,10 @@ def _inertia_radius(root_el: ET.Element, link: str, axis_local) -> tuple[float |
     inertial = el.find("inertial") if el is not None else None
     if inertial is None:
         return None, ""
-    m = float(inertial.find("mass").get("value"))  # type: ignore[union-attr]
-    t = inertial.find("inertia")
-    if t is None or m <= 0:
+    mass_el, t = inertial.find("mass"), inertial.find("inertia")
+    if mass_el is None or t is None or float(mass_el.get("value", "0")) <= 0:
         return None, ""
+    m = float(mass_el.get("value", "0"))
     I = np.array(
         [
             [float(t.get("ixx", 0)), float(t.get("ixy", 0)), float(t.get("ixz", 0))],
