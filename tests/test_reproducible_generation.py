@@ -1,6 +1,6 @@
 """Issue 11: generated code is byte-identical whatever kernel, SIMD path or libm variant the CPU gets.
 
-Each run below regenerates both shipped robots in a fresh process whose numerical libraries are
+Each run below regenerates the shipped robots in a fresh process whose numerical libraries are
 forced onto another code path, and compares every byte with the committed generated/ folders:
 * OpenBLAS kernels: OPENBLAS_CORETYPE set to each core type this CPU can run (at least three);
 * numpy's SIMD dispatch: every dispatchable feature disabled (NPY_DISABLE_CPU_FEATURES);
@@ -22,7 +22,7 @@ import pytest
 
 from tipqp.paths import repo_root
 
-ROBOTS = ("omms", "mecanum6")
+ROBOTS = ("omms", "mecanum6", "tiago_dual")
 
 # OpenBLAS core type -> the /proc/cpuinfo flags its kernels need
 _CORETYPES = {
