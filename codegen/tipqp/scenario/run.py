@@ -14,7 +14,7 @@ from .figure import draw_figure, joint_groups, joint_limits, write_csv
 from .output_dir import check_output, fresh_output
 from .progress import ProgressBar, run_scenario_with_progress
 from .reference_planner import ReferencePlanner
-from .scenario import Scenario, check_steps, load_scenario
+from .scenario import Scenario, anchor_scenario, check_steps, parse_scenario
 from .snapshots import Skeleton
 
 
@@ -114,6 +114,8 @@ def run_scenario(
     check_steps(steps)
     cfg = load_scenario_config(path)
     check_labels(cfg)
+    # the whole file checked before a build or the exporter: a typo in it costs no CMake run
+    parsed = parse_scenario(path, n_steps=steps)
     man = require_fresh(cfg)
     if planner == "compiled":
         # only generated/<robot>/ and its library: the task anchor and the figure's end-effector
@@ -123,14 +125,14 @@ def run_scenario(
 
         lib = build_for_config(cfg.file)
         fk = LibraryFk(lib, cfg.robot, cfg.nq, len(cfg.end_effectors))
-        sc = load_scenario(path, fk=fk, n_steps=steps)
+        sc = anchor_scenario(parsed, fk)
         status, log, cols = run_compiled(sc, lib, man["input_hash"], no_timing, progress)
     else:
         from ..symbolic.model import load_symbolic_model
 
         sym = load_symbolic_model(cfg)
         fk = sym.fk
-        sc = load_scenario(path, fk=fk, n_steps=steps)
+        sc = anchor_scenario(parsed, fk)
         status, log, cols = run_reference(sc, sym, man)
         if no_timing:
             log[:, cols.index("step_us")] = 0.0

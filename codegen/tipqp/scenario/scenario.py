@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -11,11 +12,12 @@ from ..errors import TipqpError
 from ..model.fields import Table, load_toml
 from ..model.planner_config import PlannerConfig, load_planner_config
 from ..model.polygon import check_csp
+from ..model.support_geometry import check_scenario_csp
 from .frames import rz
 from .joint_units import check_in_range, read_joint_vector
 from .loads import load_table, read_load_laws
 from .profiles import lambda_profile
-from .tasks import read_task, task_reference
+from .tasks import TaskSpec, read_task, task_reference
 
 # A bound on the per-step arrays (about 0.7 GB of log for the OMMS at this size): a typo in
 # duration must not try to allocate hundreds of GiB.
@@ -59,8 +61,23 @@ class Scenario:
         return np.arange(self.n_steps) * self.cfg.dt
 
 
+@dataclass(frozen=True)
+class ParsedScenario:
+    """A scenario file read and checked in full, its task not yet anchored at the start pose: the
+    anchor needs the forward kinematics, which a compiled run has only once the library is built."""
+
+    fields: dict[str, Any]  # Scenario's fields but the task reference
+    task: TaskSpec
+    times: np.ndarray  # the n_steps + 1 sample times of the task reference
+
+
 def load_scenario(path: Path, fk=None, n_steps: int | None = None) -> Scenario:
     """fk(q) -> (ee_p (nee,3), ee_R (nee,3,3)) in C; needed to anchor the task at the start pose."""
+    return anchor_scenario(parse_scenario(path, n_steps), fk)
+
+
+def parse_scenario(path: Path, n_steps: int | None = None) -> ParsedScenario:
+    """Every check of the scenario file; nothing here needs the model's kinematics."""
     path = Path(path).resolve()
     top = Table(load_toml(path), path)
     sc = top.table("scenario")
@@ -119,6 +136,7 @@ def load_scenario(path: Path, fk=None, n_steps: int | None = None) -> Scenario:
         sup.finish()
         if len(csp) != cfg.ns:
             raise TipqpError(path, "support.csp", f"{cfg.ns} vertices (the generated code's edge count)", len(csp))
+        check_scenario_csp(path, "support.csp", csp, cfg)
 
     t = np.arange(n) * dt
     lt = top.table("lambda")
@@ -156,29 +174,20 @@ def load_scenario(path: Path, fk=None, n_steps: int | None = None) -> Scenario:
         la.finish()
     top.finish()
 
-    if fk is None:
-        raise ValueError("load_scenario needs the forward kinematics to anchor the task")
-    p_C, R_C = fk(q0)
-    Rz = rz(base0[2])
-    p0 = np.array([base0[0], base0[1], 0.0]) + p_C @ Rz.T
-    R0 = np.einsum("ij,ejk->eik", Rz, R_C)
-    ref_p, ref_R = task_reference(task, p0, R0, np.arange(n + 1) * dt)
-    return Scenario(
-        path,
-        path.stem,
-        cfg,
-        n,
-        q0,
-        base0,
-        g_C,
-        tpc,
-        task.gain,
-        csp,
-        lam,
-        load,
-        ref_p,
-        ref_R,
-        title,
+    fields = dict(
+        file=path,
+        name=path.stem,
+        cfg=cfg,
+        n_steps=n,
+        q0=q0,
+        base0=base0,
+        g_C=g_C,
+        tpc_on=tpc,
+        task_gain=task.gain,
+        csp=csp,
+        lam=lam,
+        load=load,
+        title=title,
         margin_threshold=margin_threshold,
         continue_on_fault=continue_on_fault,
         task_relax_weight=task.relax,
@@ -186,6 +195,20 @@ def load_scenario(path: Path, fk=None, n_steps: int | None = None) -> Scenario:
         posture_weight=posture_weight,
         limit_weight=limit_weight,
     )
+    return ParsedScenario(fields, task, np.arange(n + 1) * dt)
+
+
+def anchor_scenario(parsed: ParsedScenario, fk) -> Scenario:
+    """The task reference from the end-effectors' start pose, fk(q0), placed at initial.base_pose."""
+    if fk is None:
+        raise ValueError("load_scenario needs the forward kinematics to anchor the task")
+    q0, base0 = parsed.fields["q0"], parsed.fields["base0"]
+    p_C, R_C = fk(q0)
+    Rz = rz(base0[2])
+    p0 = np.array([base0[0], base0[1], 0.0]) + p_C @ Rz.T
+    R0 = np.einsum("ij,ejk->eik", Rz, R_C)
+    ref_p, ref_R = task_reference(parsed.task, p0, R0, parsed.times)
+    return Scenario(**parsed.fields, ee_ref_p=ref_p, ee_ref_R=ref_R)
 
 
 def check_steps(n_steps) -> None:
