@@ -205,3 +205,20 @@ def test_cli_refusal_is_one_line_exit_2(tmp_path, capsys):
     assert first.startswith("tipqp: error: ") and "field 'base.track_width'" in first, err
     assert "expected 0.4044 m, the distance between wheel_left_joint and wheel_right_joint" in first, err
     assert not (tmp_path / "g").exists()
+
+
+def test_scenario_csp_off_the_wheel_plane_is_refused(tmp_path):
+    from tipqp.scenario.scenario import load_scenario
+
+    def fk(q):  # the task anchor only; the CSP check does not need the kinematics
+        return np.zeros((2, 3)), np.tile(np.eye(3), (2, 1, 1))
+
+    text = (repo_root() / "scenarios" / "fig7.toml").read_text()
+    model = (repo_root() / "scenarios" / "omms" / "planner.toml").as_posix()
+    text = text.replace('model = "omms/planner.toml"', f'model = "{model}"')
+    (tmp_path / "ok.toml").write_text(text)
+    assert load_scenario(tmp_path / "ok.toml", fk).csp[0][2] == -0.06
+    (tmp_path / "bad.toml").write_text(text.replace(", -0.06]", ", 0.0]"))
+    with pytest.raises(TipqpError) as exc:
+        load_scenario(tmp_path / "bad.toml", fk)
+    assert "field 'support.csp[0]'" in str(exc.value) and "0.06 m off it" in str(exc.value), str(exc.value)

@@ -169,6 +169,7 @@ def load_planner_config(path: Path) -> PlannerConfig:
         measured = sg.measure_wheels(path, tree, wheels, locked)
         sg.check_base_geometry(path, tree, base_info, measured)
         contacts = sg.wheel_contacts(base_info, measured)
+        base_info["wheel_contacts"] = contacts.tolist()  # for a scenario's CSP (sg.check_scenario_csp)
     if virtual:
         # The planar base's rates are the trunk twist itself: no range, the stated speed limits.
         vmax = base_info["velocity_limits"]

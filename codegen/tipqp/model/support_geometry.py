@@ -260,6 +260,13 @@ def check_on_plane(path: Path, field_name: str, points, contacts: np.ndarray, no
             )
 
 
+def check_scenario_csp(path: Path, field_name: str, csp: np.ndarray, cfg) -> None:
+    """A scenario's CSP for a wheeled robot on level ground lies on the wheel-contact plane too."""
+    contacts = cfg.base.get("wheel_contacts")
+    if contacts is not None and normal_is_wheel_plane(cfg.normal):
+        check_on_plane(path, field_name, csp.tolist(), np.asarray(contacts), cfg.normal, "CSP vertices")
+
+
 def normal_is_wheel_plane(normal) -> bool:
     """The wheels touch a plane parallel to C's xy plane: is support.normal that plane's normal?"""
     return abs(normal[0]) <= TOL_AXIS and abs(normal[1]) <= TOL_AXIS and normal[2] > 0
