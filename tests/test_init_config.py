@@ -156,3 +156,26 @@ def test_init_refuses_to_overwrite_and_reports_a_config_that_does_not_load(tmp_p
     assert rc == 1 and "does not load yet" in printed and "support" in printed
     text = (tmp_path / "stick.toml").read_text()
     assert "j1 = 0.0  # revolute [-2, 2] rad" in text and "TODO: two wheels span no polygon" in text
+
+
+def test_init_on_a_urdf_tipqp_refuses(tmp_path, capsys):
+    # not a tree of links (a xacro macro file has none): one line, exit 2, nothing written
+    macro = tmp_path / "macro.urdf"
+    macro.write_text('<?xml version="1.0"?><robot name="m"><joint name="j" type="fixed"/></robot>')
+    assert main(["init", str(macro), "--out", str(tmp_path / "m.toml")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "parent link" in err and not (tmp_path / "m.toml").exists()
+    # bad mass data (mass 0 on an <inertial>, common in published URDFs): the proposal is written,
+    # its first line says what to fix in the URDF, and the load error is printed (exit 1)
+    urdf = tmp_path / "diffbot.urdf"
+    urdf.write_text(
+        diffbot_urdf().replace(
+            '<link name="base_footprint"/>', '<link name="base_footprint">' + _inertial(0.0) + "</link>"
+        )
+    )
+    out = tmp_path / "d.toml"
+    assert main(["init", str(urdf), "--out", str(out)]) == 1
+    assert "mass > 0" in capsys.readouterr().out
+    text = out.read_text()
+    assert "# TODO: tipqp refuses this URDF as it is; fix it first:" in text and "link base_footprint" in text
+    assert 'wheel_joints = ["wheel_left_joint", "wheel_right_joint"]' in text

@@ -76,8 +76,11 @@ def survey(urdf: Path) -> Survey:
     try:
         masses = check_urdf_inertials(urdf, root_el)
     except TipqpError as exc:
-        # the starter config is still useful: it says what to fix in the URDF first
+        if "<inertial>" not in (exc.field or ""):
+            raise  # not a tree of links (or not a URDF at all): nothing to propose
+        # bad mass data: the starter config is still useful, and says what to fix in the URDF first
         problem, masses = str(exc).splitlines()[0], {}
+        _check_one_root(urdf, root_el)  # the mass check stopped before its tree check
     tree = read_urdf_tree(urdf, root_el)
     ref = {n: min(max(0.0, j.lower), j.upper) for n, j in joints.items() if j.type in LOCKABLE}
     wheels = [w for n in joints if (w := _wheel(tree, joints, root_el, n, ref)) is not None]
@@ -86,6 +89,16 @@ def survey(urdf: Path) -> Survey:
     extra = _extra_contacts(tree, wheels, below_wheels, ref)
     name = _robot_name(root_el.get("name") or "")
     return Survey(urdf, name, tree.root, joints, tree, wheels, arms, extra, masses, problem)
+
+
+def _check_one_root(urdf: Path, root_el: ET.Element) -> None:
+    children = [c.get("link") for j in root_el.findall("joint") for c in j.findall("child")]
+    links = [ln.get("name") for ln in root_el.findall("link")]
+    roots = [ln for ln in links if ln not in children]
+    if len(roots) != 1 or len(set(children)) != len(children):
+        raise TipqpError(
+            urdf, "<link>", "one root link and one parent joint per other link (a tree)", f"{len(roots)} roots"
+        )
 
 
 def _robot_name(raw: str) -> str:
