@@ -1,6 +1,7 @@
 """The MuJoCo model and the servo references of `tipqp simulate` (tipqp.sim), without running a
 scenario: the builder for both shipped robots, the rate interpolation, the edge geometry."""
 
+import tomllib
 from dataclasses import replace
 
 import numpy as np
@@ -17,7 +18,7 @@ from tipqp.sim.reference import MidpointRates, RampRates  # noqa: E402
 from tipqp.sim.support import csp_inside, default_kind, support_for  # noqa: E402
 
 
-@pytest.fixture(scope="module", params=["omms", "mecanum6"])
+@pytest.fixture(scope="module", params=["omms", "mecanum6", "tiago_dual"])
 def robot(request):
     import pinocchio as pin
 
@@ -151,10 +152,17 @@ def test_support_is_the_wheels_contact_points(robot):
     cfg, pm = robot
     sup = support_for(cfg, cfg.csp)
     assert sup.kind == default_kind(cfg) == "wheels"
-    # each wheel touches the floor wheel_radius below its URDF joint origin (both robots' wheels
-    # hang from the root link, whose frame is C)
-    origins = np.array([pm.jointPlacements[pm.getJointId(w)].translation for w in cfg.wheel_joints])
-    assert np.allclose(sup.points, origins - [0.0, 0.0, cfg.base["wheel_radius"]], atol=1e-12)
+    # each wheel touches the floor wheel_radius below its joint's origin in C (Pinocchio's forward
+    # kinematics of the URDF, the trunk at the identity), then the casters (support.extra_contacts)
+    import pinocchio as pin
+
+    nw = len(cfg.wheel_joints)
+    data = pm.createData()
+    pin.forwardKinematics(pm, data, pin.neutral(pm))
+    origins = np.array([data.oMi[pm.getJointId(w)].translation for w in cfg.wheel_joints])
+    assert np.allclose(sup.points[:nw], origins - [0.0, 0.0, cfg.base["wheel_radius"]], atol=1e-12)
+    casters = tomllib.loads(cfg.file.read_text()).get("support", {}).get("extra_contacts", [])
+    assert len(sup.points) == nw + len(casters) and np.array_equal(sup.points[nw:], np.reshape(casters, (-1, 3)))
     # counter-clockwise hull, every point on or inside it
     assert np.min(edge_distances(sup.points[:, :2], sup.polygon)) > -1e-12
     e = np.roll(sup.polygon[:, :2], -1, axis=0) - sup.polygon[:, :2]

@@ -5,9 +5,9 @@ paper draws it inside the wheel contacts, and `support.csp = "wheels"` is their 
 inwards by `support.csp_margin`. The simulator stands the robot on the real points, so a TPC that
 holds the ZMP on the CSP's edge leaves load on every contact, as it does on the robot:
 
-* "wheels" (the default for a wheeled base): the wheel contact points of planner.toml's [base]
-  (the geometry the base kinematics use, which the config loader checks against the URDF's
-  wheels) plus `support.extra_contacts` (casters);
+* "wheels" (the default for a wheeled base): the wheel contact points the config loader measures
+  in the URDF (the typed [base] geometry the base kinematics use agrees with them to 1e-6 m) plus
+  `support.extra_contacts` (casters);
 * "csp": the CSP's vertices, a robot whose real support is the planner's polygon itself. The
   ZMP then predicts when it tips (docs/simulation.md, claim 2) and the margin study
   (robustness.py) measures how far inside it the planner must stay.
@@ -21,7 +21,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import TipqpError
-from ..model import exact
 from .contacts import edge_distances
 
 SUPPORTS = ("wheels", "csp")
@@ -36,20 +35,11 @@ class Support:
 
 
 def wheel_contacts(base: dict) -> np.ndarray | None:
-    """Ground contact points (n x 3, in C) of a wheeled base's [base] geometry, None without wheels:
-    omni wheels at contact_radius along their angles, mecanum and differential wheels under their
-    centres, all wheel_radius below C."""
-    kind, r = base["type"], base.get("wheel_radius")
-    if kind == "omni":
-        d = float(base["contact_radius"])
-        return np.array([[d * c, d * s, -r] for s, c in (exact.sin_cos_deg(a) for a in base["wheel_angles_deg"])])
-    if kind == "mecanum":
-        xy = np.asarray(base["wheel_positions"], dtype=float)
-        return np.hstack([xy, np.full((len(xy), 1), -r)])
-    if kind == "differential":
-        w, x = base["track_width"], base.get("axle_x", 0.0)
-        return np.array([[x, w / 2.0, -r], [x, -w / 2.0, -r]])
-    return None
+    """Ground contact points (n x 3, in C) of a wheeled base, None without wheels: the config
+    loader measures them in the URDF (model/support_geometry.py: each wheel joint's origin, the
+    wheel radius below it)."""
+    pts = base.get("wheel_contacts")
+    return None if pts is None else np.asarray(pts, dtype=float)
 
 
 def default_kind(cfg) -> str:
