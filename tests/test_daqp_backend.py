@@ -122,6 +122,19 @@ def test_no_heap_call_after_assign_and_the_driver_agrees(lib, ref, tmp_path):
         assert np.array_equal(r.iter, [s.iter for s in sols])
 
 
+def test_the_backend_and_daqp_are_clean_under_asan_and_ubsan(ref, tmp_path):
+    """The workspace is laid out here the way DAQP's own setup would allocate it: any array too
+    small shows as an out-of-bounds access of DAQP's (compiled with the sanitizers too)."""
+    exe = build_driver(tmp_path / "asan", sanitize=True)
+    f = tmp_path / "binding.bin"
+    pairs = ref["binding_static_tpc"]
+    write_qps(f, [d for _qp, d in pairs])
+    for mode in ("warm", "cold"):
+        r = run_driver(exe, f, mode, 1)
+        assert r.allocs == 0 and np.all(r.status == 0), mode
+        assert np.max(np.abs(r.x - np.array([qp.x_ref for qp, _d in pairs]))) <= 1e-7
+
+
 def test_equality_rows_released_and_restored_between_solves(lib, ref, omms_cfg):
     """The relaxed task (step.c's second chance: the task rows free, a penalty in H and f) and
     back: each warm solve equals a cold one."""

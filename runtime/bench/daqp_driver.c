@@ -140,5 +140,10 @@ int main(int argc, char **argv) {
     return 2;
   }
   fclose(f);
+  free(mem);
+  free(st);
+  free(ns);
+  free(xs);
+  free(qps);
   return 0;
 }

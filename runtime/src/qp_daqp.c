@@ -17,6 +17,19 @@
 #define TIPQP_DAQP_MAGIC 0x64617170u /* "daqp": marks a workspace made by tipqp_daqp_assign */
 #define ALIGN ((size_t)16)
 
+/* Under AddressSanitizer every carved array is followed by poisoned bytes, so that an access of
+ * DAQP's past an array laid out too small here is caught (tests/test_daqp_backend.py). */
+#if defined(__SANITIZE_ADDRESS__)
+#include <sanitizer/asan_interface.h>
+#define GUARD ((size_t)64)
+#define POISON(p, n) ASAN_POISON_MEMORY_REGION((p), (n))
+#define UNPOISON(p, n) ASAN_UNPOISON_MEMORY_REGION((p), (n))
+#else
+#define GUARD ((size_t)0)
+#define POISON(p, n) ((void)(p), (void)(n))
+#define UNPOISON(p, n) ((void)(p), (void)(n))
+#endif
+
 struct tipqp_daqp {
   unsigned magic;
   int n, m, ms;
@@ -55,6 +68,11 @@ enum { NI_WS, NI_PROX_MASK, NI_SENSE, N_INT_ARRAYS };
 
 static size_t round_up(size_t b) {
   return (b + ALIGN - 1) / ALIGN * ALIGN;
+}
+
+/* Bytes one carved array of b bytes takes. */
+static size_t slot(size_t b) {
+  return round_up(b) + GUARD;
 }
 
 /* DAQP indexes with int: every product it forms must fit one. */
@@ -103,19 +121,21 @@ void tipqp_daqp_default_settings(tipqp_daqp_settings *s) {
 }
 
 size_t tipqp_daqp_size(int n, int m, int ms) {
-  size_t nd[N_DOUBLE_ARRAYS], ni[N_INT_ARRAYS], bytes = round_up(sizeof(struct tipqp_daqp)) + ALIGN;
+  size_t nd[N_DOUBLE_ARRAYS], ni[N_INT_ARRAYS], bytes = slot(sizeof(struct tipqp_daqp)) + ALIGN;
   int k;
   if (!dims_ok(n, m, ms)) return 0;
   counts(n, m, ms, nd, ni);
-  for (k = 0; k < N_DOUBLE_ARRAYS; k++) bytes += round_up(nd[k] * sizeof(double));
-  for (k = 0; k < N_INT_ARRAYS; k++) bytes += round_up(ni[k] * sizeof(int));
-  return bytes + round_up((size_t)m);
+  for (k = 0; k < N_DOUBLE_ARRAYS; k++) bytes += slot(nd[k] * sizeof(double));
+  for (k = 0; k < N_INT_ARRAYS; k++) bytes += slot(ni[k] * sizeof(int));
+  return bytes + slot((size_t)m);
 }
 
 static void *carve(unsigned char **at, size_t bytes) {
-  void *p = *at;
+  unsigned char *p = *at;
+  size_t used = (bytes + 7) / 8 * 8; /* ASan poisons whole 8-byte granules */
   memset(p, 0, bytes);
-  *at += round_up(bytes);
+  POISON(p + used, slot(bytes) - used);
+  *at += slot(bytes);
   return p;
 }
 
@@ -134,6 +154,7 @@ tipqp_daqp *tipqp_daqp_assign(void *mem, size_t size, int n, int m, int ms, cons
     s = &def;
   }
   if (!(s->primal_tol > 0.0) || !(s->dual_tol > 0.0) || s->iter_limit < 1) return NULL;
+  UNPOISON(mem, size); /* a block assigned before is carved anew */
   at = (unsigned char *)(((uintptr_t)mem + ALIGN - 1) / ALIGN * ALIGN);
   d = (tipqp_daqp *)carve(&at, sizeof(*d));
   counts(n, m, ms, nd, ni);

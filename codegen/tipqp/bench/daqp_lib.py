@@ -51,16 +51,33 @@ def build_backend_lib(out_dir: Path, cc: str = "cc", extra_flags: tuple[str, ...
     return lib
 
 
-def build_driver(out_dir: Path, cc: str = "cc") -> Path:
-    """runtime/bench/daqp_driver.c + qp_daqp.c + libdaqp.a, heap calls wrapped for counting."""
+def build_driver(out_dir: Path, cc: str = "cc", sanitize: bool = False) -> Path:
+    """runtime/bench/daqp_driver.c + qp_daqp.c + libdaqp.a, heap calls wrapped for counting.
+    sanitize: AddressSanitizer + UBSan, with DAQP compiled from its sources too (an access of
+    DAQP's past the carved arrays is then caught, not only the backend's)."""
     d = daqp_dir()
     rt = repo_root() / "runtime"
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     exe = out_dir / "tipqp_daqp_driver"
     wrap = "-Wl," + ",".join(f"--wrap={f}" for f in ("malloc", "calloc", "realloc", "free"))
-    cmd = [cc, *C_FLAGS, "-g", "-DTIPQP_HAVE_DAQP", f"-I{rt / 'src'}", "-isystem", str(d / "include")]
-    cmd += [str(rt / "bench" / "daqp_driver.c"), str(rt / "src" / "qp_daqp.c"), str(d / "lib" / "libdaqp.a")]
+    flags = [*C_FLAGS, "-g"]
+    daqp = [str(d / "lib" / "libdaqp.a")]
+    if sanitize:
+        flags += ["-O1", "-fsanitize=address,undefined", "-fno-omit-frame-pointer", "-fno-sanitize-recover=undefined"]
+        daqp = sorted(str(p) for p in (d / "src").glob("*.c"))
+        if not daqp:
+            raise TipqpError(d / "src", None, "DAQP's C files", "none", hint="run `bash .ci/build-daqp`")
+        # DAQP's own files keep their own warnings (not ours to fix): build them apart, without -Werror
+        objs = []
+        for c in daqp:
+            o = out_dir / (Path(c).stem + ".o")
+            san = [f for f in flags if f not in ("-Wall", "-Wextra", "-Werror")]
+            subprocess.run([cc, *san, "-isystem", str(d / "include"), "-c", c, "-o", str(o)], check=True)
+            objs.append(str(o))
+        daqp = objs
+    cmd = [cc, *flags, "-DTIPQP_HAVE_DAQP", f"-I{rt / 'src'}", "-isystem", str(d / "include")]
+    cmd += [str(rt / "bench" / "daqp_driver.c"), str(rt / "src" / "qp_daqp.c"), *daqp]
     cmd += [wrap, "-lm", "-o", str(exe)]
     subprocess.run(cmd, check=True)
     return exe

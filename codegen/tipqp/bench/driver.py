@@ -189,5 +189,9 @@ def _run(quick, p, json_path, docs, work, builds, growth, pinocchio) -> dict:
     if json_path:
         Path(json_path).write_text(json.dumps(result, indent=1, default=float) + "\n")
     if docs:
-        Path(docs).write_text(markdown(result))
+        from .daqp_bench import kept_section
+
+        # the DAQP section has its own command (daqp_bench.py) until the backend is wired into step()
+        kept = kept_section(Path(docs))
+        Path(docs).write_text(markdown(result) + ("\n" + kept if kept else ""))
     return result

@@ -1,0 +1,252 @@
+"""`python -m tipqp.bench.daqp_bench --docs docs/benchmarks.md`: the DAQP backend
+(runtime/src/qp_daqp.c, not wired into step() yet) against OSQP on the QPs the Python reference
+planner solves in experiment 2 (fig7) and in binding_static_tpc (a tip-over row active in most
+steps): instructions per QP under callgrind, which machine load does not move, and wall time,
+warm-started and cold. Writes (or replaces) the section SECTION of the docs file.
+
+OSQP is the reference planner's own solver (the osqp wheel, the manifest's settings, warm-started,
+P, A, q, l, u updated every step as the runtime does); its instructions are those of
+osqp_update_data_mat/vec and osqp_solve, DAQP's those of tipqp_daqp_solve (forming the LDP from
+the data included; copying the data into the workspace is not)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+
+SECTION = "## DAQP backend (not wired yet)"
+SCENARIOS = ("fig7", "binding_static_tpc")
+COMMAND = "python -m tipqp.bench.daqp_bench --docs docs/benchmarks.md"
+OSQP_TOGGLES = ("osqp_update_data_vec", "osqp_update_data_mat", "osqp_solve")
+
+
+def dump(work: Path) -> dict:
+    """Each scenario's reference QPs: the DAQP driver's file and the OSQP replay's npz."""
+    from ..model.planner_config import load_planner_config
+    from ..paths import repo_root
+    from ..runtime_build import generated_dir
+    from ..scenario.scenario import load_scenario
+    from ..symbolic.model import load_symbolic_model
+    from .daqp_lib import write_qps
+    from .daqp_qps import daqp_form, reference_qps
+
+    cfg = load_planner_config(repo_root() / "scenarios" / "omms" / "planner.toml")
+    sym = load_symbolic_model(cfg, work / "export")
+    man = json.loads((generated_dir(cfg) / "manifest.json").read_text())
+    settings = man["qp"]["osqp"]["settings"]
+    out = {"settings": settings, "input_hash": man.get("input_hash", "")[:16], "scenarios": {}}
+    for name in SCENARIOS:
+        sc = load_scenario(repo_root() / "scenarios" / f"{name}.toml", fk=sym.fk)
+        qps, status = reference_qps(sc, sym, settings)
+        d = [daqp_form(q, cfg.ntask) for q in qps]
+        write_qps(work / f"{name}.bin", d)
+        np.savez(
+            work / f"{name}.npz",
+            **{key: np.array([getattr(q, key) for q in qps]) for key in ("P", "q", "A", "l", "u", "x_ref")},
+        )
+        tpc = slice(cfg.ntask, cfg.ntask + cfg.ns)
+        active = sum(bool(np.any(np.abs(q.A[tpc] @ q.x_ref - q.u[tpc]) <= 1e-7)) for q in qps)
+        out["scenarios"][name] = {"qps": len(qps), "status": status, "tpc_active_steps": active}
+    return out
+
+
+def osqp_replay(npz: Path, settings: dict) -> list[tuple[float, int, int]]:
+    """The QPs in order through one OSQP object (update + warm-started solve, as the reference
+    planner does); per QP (OSQP's update + solve time in us, iterations, status)."""
+    import osqp
+    import scipy.sparse as sp
+
+    z = np.load(npz)
+    P, A = z["P"], z["A"]
+    # the structural pattern: every entry that is nonzero in some step (the upper triangle of P)
+    pmask = np.triu(np.any(P != 0.0, axis=0))
+    amask = np.any(A != 0.0, axis=0)
+    Pp, Ap = sp.csc_matrix(pmask.astype(float)), sp.csc_matrix(amask.astype(float))
+    pr, pc = Pp.indices, np.repeat(np.arange(Pp.shape[1]), np.diff(Pp.indptr))
+    ar, ac = Ap.indices, np.repeat(np.arange(Ap.shape[1]), np.diff(Ap.indptr))
+    st = {k: v for k, v in settings.items() if k != "verbose"}
+    s = osqp.OSQP()
+    out = []
+    for k in range(len(P)):
+        px, ax = P[k][pr, pc], A[k][ar, ac]
+        if k == 0:
+            P0 = sp.csc_matrix((np.where(px == 0.0, 1e-30, px), Pp.indices, Pp.indptr), shape=Pp.shape)
+            A0 = sp.csc_matrix((np.where(ax == 0.0, 1e-30, ax), Ap.indices, Ap.indptr), shape=Ap.shape)
+            s.setup(P0, z["q"][k], A0, z["l"][k], z["u"][k], verbose=False, **st)
+        s.update(q=z["q"][k], l=z["l"][k], u=z["u"][k], Px=px, Ax=ax)
+        r = s.solve(raise_error=False)
+        # OSQP's own clocks (update_time: every update since the last solve), Python's overhead excluded
+        out.append(((r.info.update_time + r.info.solve_time) * 1e6, int(r.info.iter), int(r.info.status_val)))
+    return out
+
+
+def callgrind(cmd: list[str], toggles: tuple[str, ...], out: Path) -> int:
+    """Instructions executed inside the toggled functions (inclusive) over the whole command."""
+    vg = ["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", *[f"--toggle-collect={t}" for t in toggles]]
+    subprocess.run([*vg, *cmd], check=True, capture_output=True)
+    m = re.search(r"^summary:\s+(\d+)", out.read_text(), re.M)
+    if m is None:
+        raise RuntimeError(f"{out}: no callgrind summary line")
+    return int(m.group(1))
+
+
+def _stats(v) -> dict:
+    v = np.asarray(v, dtype=float)
+    return {"median": float(np.median(v)), "p99": float(np.percentile(v, 99)), "max": float(v.max())}
+
+
+def measure(work: Path, reps: int) -> dict:
+    from .daqp_lib import build_driver, run_driver
+
+    res = dump(work)
+    exe = build_driver(work / "driver")
+    for name, r in res["scenarios"].items():
+        qfile = work / f"{name}.bin"
+        n = r["qps"]
+        for mode in ("warm", "cold"):
+            d = run_driver(exe, qfile, mode, reps)
+            ins = callgrind([str(exe), str(qfile), mode, "1"], ("tipqp_daqp_solve",), work / f"cg-{name}-{mode}.out")
+            r[f"daqp_{mode}"] = {
+                "instructions_per_qp": ins / n,
+                "time_us": _stats(d.median_ns / 1e3),
+                "iter": {"median": float(np.median(d.iter)), "max": int(d.iter.max())},
+                "failed": int(np.sum(d.status != 0)),
+                "allocs": d.allocs,
+            }
+        runs = [osqp_replay(work / f"{name}.npz", res["settings"]) for _ in range(max(1, reps // 4))]
+        t = np.median(np.array([[x[0] for x in run] for run in runs]), axis=0)
+        it = np.array([x[1] for x in runs[0]])
+        cmd = [sys.executable, "-m", "tipqp.bench.daqp_bench", "--osqp-replay", str(work / f"{name}.npz")]
+        cmd += ["--settings", json.dumps(res["settings"])]
+        ins = callgrind(cmd, OSQP_TOGGLES, work / f"cg-{name}-osqp.out")
+        r["osqp_warm"] = {
+            "instructions_per_qp": ins / n,
+            "time_us": _stats(t),
+            "iter": {"median": float(np.median(it)), "max": int(it.max())},
+            "failed": int(sum(x[2] != 1 for x in runs[0])),
+        }
+    res["reps"] = reps
+    res["machine"] = {
+        "cpu": platform.processor() or platform.machine(),
+        "cores": os.cpu_count(),
+        "load_average_1_5_15": list(os.getloadavg()),
+    }
+    return res
+
+
+def _f(x: float) -> str:
+    return f"{x:.3g}" if x < 1000 else f"{x / 1000:.1f}k"
+
+
+def markdown(res: dict) -> str:
+    lines = [
+        SECTION,
+        "",
+        f"Measured with `{COMMAND}` (replaces this section only; 8 min on the shared VM). The QPs are those the Python "
+        f"reference planner solves, all steps (generated code `{res['input_hash']}`): the backend's C "
+        "(`runtime/src/qp_daqp.c`, DAQP 0.11.0 built by `.ci/build-daqp`, both -O2) driven by "
+        "`runtime/bench/daqp_driver.c`, against the reference planner's OSQP (the osqp wheel at the "
+        "manifest's settings: eps 1e-10, termination check every 25 iterations; P, A, q, l, u updated each "
+        "step, warm-started). The QP is today's dense one (n = 17, the 12 task rows as equalities, the 4 "
+        "tip-over rows, the 17 rate bounds as DAQP's simple bounds), not yet the issue's diagonal form. "
+        "Instructions: callgrind, inclusive, of `tipqp_daqp_solve` (forming DAQP's LDP from the data "
+        "included) and of `osqp_update_data_mat/vec` + `osqp_solve`. Times: median over "
+        f"{res['reps']} passes per QP (OSQP: its update and solve clocks), then the median, p99 and max over "
+        "the QPs. Heap calls of DAQP and the backend after assign (malloc, calloc, realloc, free wrapped with "
+        "ld --wrap) in parentheses.",
+        "",
+        "| scenario | solver | instructions / QP | median us | p99 us | max us | iterations median / max | failed |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for name, r in res["scenarios"].items():
+        for key, label in (("daqp_warm", "DAQP warm"), ("daqp_cold", "DAQP cold"), ("osqp_warm", "OSQP warm")):
+            s = r[key]
+            alloc = f" ({s['allocs']} heap calls)" if "allocs" in s else ""
+            lines.append(
+                f"| {name} ({r['qps']} QPs, TPC active in {r['tpc_active_steps']}) | {label}{alloc} | "
+                f"{_f(s['instructions_per_qp'])} | {s['time_us']['median']:.2f} | {s['time_us']['p99']:.2f} | "
+                f"{s['time_us']['max']:.2f} | {s['iter']['median']:g} / {s['iter']['max']} | {s['failed']} |"
+            )
+    la = res["machine"]["load_average_1_5_15"]
+    ratio = ", ".join(
+        f"{r['osqp_warm']['instructions_per_qp'] / r['daqp_warm']['instructions_per_qp']:.1f}x ({name})"
+        for name, r in res["scenarios"].items()
+    )
+    lines += [
+        "",
+        f"OSQP's instructions over warm DAQP's: {ratio}. Where H is dense (fig7: the stability term "
+        "lambda u'u couples the joints) DAQP factors it and forms M = A R^-1 in every solve; with a "
+        "diagonal H (binding_static_tpc, lambda = 0) that work disappears, which is what the issue's "
+        "diagonal form (s = A_T qd - B_T as variables) gives every scenario.",
+        "",
+        f"Machine: {res['machine']['cpu']}, {res['machine']['cores']} logical cores, load average "
+        f"{la[0]:.1f}, {la[1]:.1f}, {la[2]:.1f} at the end (the wall times move with it, the instruction "
+        "counts do not). Accuracy on the same QPs is a test, not a measurement here "
+        "(`tests/test_daqp_backend.py`: task residual <= 1e-9, u_j <= 0 and the bounds exact, KKT).",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def replace_section(path: Path, text: str) -> None:
+    """SECTION of the Markdown file replaced by text (appended when absent); the rest kept."""
+    old = path.read_text() if path.exists() else ""
+    start = old.find(SECTION + "\n")
+    if start < 0:
+        new = old.rstrip("\n") + "\n\n" + text
+    else:
+        nxt = re.search(r"^## ", old[start + len(SECTION) :], re.M)
+        end = len(old) if nxt is None else start + len(SECTION) + nxt.start()
+        new = old[:start] + text + ("\n" + old[end:] if end < len(old) else "")
+    path.write_text(new)
+
+
+def kept_section(path: Path) -> str:
+    """The file's SECTION as it is ('' when absent): `tipqp bench --docs` rewrites the rest."""
+    old = path.read_text() if path.exists() else ""
+    start = old.find(SECTION + "\n")
+    if start < 0:
+        return ""
+    nxt = re.search(r"^## ", old[start + len(SECTION) :], re.M)
+    return old[start:] if nxt is None else old[start : start + len(SECTION) + nxt.start()]
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m tipqp.bench.daqp_bench", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--docs", help="Markdown file whose DAQP section is written (docs/benchmarks.md)")
+    ap.add_argument("--json", help="write the measurements as JSON")
+    ap.add_argument("--reps", type=int, default=40, help="passes over the QPs for the wall times")
+    ap.add_argument("--work", help="scratch folder (default: a temporary one under .build/)")
+    ap.add_argument("--osqp-replay", help=argparse.SUPPRESS)
+    ap.add_argument("--settings", help=argparse.SUPPRESS)
+    a = ap.parse_args(argv)
+    if a.osqp_replay:  # the OSQP side under callgrind
+        osqp_replay(Path(a.osqp_replay), json.loads(a.settings))
+        return 0
+    from ..paths import repo_root
+
+    work = Path(a.work) if a.work else repo_root() / ".build" / "daqp-bench"
+    if not a.work and work.exists():
+        shutil.rmtree(work)
+    work.mkdir(parents=True, exist_ok=True)
+    res = measure(work, a.reps)
+    text = markdown(res)
+    if a.json:
+        Path(a.json).write_text(json.dumps(res, indent=1) + "\n")
+    if a.docs:
+        replace_section(Path(a.docs), text)
+    print(text)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
