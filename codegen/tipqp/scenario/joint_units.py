@@ -8,6 +8,8 @@ The planned joints' types come from cfg.joint_types: the URDF type, or `virtual_
 
 from __future__ import annotations
 
+from typing import Literal, overload
+
 import numpy as np
 
 from ..errors import TipqpError
@@ -32,6 +34,13 @@ def rate_unit(jtype: str) -> str:
 def to_written(jtype: str, value: float) -> float:
     """A position (rad or m, as planned and logged) in the scenario's unit."""
     return float(value) if is_linear(jtype) else float(np.degrees(value))
+
+
+# required=True never returns None (it raises instead): said to mypy so callers need no check.
+@overload
+def read_joint_vector(tab: Table, key: str, cfg, required: Literal[True]) -> tuple[np.ndarray, str]: ...
+@overload
+def read_joint_vector(tab: Table, key: str, cfg, required: bool) -> tuple[np.ndarray | None, str]: ...
 
 
 def read_joint_vector(tab: Table, key: str, cfg, required: bool) -> tuple[np.ndarray | None, str]:
