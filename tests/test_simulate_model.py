@@ -12,7 +12,7 @@ mujoco = pytest.importorskip("mujoco", reason="MuJoCo is the optional extra sim:
 from tipqp.errors import TipqpError  # noqa: E402
 from tipqp.model.planner_config import load_planner_config  # noqa: E402
 from tipqp.paths import repo_root  # noqa: E402
-from tipqp.sim.contacts import centre_of_pressure, edge_distances, first_crossing  # noqa: E402
+from tipqp.sim.contacts import centre_of_pressure, edge_distances, first_crossing, spans_area  # noqa: E402
 from tipqp.sim.mjcf import ContactModel, ModelError, build_mjcf, check_level  # noqa: E402
 from tipqp.sim.reference import MidpointRates, RampRates  # noqa: E402
 from tipqp.sim.support import csp_inside, default_kind, support_for  # noqa: E402
@@ -196,3 +196,21 @@ def test_support_errors_are_one_line(omms_cfg):
     low[:, 2] = -0.05  # a CSP on another plane than the wheels' contacts
     with pytest.raises(TipqpError, match="base.wheel_radius"):
         support_for(omms_cfg, low)
+
+
+def test_the_robot_stands_while_its_loaded_contacts_span_an_area():
+    # two wheels on the y axis and two casters behind: any three of them, not only all four
+    pts = np.array([[0.0, 0.2, 0.0], [0.0, -0.2, 0.0], [-0.2, 0.1, 0.0], [-0.2, -0.1, 0.0]])
+    f = np.array(
+        [
+            [1.0, 1.0, 1.0, 1.0],  # all loaded
+            [1.0, 1.0, 0.0, 1.0],  # a caster lifted: three contacts, an area
+            [1.0, 1.0, 0.0, 0.0],  # both casters lifted: the wheel axis, a line (it tips)
+            [0.0, 0.0, 1.0, 1.0],  # the casters alone: a line
+            [0.0, 1.0, 1.0, 1.0],
+        ]
+    )
+    assert spans_area(f, pts).tolist() == [True, True, False, False, True]
+    # three contacts on one line never span an area
+    line = np.array([[0.0, 0.0, 0.0], [0.1, 0.0, 0.0], [0.3, 0.0, 0.0]])
+    assert not spans_area(np.ones((1, 3)), line).any()

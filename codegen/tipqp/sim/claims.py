@@ -47,7 +47,7 @@ def _num(v, fmt: str) -> str:
 def shifted_mm(a: dict) -> float:
     """The CoP of row k against the ZMP of row k + 1 (mm): how far a planner one step off would be."""
     r = a["rows"]
-    n = int(r["loaded"].sum())
+    n = int(r["standing"].sum())
     return float(np.linalg.norm(r["cop"][: n - 1] - r["zmp"][1:n], axis=1).max() * 1e3) if n > 1 else 0.0
 
 
@@ -109,7 +109,7 @@ def cop_csp_margin_solved(a: dict) -> float:
     status = res.log[: len(r["t"]), res.cols.index("qp_status")]
     bad = np.flatnonzero(~is_solved(status))
     upto = int(bad[0]) if bad.size else len(status)
-    keep = r["loaded"][:upto]
+    keep = r["standing"][:upto]
     return float(np.min(r["cop_margin"][:upto][keep]) * 1e3) if keep.any() else float("nan")
 
 

@@ -16,6 +16,25 @@ def centre_of_pressure(forces: np.ndarray, points: np.ndarray) -> np.ndarray:
     return cop
 
 
+AREA_TOL = 1e-9  # m^2: twice a triangle's area below this is a line (1 um across a 1 m edge)
+
+
+def spans_area(forces: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Per row of forces (n, nc): do the loaded contacts (force > 0) span an area? While they do,
+    the robot stands (a fourth or sixth contact may lift as the load moves over a redundant
+    support); once they do not, it turns about an edge or a point: it tips."""
+    from itertools import combinations
+
+    xy = np.asarray(points, dtype=float)[:, :2]
+    loaded = forces > 0.0
+    out = np.zeros(len(forces), dtype=bool)
+    for a, b, c in combinations(range(len(xy)), 3):
+        u, v = xy[b] - xy[a], xy[c] - xy[a]
+        if abs(u[0] * v[1] - u[1] * v[0]) > AREA_TOL:
+            out |= loaded[:, a] & loaded[:, b] & loaded[:, c]
+    return out
+
+
 def edge_distances(points_xy: np.ndarray, csp: np.ndarray) -> np.ndarray:
     """Signed distance (positive inside) of each point to each edge of the counter-clockwise CSP:
     shape (npoints, ns); edge i joins vertex i and i + 1."""

@@ -4,14 +4,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from .contacts import edge_distances, first_crossing
+from .contacts import edge_distances, first_crossing, spans_area
 from .support import csp_inside
 
 
 def analyse(res, csp) -> dict:
     """Per planner row: the CoP (at the row's sample) vs the planner's ZMP, edge margins to the
     planner's CSP and to the polygon of the real contacts, tilt; over the whole trace: the first
-    time a contact carries no load."""
+    time a contact carries no load and the first time the loaded ones no longer span an area
+    (the robot tips; the same instant on three contacts)."""
     cols, log = res.cols, res.log
     support = res.sim.support
     t, F, cop, tilt, _pose = res.sim.trace.arrays(support.points)
@@ -19,10 +20,11 @@ def analyse(res, csp) -> dict:
     idx = res.sample_index[:n]
     zmp = log[:n, [cols.index("zmp_x"), cols.index("zmp_y")]]
     t_rows = log[:n, cols.index("t")]
-    # the CoP is the ZMP only while the robot stands on all its contacts: the rows before the first
-    # unload (after it, a rocking robot may touch down again without standing)
+    # the CoP is the ZMP only while the robot stands: the rows before its loaded contacts first
+    # stop spanning an area (after that, a rocking robot may touch down again without standing)
     unloaded = np.flatnonzero(np.any(F <= 0.0, axis=1))
-    loaded = idx < (unloaded[0] if unloaded.size else len(t))
+    lost = np.flatnonzero(~spans_area(F, support.points))
+    standing = idx < (lost[0] if lost.size else len(t))
     err = np.linalg.norm(cop[idx] - zmp, axis=1)
     zmp_margin = edge_distances(zmp, csp).min(axis=1)
     cop_d = edge_distances(cop[idx], csp)
@@ -31,16 +33,16 @@ def analyse(res, csp) -> dict:
     t_unload = float(t[unloaded[0]]) if unloaded.size else None
     which = int(np.argmax(F[unloaded[0]] <= 0.0)) + 1 if unloaded.size else None
     crossing = first_crossing(t_rows, zmp_margin)
-    # how much nearer an edge the real CoP is than the planner believes (while all contacts load)
-    shift = (zmp_d - cop_d)[loaded]
-    ok = err[loaded]
+    # how much nearer an edge the real CoP is than the planner believes (while the robot stands)
+    shift = (zmp_d - cop_d)[standing]
+    ok = err[standing]
     return {
         "rows": dict(
             t=t_rows,
             cop=cop[idx],
             zmp=zmp,
             err=err,
-            loaded=loaded,
+            standing=standing,
             zmp_margin=zmp_margin,
             cop_margin=cop_d.min(axis=1),
             cop_support_margin=cop_s,
@@ -55,18 +57,19 @@ def analyse(res, csp) -> dict:
             "csp_inside_support_mm": float(csp_inside(support, csp) * 1e3),
             "planner_status": int(res.status),
             "planner_first_fault_t": res.first_fault_t,
-            "rows_compared": int(loaded.sum()),
+            "rows_compared": int(standing.sum()),
             "rows": int(n),
             "max_cop_zmp_mm": float(ok.max() * 1e3) if ok.size else None,
             "median_cop_zmp_mm": float(np.median(ok) * 1e3) if ok.size else None,
             "min_zmp_margin_mm": float(zmp_margin.min() * 1e3),
-            "min_cop_margin_mm": float(np.nanmin(cop_d[loaded]) * 1e3) if loaded.any() else None,
-            "min_cop_support_margin_mm": float(np.nanmin(cop_s[loaded]) * 1e3) if loaded.any() else None,
-            "min_contact_force_n": float(F[idx][loaded].min()) if loaded.any() else None,
+            "min_cop_margin_mm": float(np.nanmin(cop_d[standing]) * 1e3) if standing.any() else None,
+            "min_cop_support_margin_mm": float(np.nanmin(cop_s[standing]) * 1e3) if standing.any() else None,
+            "min_contact_force_n": float(F[idx][standing].min()) if standing.any() else None,
             "margin_needed_mm": float(max(shift.max(), 0.0) * 1e3) if shift.size else None,
             "zmp_crossing_t": crossing,
             "first_unload_t": t_unload,
             "first_unloaded_contact": which,
+            "support_lost_t": float(t[lost[0]]) if lost.size else None,
             "unload_minus_crossing_ms": (t_unload - crossing) * 1e3
             if t_unload is not None and crossing is not None
             else None,
@@ -129,7 +132,7 @@ def draw(a: dict, path, title: str) -> None:
         ax[1].plot(r["t"], r["cop"][:, j] * 1e3, "--", label=f"simulated CoP {axis}")
     ax[1].set_ylabel("in C (mm)")
     ax[1].legend(fontsize=8)
-    ax[2].semilogy(r["t"][r["loaded"]], np.maximum(r["err"][r["loaded"]] * 1e3, 1e-6))
+    ax[2].semilogy(r["t"][r["standing"]], np.maximum(r["err"][r["standing"]] * 1e3, 1e-6))
     ax[2].set_ylabel("|CoP - ZMP| (mm)")
     ax[3].plot(tr["t"], np.degrees(tr["tilt"]))
     ax[3].set_ylabel("trunk tilt (deg)")
