@@ -1,7 +1,8 @@
 """The DAQP backend (runtime/src/qp_daqp.c, not wired into step() yet) on the QPs the Python
-reference planner solves in experiment 2 (fig7) and in the binding scenario where a tip-over row
-is active: the same solutions, the rows met exactly, warm starts from the previous active set,
-no heap call after assign, and DAQP's exit codes mapped to the backend's statuses."""
+reference planner solves in experiment 2 (fig7), experiment 4 (fig9, posture; its QP at 8.8 s
+has no solution) and the binding scenario where a tip-over row is active: the same solutions, the
+rows met exactly, the same infeasible QP, warm starts from the previous active set, no heap call
+after assign, and DAQP's exit codes mapped to the backend's statuses."""
 
 import ctypes
 import json
@@ -24,7 +25,8 @@ from tipqp.paths import repo_root
 from tipqp.runtime_build import generated_dir
 from tipqp.scenario.scenario import load_scenario
 
-SCENARIOS = ("fig7", "binding_static_tpc")
+SCENARIOS = ("fig7", "fig9", "binding_static_tpc")
+OSQP_SOLVED, OSQP_PRIMAL_INFEASIBLE = 1, 3
 
 
 @pytest.fixture(scope="module")
@@ -40,7 +42,8 @@ def ref(omms_sym):
     for name in SCENARIOS:
         sc = load_scenario(repo_root() / "scenarios" / f"{name}.toml", fk=omms_sym.fk)
         qps, status = reference_qps(sc, omms_sym, man["qp"]["osqp"]["settings"])
-        assert status == 0 and len(qps) == sc.n_steps, (name, status, len(qps))
+        # fig9 stops at its infeasible QP (or recovers from it); the others solve every step
+        assert name == "fig9" or (status == 0 and len(qps) == sc.n_steps), (name, status, len(qps))
         out[name] = [(qp, daqp_form(qp, omms_sym.cfg.ntask)) for qp in qps]
     return out
 
@@ -66,9 +69,13 @@ def test_warm_started_solutions_match_the_reference_and_meet_the_rows_exactly(li
     # the joint-bound rows are DAQP's simple bounds, the task rows its equalities
     assert d0.ms == omms_cfg.nq and int(d0.eq.sum()) == nt
     sols = _chain(lib, pairs, warm=True)
-    tpc_active_steps = 0
+    tpc_active_steps = infeasible = 0
     for k, ((qp, d), s) in enumerate(zip(pairs, sols, strict=True)):
-        assert s.status == STATUS["OPTIMAL"], (k, STATUS_NAMES[s.status])
+        if qp.osqp_status == OSQP_PRIMAL_INFEASIBLE:
+            assert s.status == STATUS["INFEASIBLE"], (k, STATUS_NAMES[s.status])
+            infeasible += 1
+            continue
+        assert qp.osqp_status == OSQP_SOLVED and s.status == STATUS["OPTIMAL"], (k, STATUS_NAMES[s.status])
         x = s.x
         ax = qp.A @ x
         assert np.max(np.abs(ax[:nt] - qp.u[:nt])) <= 1e-9, k
@@ -90,8 +97,9 @@ def test_warm_started_solutions_match_the_reference_and_meet_the_rows_exactly(li
         tpc_active_steps += bool(np.any(lam[nt : nt + ns] > 0.0))
     if name == "binding_static_tpc":
         assert tpc_active_steps >= 200, tpc_active_steps  # the tip-over row binds (README: 260 of 400)
-    else:
+    elif name == "fig7":
         assert tpc_active_steps == 0
+    assert infeasible == (name == "fig9"), infeasible  # experiment 4's QP at 8.8 s (README)
 
 
 def test_warm_start_from_the_previous_active_set_saves_iterations(lib, ref):
@@ -116,8 +124,9 @@ def test_no_heap_call_after_assign_and_the_driver_agrees(lib, ref, tmp_path):
         f = tmp_path / f"{name}.bin"
         write_qps(f, [d for _qp, d in pairs])
         r = run_driver(exe, f, "warm", 2)
-        assert r.allocs == 0 and np.all(r.status == 0), (name, r.allocs)
         sols = _chain(lib, pairs, warm=True)
+        assert r.allocs == 0, (name, r.allocs)
+        assert np.array_equal(r.status, [s.status for s in sols]) and np.sum(r.status == 0) >= len(pairs) - 1
         assert np.array_equal(r.x, np.array([s.x for s in sols]))
         assert np.array_equal(r.iter, [s.iter for s in sols])
 

@@ -72,7 +72,8 @@ tipqp_daqp_data tipqp_daqp_arrays(tipqp_daqp *d);
 /* Forget the active set: the next solve is cold. */
 void tipqp_daqp_reset(tipqp_daqp *d);
 /* Solves the data; warm != 0 starts from the previous solve's active set (ignored after a reset or
- * a failed solve). x[n] receives the solution (DAQP's last iterate when not OPTIMAL); lam[m] the
+ * a failed solve). x[n] receives the solution (when not OPTIMAL: DAQP's last iterate, or zeros if
+ * the data were refused before any iteration, e.g. lo > hi); lam[m] the
  * multipliers (NULL: not wanted; > 0 at an upper bound, < 0 at a lower one); info may be NULL. */
 tipqp_daqp_status tipqp_daqp_solve(tipqp_daqp *d, int warm, double *x, double *lam, tipqp_daqp_info *info);
 const char *tipqp_daqp_status_str(tipqp_daqp_status s);

@@ -1,7 +1,7 @@
 """`python -m tipqp.bench.daqp_bench --docs docs/benchmarks.md`: the DAQP backend
 (runtime/src/qp_daqp.c, not wired into step() yet) against OSQP on the QPs the Python reference
-planner solves in experiment 2 (fig7) and in binding_static_tpc (a tip-over row active in most
-steps): instructions per QP under callgrind, which machine load does not move, and wall time,
+planner solves in experiments 2 and 4 (fig7, fig9: posture, stopping at its infeasible QP) and
+in binding_static_tpc (a tip-over row active in most steps): instructions per QP under callgrind, which machine load does not move, and wall time,
 warm-started and cold. Writes (or replaces) the section SECTION of the docs file.
 
 OSQP is the reference planner's own solver (the osqp wheel, the manifest's settings, warm-started,
@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 SECTION = "## DAQP backend (not wired yet)"
-SCENARIOS = ("fig7", "binding_static_tpc")
+SCENARIOS = ("fig7", "fig9", "binding_static_tpc")
 COMMAND = "python -m tipqp.bench.daqp_bench --docs docs/benchmarks.md"
 OSQP_TOGGLES = ("osqp_update_data_vec", "osqp_update_data_mat", "osqp_solve")
 
@@ -151,7 +151,7 @@ def markdown(res: dict) -> str:
     lines = [
         SECTION,
         "",
-        f"Measured with `{COMMAND}` (replaces this section only; 8 min on the shared VM). The QPs are those the Python "
+        f"Measured with `{COMMAND}` (replaces this section only; about 12 min on the shared VM). The QPs are those the Python "
         f"reference planner solves, all steps (generated code `{res['input_hash']}`): the backend's C "
         "(`runtime/src/qp_daqp.c`, DAQP 0.11.0 built by `.ci/build-daqp`, both -O2) driven by "
         "`runtime/bench/daqp_driver.c`, against the reference planner's OSQP (the osqp wheel at the "
@@ -162,7 +162,8 @@ def markdown(res: dict) -> str:
         "included) and of `osqp_update_data_mat/vec` + `osqp_solve`. Times: median over "
         f"{res['reps']} passes per QP (OSQP: its update and solve clocks), then the median, p99 and max over "
         "the QPs. Heap calls of DAQP and the backend after assign (malloc, calloc, realloc, free wrapped with "
-        "ld --wrap) in parentheses.",
+        "ld --wrap) in parentheses; failed: QPs without a solution (fig9's last one, primal infeasible for "
+        "both solvers, where the runtime stops too).",
         "",
         "| scenario | solver | instructions / QP | median us | p99 us | max us | iterations median / max | failed |",
         "|---|---|---|---|---|---|---|---|",
