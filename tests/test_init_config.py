@@ -165,7 +165,7 @@ def test_init_on_a_urdf_tipqp_refuses(tmp_path, capsys):
     assert main(["init", str(macro), "--out", str(tmp_path / "m.toml")]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "parent link" in err and not (tmp_path / "m.toml").exists()
-    # bad mass data (mass 0 on an <inertial>, common in published URDFs): the proposal is written,
+    # bad mass data (mass 0 with a rotational inertia, which no body has): the proposal is written,
     # its first line says what to fix in the URDF, and the load error is printed (exit 1)
     urdf = tmp_path / "diffbot.urdf"
     urdf.write_text(
@@ -175,7 +175,13 @@ def test_init_on_a_urdf_tipqp_refuses(tmp_path, capsys):
     )
     out = tmp_path / "d.toml"
     assert main(["init", str(urdf), "--out", str(out)]) == 1
-    assert "mass > 0" in capsys.readouterr().out
+    assert "expected 0 on a link of mass 0" in capsys.readouterr().out
     text = out.read_text()
     assert "# TODO: tipqp refuses this URDF as it is; fix it first:" in text and "link base_footprint" in text
     assert 'wheel_joints = ["wheel_left_joint", "wheel_right_joint"]' in text
+    # mass 0 with a zero inertia, as published URDFs write a frame, is a massless link: it loads
+    massless = _inertial(0.0).replace('"0.01"', '"0"')
+    urdf.write_text(
+        diffbot_urdf().replace('<link name="base_footprint"/>', f'<link name="base_footprint">{massless}</link>')
+    )
+    assert main(["init", str(urdf), "--out", str(out), "--force"]) == 0, capsys.readouterr().out

@@ -53,8 +53,9 @@ CASES = [
         "a finite number",
     ),
     ("mass missing attribute", TRUNK_MASS, r"\1<mass/>", "link trunk <inertial><mass value>", "a finite number"),
-    ("mass 0", TRUNK_MASS, r'\1<mass value="0"/>', "link trunk <inertial><mass value>", "a mass > 0"),
-    ("mass -60", TRUNK_MASS, r'\1<mass value="-60"/>', "link trunk <inertial><mass value>", "a mass > 0"),
+    # mass 0 is a massless link (URDF allows it), but the trunk's inertia stays: no body has one without mass
+    ("mass 0", TRUNK_MASS, r'\1<mass value="0"/>', "link trunk <inertial><inertia ixx>", "0 on a link of mass 0"),
+    ("mass -60", TRUNK_MASS, r'\1<mass value="-60"/>', "link trunk <inertial><mass value>", "a mass >= 0"),
     ("mass 1e308", TRUNK_MASS, r'\1<mass value="1e308"/>', "link trunk <inertial><mass value>", "<= 1e+06 kg"),
     ("no mass element", TRUNK_MASS, r"\1", "link trunk <inertial><mass>", "exactly one <mass>"),
     (
@@ -64,14 +65,13 @@ CASES = [
         "link trunk <inertial><mass>",
         "exactly one",
     ),
-    ("ixx -8.55", TRUNK_INERTIA, _inertia(-8.55, 8.55, 2.7), "link trunk <inertial><inertia>", "positive definite"),
-    ("inertia all zero", TRUNK_INERTIA, _inertia(0, 0, 0), "link trunk <inertial><inertia>", "positive definite"),
+    ("ixx -8.55", TRUNK_INERTIA, _inertia(-8.55, 8.55, 2.7), "link trunk <inertial><inertia>", "semi-definite"),
     (
         "inertia indefinite off-diagonal",
         TRUNK_INERTIA,
         _inertia(1.0, 1.0, 1.0, ixy=2.0),
         "link trunk <inertial><inertia>",
-        "positive definite",
+        "semi-definite",
     ),
     ("triangle inequality", TRUNK_INERTIA, _inertia(1.0, 1.0, 2.5), "link trunk <inertial><inertia>", "triangle"),
     ("inertia 1e308", TRUNK_INERTIA, _inertia(1e308, 1e308, 1e308), "link trunk <inertial><inertia ixx>", "<= 1e+06"),
@@ -151,6 +151,8 @@ def test_shipped_robots_and_massless_frames_pass(tmp_path):
     # A thin disc has I_z = I_x + I_y exactly: on the triangle's edge, accepted.
     disc = r'(<link name="wheel_1">.*?)<inertia [^>]*/>'
     load_planner_config(_write(tmp_path, disc, _inertia(0.1, 0.2, 0.30000000000000004)))
+    # A zero inertia with a mass is a point mass (positive semi-definite): the trunk as one still loads.
+    assert load_planner_config(_write(tmp_path, TRUNK_INERTIA, _inertia(0, 0, 0))).robot == "omms"
 
 
 def test_urdf_symlink_loop_and_unreadable_xml_are_one_line(tmp_path):

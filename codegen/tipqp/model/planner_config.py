@@ -14,6 +14,7 @@ from . import exact
 from . import support_geometry as sg
 from .fields import Table, check_number, load_toml
 from .joint_locking import read_lock_spec, resolve_locked
+from .mass_matrix import check_planned_mass_matrix
 from .names import check_robot_name, check_suffix, check_suffixes
 from .polygon import check_csp
 from .urdf_inertials import check_urdf_inertials
@@ -143,6 +144,7 @@ def load_planner_config(path: Path) -> PlannerConfig:
                 path, f"joints.names[{i}]", "a 1-DoF joint (revolute, continuous, prismatic)", f"{n} of type {j.type}"
             )
     locked = resolve_locked(lock_spec, urdf_joints, names, virtual, urdf, path)
+    check_planned_mass_matrix(path, urdf_xml, tree, names, locked)  # point masses: moving mass is not enough
     qdd = np.array(jt.vector("acceleration_limits", nq, lo=0.0, lo_open=True))
     l = jt.number("range_scale_low", lo=0.0, hi=1.0, lo_open=True)
     h = jt.number("range_scale_high", lo=0.0, hi=1.0, lo_open=True)

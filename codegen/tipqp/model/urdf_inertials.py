@@ -6,15 +6,22 @@ exit 0). Zero, negative, absurd or non-physical masses and inertias pass urdfdom
 module reads the XML itself (standard library) and refuses all of that, naming link and
 attribute.
 
-Rules (docs/model.md, "Planner configuration"):
+Rules (docs/model.md, "What the URDF and the names must satisfy"):
 * every number of an <inertial> (<origin xyz rpy>, <mass value>, <inertia ixx..izz>) is a
   plain finite decimal number; `xyz` and `rpy` hold three of them;
-* 0 < mass <= MASS_MAX; |inertia entries| <= INERTIA_MAX; |origin xyz| <= ORIGIN_MAX;
-* the inertia is positive definite and its principal moments satisfy the triangle
-  inequalities I1 + I2 >= I3 (relative tolerance TRIANGLE_RTOL, so a thin disc passes);
-* a link without <inertial> is a massless frame (tool, mount, load point); that is allowed,
-  but the root body (the root link and what is fixed to it) and everything a movable joint
-  moves must have mass, otherwise an <inertial> is missing rather than massless by design.
+* 0 <= mass <= MASS_MAX; |inertia entries| <= INERTIA_MAX; |origin xyz| <= ORIGIN_MAX;
+* mass 0 (the URDF spec allows it) is a massless link and needs a zero inertia: a body cannot
+  have rotational inertia without mass;
+* the inertia is positive semi-definite (a zero inertia with a mass is a point mass) and its
+  principal moments satisfy the triangle inequalities I1 + I2 >= I3, both up to a tolerance
+  relative to the inertia's scale (PSD_RTOL, TRIANGLE_RTOL of inertia_scale()): published
+  URDFs carry round-off (-2e-22 kg m^2 beside 3e-6) and zeros computed as 2^-64 (iCub), while
+  a moment that is negative or breaks the triangle beyond that is no rigid body;
+* a link without <inertial> (or of mass 0) is a massless frame (tool, mount, load point); that
+  is allowed, but the root body (the root link and what is fixed to it) and everything a
+  movable joint moves must have mass, otherwise an <inertial> is missing rather than massless
+  by design. With point masses allowed that no longer makes the planned joints' mass matrix
+  positive definite: model/mass_matrix.py checks that once the config says what is planned.
 """
 
 from __future__ import annotations
@@ -31,7 +38,9 @@ from ..errors import TipqpError
 MASS_MAX = 1e6  # kg
 INERTIA_MAX = 1e6  # kg m^2
 ORIGIN_MAX = 1e3  # m
-TRIANGLE_RTOL = 1e-6  # of the trace
+PSD_RTOL = 1e-9  # of inertia_scale(): how negative a principal moment may be (round-off)
+TRIANGLE_RTOL = 1e-6  # of inertia_scale(): a thin disc written to 7 significant digits stays inside
+SCALE_LENGTH = 1e-3  # m: a point mass's inertia is judged against m * (1 mm)^2, not its own trace
 _NUMBER = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?\Z")
 _INERTIA = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
 
@@ -66,11 +75,11 @@ def _inertial(path: Path, link: str, el: ET.Element) -> float:
             )
     mass_el = _one(path, where, el, "mass", required=True)
     mass = _number(path, f"{where}<mass value>", mass_el.get("value"))
-    if not 0.0 < mass <= MASS_MAX:
+    if not 0.0 <= mass <= MASS_MAX:
         raise TipqpError(
             path,
             f"{where}<mass value>",
-            f"a mass > 0 and <= {MASS_MAX:g} kg (a massless link has no <inertial>)",
+            f"a mass >= 0 and <= {MASS_MAX:g} kg (0: a massless link)",
             mass_el.get("value"),
         )
     inertia_el = _one(path, where, el, "inertia", required=True)
@@ -78,14 +87,42 @@ def _inertial(path: Path, link: str, el: ET.Element) -> float:
     for k, v in I.items():
         if abs(v) > INERTIA_MAX:
             raise TipqpError(path, f"{where}<inertia {k}>", f"|{k}| <= {INERTIA_MAX:g} kg m^2", inertia_el.get(k))
+    if mass == 0.0:
+        if any(I.values()):
+            nonzero = next(k for k, v in I.items() if v)
+            raise TipqpError(
+                path,
+                f"{where}<inertia {nonzero}>",
+                "0 on a link of mass 0 (a massless link has no rotational inertia either)",
+                inertia_el.get(nonzero),
+            )
+        return mass
     M = np.array([[I["ixx"], I["ixy"], I["ixz"]], [I["ixy"], I["iyy"], I["iyz"]], [I["ixz"], I["iyz"], I["izz"]]])
     moments = np.linalg.eigvalsh(M)  # ascending
-    found = "principal moments " + ", ".join(f"{m:.6g}" for m in moments)
-    if not moments[0] > 0.0:
-        raise TipqpError(path, f"{where}<inertia>", "a positive definite inertia", found)
-    if moments[0] + moments[1] < moments[2] - TRIANGLE_RTOL * moments.sum():
-        raise TipqpError(path, f"{where}<inertia>", "principal moments with I1 + I2 >= I3 (triangle inequality)", found)
+    scale = inertia_scale(mass, moments)
+    found = "principal moments " + ", ".join(f"{m:.6g}" for m in moments) + " kg m^2"
+    if moments[0] < -PSD_RTOL * scale:
+        raise TipqpError(
+            path,
+            f"{where}<inertia>",
+            f"a positive semi-definite inertia (moments >= -{PSD_RTOL:g} x {scale:.6g}, round-off)",
+            found,
+        )
+    if moments[0] + moments[1] < moments[2] - TRIANGLE_RTOL * scale:
+        raise TipqpError(
+            path,
+            f"{where}<inertia>",
+            f"principal moments with I1 + I2 >= I3 to {TRIANGLE_RTOL:g} x {scale:.6g} (triangle inequality: "
+            "I1 + I2 - I3 = 2 x the body's second moment along the third axis, never negative)",
+            found,
+        )
     return mass
+
+
+def inertia_scale(mass: float, moments) -> float:
+    """What an inertia's round-off is measured against: its trace, or for a point mass (a trace
+    that is itself round-off) the inertia of its mass spread over SCALE_LENGTH."""
+    return max(float(sum(moments)), mass * SCALE_LENGTH**2)
 
 
 def _one(path: Path, where: str, el: ET.Element, tag: str, *, required: bool):
