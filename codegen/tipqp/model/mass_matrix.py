@@ -63,6 +63,7 @@ def _mass_matrix(root_el: ET.Element, tree: UrdfTree, joints: list[str], values:
     for n in joints:
         R, p = (np.array(x) for x in tree.placement(tree.joints[n].child, values))
         a = np.array(tree.joints[n].axis, dtype=float)
+        a /= np.abs(a).max()  # an axis written as 1e200 0 0 would overflow the norm
         axes.append((R @ (a / np.linalg.norm(a)), p, tree.joints[n].type == "prismatic"))
     below = [set(tree.subtree_links(n)) for n in joints]
     M = np.zeros((len(joints), len(joints)))
