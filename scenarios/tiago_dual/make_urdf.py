@@ -1,18 +1,17 @@
 """Writes tiago_dual.urdf beside this file from PAL's TIAGo++ URDF in the pinned pip package
-example-robot-data (6.0.0, `pip install -e '.[robots]'`), with the mass data tipqp refuses fixed:
+example-robot-data (6.0.0, `pip install -e '.[robots]'`), with the mass data tipqp refuses removed:
 
     .venv/bin/python scenarios/tiago_dual/make_urdf.py [OUT]
 
-The published URDF is used as it is except for three kinds of <inertial> that tipqp's URDF
-check (model/urdf_inertials.py) refuses, each a modelling shortcut rather than a body:
-* mass 0 with a zero inertia (base_footprint and the two grasping frames): massless frames,
-  written here without an <inertial>, as the check asks;
-* the two base antennas: 1 mg with an inertia that is not positive definite (principal moments
-  -3.5e-8 .. 9.1e-8 kg m^2): dropped (2 mg of a 70 kg robot);
-* point masses (0.1 kg with a zero inertia: the arm tool links and the wrist force-torque
-  sensors): given the inertia of a uniform 0.1 kg sphere of radius 1 cm (4e-6 kg m^2).
-Nothing else changes (text edits of the original, byte-deterministic). The output is not
-committed: .ci/setup writes it after installing the package.
+The published URDF is used as it is except for the <inertial> of the two base antennas, which
+tipqp's URDF check (model/urdf_inertials.py) refuses: 1 mg with an inertia that is not positive
+semi-definite (principal moments -3.5e-8 .. 9.1e-8 kg m^2, no rigid body has a negative one, and
+-3.5e-8 is far beyond round-off), a modelling shortcut rather than a body. Both are dropped (2 mg
+of a 70 kg robot), which makes the antennas massless frames. The published file's other
+shortcuts are legal: mass-0 links with a zero inertia (base_footprint, the grasping frames) are
+massless links, and 0.1 kg with a zero inertia (the tool links, the wrist force-torque sensors)
+is a point mass. Nothing else changes (a text edit of the original, byte-deterministic). The
+output is not committed: .ci/setup writes it after installing the package.
 """
 
 from __future__ import annotations
@@ -25,17 +24,7 @@ from pathlib import Path
 PACKAGE = "example-robot-data"
 VERSION = "6.0.0"
 SOURCE = "cmeel.prefix/share/example-robot-data/robots/tiago_description/robots/tiago_dual.urdf"
-MASSLESS = ["base_footprint", "hand_left_grasping_frame", "hand_right_grasping_frame"]
 DROPPED = ["base_antenna_left_link", "base_antenna_right_link"]
-POINT_MASSES = [
-    "arm_left_tool_link",
-    "wrist_left_ft_link",
-    "wrist_left_ft_tool_link",
-    "arm_right_tool_link",
-    "wrist_right_ft_link",
-    "wrist_right_ft_tool_link",
-]
-SPHERE_I = "0.000004"  # 2/5 m r^2 for m = 0.1 kg, r = 0.01 m
 
 
 def source_urdf() -> Path:
@@ -56,21 +45,9 @@ def _inertial(text: str, link: str) -> re.Match:
 
 
 def fixed_urdf(text: str) -> str:
-    for link in MASSLESS + DROPPED:
+    for link in DROPPED:
         m = _inertial(text, link)
-        if link in MASSLESS and not re.search(r'<mass value="0\.0"\s*/>', m.group(1)):
-            raise SystemExit(f"make_urdf.py: link {link} is no longer massless in the package's URDF")
         text = text[: m.start(1)] + text[m.end(1) :]
-    for link in POINT_MASSES:
-        m = _inertial(text, link)
-        block = m.group(1)
-        zero = re.search(
-            r'<inertia ixx="0(\.0)?" ixy="0(\.0)?" ixz="0(\.0)?" iyy="0(\.0)?" iyz="0(\.0)?" izz="0(\.0)?"', block
-        )
-        if zero is None:
-            raise SystemExit(f"make_urdf.py: link {link} has an inertia now; nothing to fix")
-        sphere = f'<inertia ixx="{SPHERE_I}" ixy="0.0" ixz="0.0" iyy="{SPHERE_I}" iyz="0.0" izz="{SPHERE_I}"'
-        text = text[: m.start(1)] + block.replace(zero.group(0), sphere) + text[m.end(1) :]
     return text
 
 
