@@ -7,7 +7,7 @@ The published URDF is used as it is except for the <inertial> of the two base an
 tipqp's URDF check (model/urdf_inertials.py) refuses: 1 mg with an inertia that is not positive
 semi-definite (principal moments -3.5e-8 .. 9.1e-8 kg m^2, no rigid body has a negative one, and
 -3.5e-8 is far beyond round-off), a modelling shortcut rather than a body. Both are dropped (2 mg
-of a 70 kg robot), which makes the antennas massless frames. The published file's other
+of a 98 kg robot), which makes the antennas massless frames. The published file's other
 shortcuts are legal: mass-0 links with a zero inertia (base_footprint, the grasping frames) are
 massless links, and 0.1 kg with a zero inertia (the tool links, the wrist force-torque sensors)
 is a point mass. Nothing else changes (a text edit of the original, byte-deterministic). The
