@@ -98,8 +98,8 @@ def unload_at_crossing(a: dict) -> Claim:
 
 
 def _inside(m_mm: float) -> str:
-    """A distance into the CSP (mm, negative outside) in words."""
-    return f"{m_mm:.3f} mm inside" if m_mm >= 0.0 else f"{-m_mm:.3f} mm outside"
+    """The CoP's smallest distance into the CSP (mm, negative outside) in words."""
+    return f"at least {m_mm:.3f} mm inside" if m_mm >= 0.0 else f"up to {-m_mm:.3f} mm outside"
 
 
 def cop_csp_margin_solved(a: dict) -> float:
@@ -129,7 +129,7 @@ def binding_loaded(with_tpc: dict, without: dict | None = None) -> Claim:
                 else f"a contact unloads at {s['first_unload_t']} s"
             )
             + f" (smallest force {_num(s['min_contact_force_n'], '.0f')} N, CoP >= "
-            f"{_num(s['min_cop_support_margin_mm'], '.1f')} mm inside the support), the CoP at most {_inside(m)} "
+            f"{_num(s['min_cop_support_margin_mm'], '.1f')} mm inside the support), the CoP {_inside(m)} "
             "the CSP on the solved rows"
         )
     for name, a in (without or {}).items():
