@@ -4,12 +4,16 @@ docs/experiments.md, asserted on the compiled planner's logs (each run < 1 s).""
 
 import numpy as np
 import pytest
+from scipy.optimize import linprog
 
-from tipqp.interface import is_solved
+from tipqp.interface import STATUS, is_solved
 from tipqp.paths import repo_root
 from tipqp.scenario import claims as cl
+from tipqp.scenario import diagnose
 from tipqp.scenario import report as rp
-from tipqp.scenario.log_view import margin
+from tipqp.scenario.log_view import Run, margin
+from tipqp.scenario.run import run_compiled
+from tipqp.scenario.scenario import load_scenario
 
 BINDING = ("static_no_tpc", "static_tpc", "reach_no_tpc", "reach_tpc")
 
@@ -99,15 +103,80 @@ def test_dynamic_with_tpc_binds_where_the_run_without_it_left(runs, claims):
     assert c.holds, c.measured
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="issue 14 item 2 (task scaling): today the hard task and the TPC "
-    "cannot both hold 3 steps after the TPC binds (step 243, status 8), the fallback then tips",
-)
-def test_dynamic_with_tpc_keeps_the_zmp_inside_to_the_end(claims):
+def test_dynamic_with_tpc_keeps_the_zmp_inside_to_the_end(runs, claims):
     for start in ("with the TPC a tip-over row binds", "the planner keeps the ZMP inside"):
         c = _claim(claims, "dynamic binding, TPC (own)", start)
         assert c.holds, (start, c.measured)
+    r = runs["reach_tpc"]
+    st, s = r.col("qp_status").astype(int), r.col("task_scale")
+    scaled = st == STATUS["TASK_SCALED"]
+    # braking as the reference does would tip: the task is scaled above 1 (ahead of its schedule)
+    assert scaled.sum() >= 5 and s[scaled].min() > 1.0 and s[scaled].max() < 1.2  # measured 1.0005-1.074
+    assert r.ok_rows >= 270  # measured 272: from there no rate follows the path at any speed
+    assert r.no_path_motion and r.u.max() <= 0.0  # the safe command holds the ZMP inside to the end
+
+
+def _rebuilt_rows(sym, run, k):
+    """Step k's TPC rows and rate bounds as generated (not tightened), from the log."""
+    _, A, l, u = diagnose._step_data(sym, run, k)
+    nt, ns = run.sc.cfg.ntask, run.sc.cfg.ns
+    return A[nt : nt + ns], u[nt : nt + ns], l[nt + ns :], u[nt + ns :]
+
+
+def _least_max_u(A_T, B_T, lo, hi):
+    """min c s.t. A_T x - B_T <= c, lo <= x <= hi (HiGHS): the least max_j u_j any command allows."""
+    n, ns = A_T.shape[1], A_T.shape[0]
+    res = linprog(
+        np.r_[np.zeros(n), 1.0],
+        A_ub=np.c_[A_T, -np.ones(ns)],
+        b_ub=B_T,
+        bounds=list(zip(lo, hi)) + [(None, None)],
+        method="highs",
+    )
+    assert res.status == 0
+    return float(res.fun)
+
+
+def test_no_step_tips_while_a_non_tipping_command_exists(runs, omms_sym):
+    """Over the dynamic binding run (fallback steps included) no command has max_j u_j > 0 where an
+    LP on the step's rebuilt QP finds a command within the rate bounds with every u_j <= 0."""
+    r = runs["reach_tpc"]
+    mu = r.u.max(axis=1)
+    checked = 0
+    for k in range(len(r.log)):
+        best = _least_max_u(*_rebuilt_rows(omms_sym, r, k))
+        if best < -1e-7:
+            assert mu[k] <= 0.0, (k, mu[k], best)
+            checked += 1
+        else:
+            assert mu[k] <= best + 1e-6, (k, mu[k], best)
+    assert checked == len(r.log)  # measured: a non-tipping command existed at every step
+
+
+def test_a_tip_that_cannot_be_avoided_is_minimised(omms_sym, omms_runtime_lib, tmp_path):
+    """Experiment 3's hold on the small CSP with the load growing five times faster: from some step no
+    rate keeps every u_j <= 0; there the status is TIP_UNAVOIDABLE and max_j u_j is near the LP's least
+    one (OSQP's verdicts on the thin feasible sets near the optimum cost some of the bisection's
+    resolution: measured within 1.2 % of max(|least|, 1 N m s) over 40 such steps), and where a
+    non-tipping command exists no step tips."""
+    text = (repo_root() / "scenarios" / "binding_static_tpc.toml").read_text()
+    model = repo_root() / "scenarios" / "omms" / "planner.toml"
+    text = text.replace('model = "omms/planner.toml"', f'model = "{model}"')
+    text = text.replace("rate = 200.0", "rate = 1000.0").replace("duration = 10.0", "duration = 1.5")
+    assert "rate = 1000.0" in text and "duration = 1.5" in text
+    (tmp_path / "heavy.toml").write_text(text)
+    sc = load_scenario(tmp_path / "heavy.toml", fk=omms_sym.fk)
+    st, log, cols = run_compiled(sc, omms_runtime_lib)
+    r = Run("heavy", sc, int(st), log, cols)
+    status, mu = r.col("qp_status").astype(int), r.u.max(axis=1)
+    tip = np.flatnonzero(status == STATUS["TIP_UNAVOIDABLE"])
+    assert len(log) == sc.n_steps and tip.size >= 5
+    for k in range(len(log)):
+        best = _least_max_u(*_rebuilt_rows(omms_sym, r, k))
+        if status[k] == STATUS["TIP_UNAVOIDABLE"]:
+            assert best > -1e-7 and best - 1e-7 <= mu[k] <= best + 0.02 * max(abs(best), 1.0), (k, mu[k], best)
+        elif best < -1e-7:
+            assert mu[k] <= 0.0, (k, status[k], mu[k], best)
 
 
 @pytest.mark.parametrize("label", ["static binding, TPC (own)", "dynamic binding, TPC (own)"])
@@ -123,7 +192,7 @@ def test_claims_agree_with_the_log(runs, claims):
         solved = is_solved(r.col("qp_status"))
         assert _claim(claims, label, "u_j <= 0 exactly").holds == bool(r.u[solved].max() <= 0.0)
         keeps = _claim(claims, label, "the planner keeps the ZMP inside")
-        assert keeps.holds == bool(solved.all() and r.u.max() <= cl.TOL_U)
+        assert keeps.holds == bool((solved.all() or r.no_path_motion) and r.u.max() <= cl.TOL_U)
         if not solved.all():
             k = int(np.flatnonzero(~solved)[0])
             assert f"from step {k} " in keeps.measured

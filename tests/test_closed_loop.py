@@ -26,8 +26,9 @@ def test_left_invariance_of_the_compiled_planner(omms_sym, omms_runtime_lib):
     assert r.samples == 60 and r.max_error < 1e-8, r
 
 
-def test_both_planners_fail_at_the_same_step_of_fig9_and_brake(omms_sym, omms_runtime_lib):
-    """Experiment 4 becomes infeasible: both planners report it at the same step, same status."""
+def test_both_planners_fail_at_the_same_step_of_fig9_and_stay_upright(omms_sym, omms_runtime_lib):
+    """Experiment 4 becomes infeasible: both planners report it at the same step, same status, and
+    output the same safe command (planner.h: tip-over rows and rate bounds hard, no task)."""
     import json
 
     import numpy as np
@@ -47,10 +48,15 @@ def test_both_planners_fail_at_the_same_step_of_fig9_and_brake(omms_sym, omms_ru
     qd_c = log_c[:, [c(f"qd_{s}") for s in sc.cfg.suffixes]]
     qd_r = log_r[:, [r(f"qd_{s}") for s in sc.cfg.suffixes]]
     assert np.max(np.abs(qd_c - qd_r)) < 1e-6
-    # The failing step's command brakes: no rate grows, and each falls by at most gamma*qdd_max*dt.
-    prev, last = qd_c[-2], qd_c[-1]
-    assert np.all(np.abs(last) <= np.abs(prev) + 1e-15)
-    assert np.all(np.abs(prev) - np.abs(last) <= sc.cfg.gamma * sc.cfg.qdd_max * sc.cfg.dt + 1e-12)
+    # The failing step's command meets that step's rate bounds (rebuilt from CasADi) and keeps u <= 0.
+    from tipqp.scenario import diagnose
+    from tipqp.scenario.log_view import Run
+
+    k = len(log_c) - 1
+    _, _, lo, hi = diagnose._step_data(omms_sym, Run("fig9", sc, int(st_c), log_c, cols), k)
+    b0 = sc.cfg.ntask + sc.cfg.ns
+    assert np.all(qd_c[-1] >= lo[b0:]) and np.all(qd_c[-1] <= hi[b0:])
+    assert log_c[k, [c(f"u_{j + 1}") for j in range(sc.cfg.ns)]].max() <= 0.0
 
 
 def _binding_static(tmp_path, extra_scenario_keys: str = ""):
@@ -134,7 +140,7 @@ def test_check_6_compares_margin_low_steps(omms_sym, omms_runtime_lib, tmp_path)
         assert r.holds, r
         assert r.samples > 0, r
     by = {r.name.split(": ", 1)[1]: r for r in results}
-    assert by["steps not solved by both planners"].max_error == 0
+    assert by["steps whose status differs between the planners"].max_error == 0
     assert all(
         by[f"compiled vs reference, max |{q}| deviation ({u})"].samples == 100
         for q, u in (("qd", "rad/s"), ("u", "N m s"), ("ZMP", "m"))

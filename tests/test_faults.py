@@ -1,5 +1,6 @@
 """Runtime faults of the compiled OMMS planner (issue 6, parts 3-5): each fault class has its own
-status, the command stays finite and is the documented braking fallback, the re-planning trigger
+status, the command stays finite and within the acceleration limits (the safe command where the QP
+failed, the braking fallback where no QP could be formed), the re-planning trigger
 fires before the ZMP leaves the CSP, stale libraries are refused, logs are reproducible."""
 
 import numpy as np
@@ -63,23 +64,48 @@ FAULTS = {
 }
 
 
+# Where the QP with the task fails, the step first scales the task and then falls back to the safe
+# command (TPC and rate rows hard, no task: planner.h); braking as such is left for the faults no
+# QP can be formed for. A QP fault's command therefore keeps the acceleration rows (to the rows'
+# tightening, 1e-9 here) and u <= 0, instead of being the braking command bit for bit.
+QP_FAULTS = {"QP_PRIMAL_INFEASIBLE", "QP_MAX_ITER", "QP_OTHER"}
+# the recovery's status where it gives a command: 1 m in one step is scaled to s = 0 (the hands
+# held still); lambda = 1e3 stays at max_iter in every probe, so the safe command answers
+RECOVERED = {"QP_PRIMAL_INFEASIBLE": STATUS["TASK_SCALED"]}
+
+
+def _assert_safe(r, qd_prev, brake, moving_within_limits):
+    assert np.all(np.isfinite(r.qd)) and r.u.max() <= 0.0
+    # rates beyond what the position rows (31) allow at this pose are pulled inside them at once:
+    # the rate box, not the acceleration rows alone, bounds the command then
+    if moving_within_limits:
+        assert np.all(np.abs(r.qd - qd_prev) <= brake + 1e-9)
+
+
 @pytest.mark.parametrize("fault", sorted(FAULTS))
-def test_each_fault_has_its_status_and_brakes_within_the_acceleration_limits(fault, fig7, omms_runtime_lib):
+def test_each_fault_has_its_status_and_stays_within_the_acceleration_limits(fault, fig7, omms_runtime_lib):
     p = Planner(omms_runtime_lib)
     brake = _brake(fig7.cfg)
     ok = p.step(**_args(fig7), brake=brake)
     assert ok.status == STATUS["OK"]
     # a robot in motion: the rates of a solved step (this fault's status), and large rates (any
     # fault: the joint bounds may already make the QP infeasible)
-    for qd_prev, want in ((ok.qd, STATUS[fault]), (np.linspace(-0.6, 0.6, fig7.cfg.nq), None)):
+    for qd_prev, want in ((ok.qd, RECOVERED.get(fault, STATUS[fault])), (np.linspace(-0.6, 0.6, fig7.cfg.nq), None)):
         args = FAULTS[fault]({**_args(fig7), "qd_prev": qd_prev})
         r = p.step(**args, brake=brake)
         assert r.status == want if want is not None else not is_solved(r.status), r.status_str
-        _assert_brakes(r.qd, qd_prev, brake)
+        if fault in QP_FAULTS:
+            _assert_safe(r, qd_prev, brake, want is not None)
+        else:
+            _assert_brakes(r.qd, qd_prev, brake)
         assert all(np.all(np.isfinite(getattr(r, k))) for k in ("u", "zmp", "F_S", "V_C", "ee_p", "ee_R"))
-    # without a brake vector the documented fallback is an immediate stop
+    # without a brake vector the documented fallback is an immediate stop (for a QP fault: the
+    # safe command nearest to rest, rest itself but for the rows' tightening where a joint sits
+    # on a limit of the start pose)
     r = p.step(**FAULTS[fault]({**_args(fig7), "qd_prev": ok.qd}))
-    assert r.status == STATUS[fault] and np.all(r.qd == 0.0)
+    if fault not in RECOVERED:
+        assert r.status == STATUS[fault]
+        assert np.all(r.qd == 0.0) if fault not in QP_FAULTS else np.all(np.abs(r.qd) <= 1e-8)
 
 
 def test_fallback_from_nonfinite_rates_uses_the_last_solved_command(fig7, omms_runtime_lib):
@@ -110,7 +136,7 @@ def test_repeated_faults_decay_to_rest_in_the_predicted_number_of_steps(fig7, om
 def test_margin_trigger_fires_before_the_zmp_leaves_the_csp(overload):
     sc, st, log, cols = overload
     c = {n: i for i, n in enumerate(cols)}
-    assert cols[-1] == "margin" and cols.index("dual_res") == len(cols) - 2  # appended, order kept
+    assert cols[-3:] == ["margin", "task_scale", "ref_t"] and cols.index("dual_res") == len(cols) - 4  # appended
     status = log[:, c["qp_status"]].astype(int)
     u = log[:, [c[f"u_{j + 1}"] for j in range(sc.cfg.ns)]]
     np.testing.assert_array_equal(log[:, c["margin"]], -u.max(axis=1))
@@ -132,12 +158,15 @@ def test_margin_trigger_fires_before_the_zmp_leaves_the_csp(overload):
     assert np.all(log[low[0] : fault[0], c["margin"]] < sc.margin_threshold)
     # while solved the ZMP is inside (u <= 0 to OSQP's tolerance)
     assert np.all(u[: fault[0]] <= 1e-6)
-    # the run went on after the fault (continue_on_fault) with the braking fallback
+    # the run went on after the fault (continue_on_fault) with the safe command, then (no rate keeps
+    # u <= 0 any more) the least tip-over's, each within the acceleration limits
     assert len(log) == sc.n_steps
+    assert np.all(status[fault[0] + 1 :] == STATUS["TIP_UNAVOIDABLE"])
+    assert u[fault[0]].max() <= 0.0
     qd = log[:, [c[f"qd_{s}"] for s in sc.cfg.suffixes]]
     brake = _brake(sc.cfg)
     for k in fault:
-        _assert_brakes(qd[k], qd[k - 1], brake)
+        assert np.all(np.abs(qd[k] - qd[k - 1]) <= brake + 1e-9), k
 
 
 def test_margin_trigger_needs_tpc_and_a_positive_threshold(fig7, omms_runtime_lib):
@@ -185,4 +214,4 @@ def test_two_runs_give_byte_identical_logs_without_timing(tmp_path, omms_runtime
         logs.append((tmp_path / f"run{k}" / "log.csv").read_bytes())
     assert logs[0] == logs[1]
     header = logs[0].splitlines()[0].decode().split(",")
-    assert "step_us" in header and header[-1] == "margin"
+    assert "step_us" in header and header[-3:] == ["margin", "task_scale", "ref_t"]

@@ -13,7 +13,10 @@ DT = 0.025
 
 
 def _log(cfg, n, task_scale=False):
-    cols = config_log_columns(cfg) + (["task_scale"] if task_scale else [])
+    # a log of a runtime without task scaling has neither of the last two columns
+    cols = [c for c in config_log_columns(cfg) if c not in ("task_scale", "ref_t")] + (
+        ["task_scale"] if task_scale else []
+    )
     log = np.zeros((n, len(cols)))
     log[:, cols.index("t")] = DT * np.arange(n)
     for j in range(cfg.ns):

@@ -182,7 +182,7 @@ def test_reference_planner_log_has_the_compiled_columns(omms_cfg, omms_runtime_l
 
     p = Planner(omms_runtime_lib)
     compiled = binding.column_names(p.dims, omms_cfg.suffixes, [e.suffix for e in omms_cfg.end_effectors])
-    assert log_columns(omms_cfg) == compiled and compiled[-1] == "margin"
+    assert log_columns(omms_cfg) == compiled and compiled[-3:] == ["margin", "task_scale", "ref_t"]
     p.release()
 
 

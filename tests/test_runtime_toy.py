@@ -278,12 +278,19 @@ def test_nonfinite_and_out_of_range_inputs(planner):
 def test_infeasible_qp_then_recovery(planner):
     q, qd_prev, base, load, ref_p, ref_R = random_state(np.random.default_rng(2))
     far = ref_p + 10.0  # |task twist| ~ 1000 m/s: outside the task band for any feasible rate
-    r = planner.step(q, qd_prev, base, G, load, CSP, far, ref_R, 1.0, 1, 1.0)
-    assert r.status == STATUS["QP_PRIMAL_INFEASIBLE"] and r.osqp_status == 3
-    assert _finite_outputs(r) and np.all(r.qd == 0)
-    np.testing.assert_allclose(r.u, monitor(q, qd_prev, np.zeros(4), load)[0], rtol=1e-12, atol=1e-12)
     ref = python_qp(q, qd_prev, base, load, far, ref_R, 1.0, 1, 1.0)
     assert ref.info.status == "primal infeasible"
+    # the runtime then scales the task (planner.h): no speed towards the far reference is within the
+    # bounds, and s = 0 is, so the end-effectors are held where they are: the QP whose reference is
+    # their present pose
+    r = planner.step(q, qd_prev, base, G, load, CSP, far, ref_R, 1.0, 1, 1.0)
+    assert r.status == STATUS["TASK_SCALED"] and r.task_scale == 0.0 and _finite_outputs(r)
+    _, _, A, lo, hi = FNS["qp"](q, qd_prev, G, load, np.zeros(toy.NTASK), 1.0, 1, CSP, q, 0.0, 0.0)
+    Ax = casadi_to_csc(A) @ r.qd
+    lo, hi = np.array(lo).ravel(), np.array(hi).ravel()
+    assert np.abs(Ax[: toy.NTASK]).max() <= 1e-9  # J qd = 0: the end-effectors held
+    assert np.all(Ax[toy.NTASK :] <= hi[toy.NTASK :]) and np.all(Ax[toy.NTASK :] >= lo[toy.NTASK :])
+    np.testing.assert_allclose(r.u, monitor(q, qd_prev, r.qd, load)[0], rtol=1e-12, atol=1e-12)
     r = planner.step(q, qd_prev, base, G, load, CSP, ref_p, ref_R, 1.0, 1, 0.5)
     assert r.status == 0
 
@@ -298,7 +305,9 @@ def test_run_log_layout_integration_and_errors(planner):
     c = {n: i for i, n in enumerate(names)}
     assert names[:8] == ["t", "zmp_x", "zmp_y", "zmp_z", "u_norm", "u_1", "u_2", "u_3"]
     assert names[8:12] == ["ee_pos_err_t", "ee_pos_err_c", "ee_rot_err_t", "ee_rot_err_c"]
-    assert names[-6:] == ["base_x", "base_y", "base_yaw", "prim_res", "dual_res", "margin"]
+    assert names[-8:] == ["base_x", "base_y", "base_yaw", "prim_res", "dual_res", "margin", "task_scale", "ref_t"]
+    np.testing.assert_array_equal(log[:, c["task_scale"]], 1.0)  # every step met its task: no scaling,
+    np.testing.assert_array_equal(log[:, c["ref_t"]], log[:, c["t"]])  # so the reference ran on time
     np.testing.assert_allclose(log[:, c["t"]], np.arange(150) * toy.DT, atol=1e-15)
     qcols = [c[f"q_{j}"] for j in toy.JOINTS]
     qdcols = [c[f"qd_{j}"] for j in toy.JOINTS]

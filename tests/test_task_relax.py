@@ -14,6 +14,7 @@ from tipqp.scenario.run import run_compiled
 from tipqp.scenario.scenario import load_scenario
 
 RELAXED = 13
+SCALED = 15
 
 
 @pytest.fixture(scope="module")
@@ -28,7 +29,8 @@ def test_relaxation_only_where_the_hard_task_is_infeasible(relaxed_runs):
     sc, (st, log, cols), (st_hard, log_hard, _) = relaxed_runs
     status = log[:, cols.index("qp_status")]
     assert st == RELAXED and len(log) == sc.n_steps
-    assert set(np.unique(status)) <= {0, RELAXED}
+    # after a relaxed step the hands return to their path, scaled where all at once is infeasible
+    assert set(np.unique(status)) <= {0, RELAXED, SCALED}
     first = int(np.flatnonzero(status == RELAXED)[0])
     # Up to that step both runs are the same; the hard-task run stops there, infeasible.
     assert st_hard == 6 and len(log_hard) == first + 1

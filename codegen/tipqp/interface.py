@@ -22,7 +22,7 @@ import numpy as np
 
 #: Bumped whenever a public struct, enum value or function signature of planner.h/tools.h changes;
 #: the binding refuses a library that reports another one (planner.h: TIPQP_ABI_VERSION).
-ABI_VERSION = 1
+ABI_VERSION = 2
 
 
 @dataclass(frozen=True)
@@ -54,6 +54,18 @@ STATUSES: tuple[Status, ...] = (
     Status(12, "TIPQP_WARN_MARGIN_LOW", "solved, but the tip-over margin is below the threshold: re-plan", True),
     Status(13, "TIPQP_WARN_TASK_RELAXED", "task infeasible, solved as a penalty: command valid, task not met", True),
     Status(14, "TIPQP_ERR_ALREADY_INITIALISED", "another planner of this library is live (release it first)", False),
+    Status(
+        15,
+        "TIPQP_WARN_TASK_SCALED",
+        "task and TPC could not both hold: solved with J qd = s xdot, s < 1 (on the path, late)",
+        True,
+    ),
+    Status(
+        16,
+        "TIPQP_ERR_TIP_UNAVOIDABLE",
+        "no rate within the bounds keeps every u_j <= 0: the command minimises max_j u_j",
+        False,
+    ),
 )
 STATUS_COUNT = len(STATUSES)
 STATUS: dict[str, int] = {s.name: s.number for s in STATUSES}
@@ -62,7 +74,7 @@ SOLVED: tuple[int, ...] = tuple(s.number for s in STATUSES if s.solved)
 
 
 def is_solved(status):
-    """True where the command came from a solved QP (OK, MARGIN_LOW, TASK_RELAXED).
+    """True where the command came from a solved QP (OK, MARGIN_LOW, TASK_RELAXED, TASK_SCALED).
 
     A number gives a bool; an array (a log's qp_status column) gives a bool array."""
     a = np.asarray(status)
@@ -146,6 +158,7 @@ STEP_OUTPUT: tuple[Field, ...] = (
     _f("dual_res", "double", None, "OSQP dual residual"),
     _f("max_viol", "double", None, "largest violation of l <= A qd <= u on the CasADi data"),
     _f("margin", "double", None, "-max_j u_j of the output command (> 0: ZMP strictly inside the CSP)"),
+    _f("task_scale", "double", None, "s of J qd = s xdot: 1 task met, < 1 scaled, 0 when no task row held"),
 )
 
 SCENARIO: tuple[Field, ...] = (
@@ -252,7 +265,7 @@ def log_columns(ns: int, joint_suffixes: Sequence[str], ee_suffixes: Sequence[st
         + ["qp_status", "qp_iter", "step_us"]
         + [f"qd_{s}" for s in joints]
         + [f"q_{s}" for s in joints]
-        + ["base_x", "base_y", "base_yaw", "prim_res", "dual_res", "margin"]
+        + ["base_x", "base_y", "base_yaw", "prim_res", "dual_res", "margin", "task_scale", "ref_t"]
     )
 
 

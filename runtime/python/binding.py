@@ -336,9 +336,10 @@ class Planner:
         largest rate change per step (None: stop at once); posture (nq) with posture_weight > 0
         adds the posture term (docs/model.md M13), limit_weight > 0 the limit weighting (M14).
 
-        Returns a StepResult (status, its text, every output). A wrong array length raises ValueError;
-        C's refusals (NONFINITE_INPUT, INPUT_RANGE, ...) come back as the status, with the fallback
-        command in qd."""
+        Returns a StepResult (status, its text, every output, task_scale: the s of J qd = s xdot the
+        command met). A wrong array length raises ValueError; C's refusals (NONFINITE_INPUT,
+        INPUT_RANGE, ...) come back as the status, with the fallback command in qd (planner.h: the
+        safe command after a QP failure, the braking one where no QP could be formed)."""
         values = dict(
             q=q,
             qd_prev=qd_prev,
@@ -433,7 +434,8 @@ class Planner:
     def run_scenario(self, sc, no_timing: bool = False) -> tuple[int, np.ndarray, list[str]]:
         """Run a tipqp.scenario.Scenario (ee_ref_p (n+1, nee, 3), ee_ref_R (n+1, nee, 3, 3)).
 
-        The fallback brakes within the acceleration rows of eq. 33: gamma * qdd_max * dt per step."""
+        brake = gamma * qdd_max * dt (the acceleration rows of eq. 33): the braking command the safe
+        command stays nearest to after a QP failure, and the fallback where no QP can be formed."""
         n = sc.n_steps
         brake = sc.cfg.gamma * np.asarray(sc.cfg.qdd_max, dtype=np.float64) * sc.cfg.dt
         ref_R = np.asarray(sc.ee_ref_R, dtype=np.float64).transpose(0, 1, 3, 2).reshape(n + 1, -1)

@@ -60,7 +60,7 @@ enum { TIPQP_FK_IN_Q, TIPQP_FK_N_IN };
 enum { TIPQP_FK_OUT_EE_P, TIPQP_FK_OUT_EE_R, TIPQP_FK_N_OUT };
 
 /* Doubles per log row of run() (tools.h lists the columns). */
-#define TIPQP_LOG_COLS (14 + TIPQP_NS + 2 * TIPQP_NEE + 2 * TIPQP_NQ)
+#define TIPQP_LOG_COLS (16 + TIPQP_NS + 2 * TIPQP_NEE + 2 * TIPQP_NQ)
 
 struct tipqp_planner {
   unsigned magic;
@@ -75,8 +75,23 @@ struct tipqp_planner {
   double *ee_R_C;    /* [9*NEE] */
   double *last_safe; /* [NQ] last command that came from a solved QP (for the fallback) */
   double *Jd;        /* [NTASK*QP_N] task rows of A, dense row-major (the relaxed re-solve) */
+  double *xbest;     /* [QP_N] best accepted solution of a bisection (task_scale.c, fallback.c) */
+  double *cmd;       /* [QP_N] the braking command clipped into the rate box (fallback.c) */
+  double *tpc_hi;    /* [NS] the step's tightened TPC upper bounds (the least-tip bisection shifts them) */
+  double row_tol;    /* a re-solve's x is accepted when it meets every row within this (half the margin) */
   int have_last_safe;
 };
+
+/* Rows of the QP: task [0, NTASK), TPC [NTASK, NTASK+NS), rate bounds (A's rows there are the
+ * identity, one per variable) [NTASK+NS, QP_M). */
+#define TIPQP_ROW_TPC TIPQP_NTASK
+#define TIPQP_ROW_RATE (TIPQP_NTASK + TIPQP_NS)
+
+/* Re-solves in one step's bisections: each halves the interval (1/128 of the task speed, 1/256 of
+ * the least-tip interval), so a failing step costs a bounded number of solves. */
+#define TIPQP_SCALE_PROBES 7
+#define TIPQP_TIP_PROBES 8
+#define TIPQP_SCALE_MAX 2.0 /* largest task scale tried (task_scale.c) */
 
 /* memory.c */
 void TIPQP_API(priv_layout)(tipqp_layout *L);
@@ -113,7 +128,20 @@ void TIPQP_API(priv_log_so3)(const double R[9], double w[3]);
 double TIPQP_API(priv_rot_angle)(const double R[9]);
 void TIPQP_API(priv_se2_step)(const double pose[3], double vx, double vy, double wz, double dt, double out[3]);
 
-/* fallback.c: the command sent when the QP cannot give one (issue 6 replaces this policy) */
+/* osqp_glue.c: only l and u changed since the last update (no refactorisation) */
+int TIPQP_API(priv_osqp_update_bounds)(const double *l, const double *u);
+
+/* task_scale.c: a cold-started re-solve of the planner's QP data (all of P, A, q, l, u with full,
+ * else l and u only), accepted when its x meets every row within row_tol, whatever OSQP's status
+ * (a max_iter iterate that meets them is a command; an "infeasible" verdict leaves x NaN) */
+enum { TIPQP_PROBE_REJECTED, TIPQP_PROBE_ACCEPTED, TIPQP_PROBE_STALLED /* rejected at the iteration limit */ };
+int TIPQP_API(priv_probe)(tipqp_planner *p, tipqp_step_output *out, int full);
+/* 1: p->x meets the task rows scaled by *s (the s nearest to 1 found), the rest as generated */
+int TIPQP_API(priv_scale_task)(tipqp_planner *p, tipqp_step_output *out, double *s);
+
+/* fallback.c: the commands when no QP with the task gives one */
+enum { TIPQP_CMD_NONE, TIPQP_CMD_SAFE, TIPQP_CMD_LEAST_TIP };
+int TIPQP_API(priv_safe_command)(tipqp_planner *p, const tipqp_step_input *in, tipqp_step_output *out);
 void TIPQP_API(priv_fallback)(const tipqp_planner *p, const tipqp_step_input *in, double qd[TIPQP_NQ]);
 
 /* util: finite checks */

@@ -45,11 +45,13 @@ static void carve(cursor *c, const tipqp_layout *L, tipqp_planner *p) {
       take(c, TIPQP_QP_N * sizeof(double)),    take(c, TIPQP_QP_M * sizeof(double)),
       take(c, 3 * TIPQP_NEE * sizeof(double)), take(c, 9 * TIPQP_NEE * sizeof(double)),
       take(c, TIPQP_NQ * sizeof(double)),      take(c, TIPQP_NTASK * TIPQP_QP_N * sizeof(double)),
+      take(c, TIPQP_QP_N * sizeof(double)),    take(c, TIPQP_QP_N * sizeof(double)),
+      take(c, TIPQP_NS * sizeof(double)),
   };
   if (p) {
     p->Px = d[0], p->qlin = d[1], p->Ax = d[2], p->qp_lo = d[3], p->qp_hi = d[4], p->task_vel = d[5];
     p->x = d[6], p->Ax_qd = d[7], p->ee_p_C = d[8], p->ee_R_C = d[9], p->last_safe = d[10];
-    p->Jd = d[11];
+    p->Jd = d[11], p->xbest = d[12], p->cmd = d[13], p->tpc_hi = d[14];
   }
 }
 

@@ -56,6 +56,10 @@ int TIPQP_API(priv_osqp_update)(const double *Px, const double *Ax, const double
   return (int)e;
 }
 
+int TIPQP_API(priv_osqp_update_bounds)(const double *l, const double *u) {
+  return (int)osqp_update_data_vec(&S, OSQP_NULL, l, u);
+}
+
 void TIPQP_API(priv_osqp_solve)(double *x, tipqp_qp_result *r) {
   int i;
   r->solve_flag = (int)osqp_solve(&S);

@@ -21,6 +21,9 @@ const char *TIPQP_API(status_str)(tipqp_status s) {
       [TIPQP_WARN_MARGIN_LOW] = "tip-over margin below threshold (command valid; re-plan)",
       [TIPQP_WARN_TASK_RELAXED] = "task infeasible, solved as a penalty (command valid and safe; task not met)",
       [TIPQP_ERR_ALREADY_INITIALISED] = "another planner of this library is live (release it first)",
+      [TIPQP_WARN_TASK_SCALED] =
+          "task and TPC could not both hold: task scaled along its path (command valid and safe)",
+      [TIPQP_ERR_TIP_UNAVOIDABLE] = "no rate within the bounds keeps u <= 0: command minimises max_j u_j",
   };
   if ((int)s < 0 || (int)s >= TIPQP_STATUS_COUNT) return "unknown status";
   return text[s];

@@ -31,7 +31,7 @@ static void clear_outputs(tipqp_step_output *o) {
   memset(o->ee_p, 0, 3 * TIPQP_NEE * sizeof(double));
   memset(o->ee_R, 0, 9 * TIPQP_NEE * sizeof(double));
   o->qp_iter = 0, o->osqp_status = 0;
-  o->prim_res = o->dual_res = o->max_viol = o->margin = 0.0;
+  o->prim_res = o->dual_res = o->max_viol = o->margin = o->task_scale = 0.0;
 }
 
 static tipqp_status check_inputs(const tipqp_step_input *in) {
@@ -139,6 +139,7 @@ static void tighten_rows(tipqp_planner *p) {
   for (i = 0; i < TIPQP_QP_M; i++)
     if (p->Ax_qd[i] > S) S = p->Ax_qd[i];
   margin = 2.0 * (eps_abs + eps_rel * S);
+  p->row_tol = 0.5 * margin; /* what OSQP's own test allows: a re-solve's x within it meets the original rows */
   for (i = TIPQP_NTASK; i < b0; i++)
     if (p->qp_hi[i] < inf) p->qp_hi[i] -= margin;
   for (i = b0; i < TIPQP_QP_M; i++) {
@@ -199,23 +200,48 @@ static tipqp_status solve(tipqp_planner *p, tipqp_step_output *out) {
   return TIPQP_OK;
 }
 
-static tipqp_status plan(tipqp_planner *p, const tipqp_step_input *in, tipqp_step_output *out) {
+static int qp_failure(tipqp_status st) {
+  return st >= TIPQP_ERR_QP_PRIMAL_INFEASIBLE && st <= TIPQP_ERR_QP_OTHER;
+}
+
+/* *have_cmd: out->qd holds a command (solved, or the safe / least-tip one of a QP failure). */
+static tipqp_status plan(tipqp_planner *p, const tipqp_step_input *in, tipqp_step_output *out, int *have_cmd) {
   const double *fk_in[TIPQP_FK_N_IN] = {[TIPQP_FK_IN_Q] = in->q};
   double *fk_out[TIPQP_FK_N_OUT] = {[TIPQP_FK_OUT_EE_P] = p->ee_p_C, [TIPQP_FK_OUT_EE_R] = p->ee_R_C};
-  tipqp_status st;
+  tipqp_status st, failed;
+  double s;
+  int cmd;
+  *have_cmd = 0;
   if (eval(&p->fk, fk_in, fk_out) != 0 || !FIN(p->ee_p_C, 3 * TIPQP_NEE) || !FIN(p->ee_R_C, 9 * TIPQP_NEE))
     return TIPQP_ERR_EVAL;
   ee_and_task(p, in, out);
   if ((st = qp_data(p, in)) != TIPQP_OK) return st;
-  st = solve(p, out);
-  if (st == TIPQP_ERR_QP_PRIMAL_INFEASIBLE && in->task_relax_weight > 0.0 && relax_task(p, in->task_relax_weight)) {
-    /* At most one more solve per step, from a cold start: the failed iterate is no guide. */
-    TIPQP_API(priv_osqp_reset)();
-    if ((st = solve(p, out)) == TIPQP_OK) st = TIPQP_WARN_TASK_RELAXED;
+  if ((st = solve(p, out)) == TIPQP_OK) {
+    out->task_scale = 1.0;
+    goto command;
   }
-  if (st != TIPQP_OK && st != TIPQP_WARN_TASK_RELAXED) return st;
+  if (!qp_failure(st)) return st;
+  failed = st;
+  /* upright first, then the path, then the schedule: slow down along the path before leaving it */
+  if (TIPQP_API(priv_scale_task)(p, out, &s)) {
+    out->task_scale = s;
+    st = TIPQP_WARN_TASK_SCALED;
+    goto command;
+  }
+  if (failed == TIPQP_ERR_QP_PRIMAL_INFEASIBLE && in->task_relax_weight > 0.0 && relax_task(p, in->task_relax_weight)) {
+    /* From a cold start: the failed iterate is no guide. */
+    TIPQP_API(priv_osqp_reset)();
+    if (solve(p, out) == TIPQP_OK) {
+      st = TIPQP_WARN_TASK_RELAXED;
+      goto command;
+    }
+  }
+  if ((cmd = TIPQP_API(priv_safe_command)(p, in, out)) == TIPQP_CMD_NONE) return failed;
+  st = cmd == TIPQP_CMD_SAFE ? failed : TIPQP_ERR_TIP_UNAVOIDABLE;
+command:
   out->max_viol = max_violation(p);
   memcpy(out->qd, p->x, TIPQP_NQ * sizeof(double));
+  *have_cmd = 1;
   return st;
 }
 
@@ -243,6 +269,7 @@ static double margin_of(const double *u) {
 
 tipqp_status TIPQP_API(step)(tipqp_planner *p, const tipqp_step_input *in, tipqp_step_output *out) {
   tipqp_status st;
+  int have_cmd;
   if (!TIPQP_API(priv_is_live)(p) || !in || !out || !outputs_present(out)) return TIPQP_ERR_NULL_ARG;
   clear_outputs(out);
   if (!inputs_present(in)) return TIPQP_ERR_NULL_ARG;
@@ -250,16 +277,19 @@ tipqp_status TIPQP_API(step)(tipqp_planner *p, const tipqp_step_input *in, tipqp
     TIPQP_API(priv_fallback)(p, in, out->qd); /* inputs unusable: no generated function is run */
     return st;
   }
-  st = plan(p, in, out);
-  if (st == TIPQP_OK || st == TIPQP_WARN_TASK_RELAXED) {
+  st = plan(p, in, out, &have_cmd);
+  if (st == TIPQP_OK || st == TIPQP_WARN_TASK_RELAXED || st == TIPQP_WARN_TASK_SCALED) {
     memcpy(p->last_safe, out->qd, TIPQP_NQ * sizeof(double));
     p->have_last_safe = 1;
   } else {
-    TIPQP_API(priv_fallback)(p, in, out->qd);
-    out->max_viol = 0.0;
-    if (st >= TIPQP_ERR_QP_PRIMAL_INFEASIBLE && st <= TIPQP_ERR_QP_OTHER)
+    if (!have_cmd) {
+      TIPQP_API(priv_fallback)(p, in, out->qd);
+      out->max_viol = 0.0;
+    }
+    if (qp_failure(st) || st == TIPQP_ERR_TIP_UNAVOIDABLE)
       TIPQP_API(priv_osqp_reset)(); /* do not warm-start the next step from a failed solve */
   }
+  if (st == TIPQP_WARN_TASK_SCALED) TIPQP_API(priv_osqp_reset)(); /* OSQP holds the last probe, maybe a rejected one */
   /* the monitor reports what the output command does, also for the fallback command */
   if (monitor(p, in, out)) {
     out->margin = margin_of(out->u);

@@ -460,10 +460,15 @@ def binding_tpc(label: str, r: Run) -> list[Claim]:
     if n < len(r.log):
         out_after = float(mu[n:].max())
         k_out = n + np.flatnonzero(mu[n:] > TOL_U)
+        lp = (
+            "an LP finds no rate along the path at any speed there"
+            if r.no_path_motion
+            else "but an LP finds a rate along the path there"
+        )
         measured = (
             f"no command meets the task and the TPC from step {n} (t = {r.t[n]:.3f} s, status {int(st[n])}): "
-            f"{r.failure_reason or 'reason not diagnosed'}; {int((~solved).sum())} of {len(r.log)} steps not solved; "
-            f"after it max_j u_j = {out_after:.4f} N m s"
+            f"{r.failure_reason or 'reason not diagnosed'}; {lp}; {int((~solved).sum())} of {len(r.log)} steps "
+            f"not solved; after it max_j u_j = {out_after:.3e} N m s"
             + (
                 f", the ZMP outside from t = {r.t[k_out[0]]:.3f} s (ZMP x up to {r.col('zmp_x').max():.4f} m)"
                 if k_out.size
@@ -476,10 +481,11 @@ def binding_tpc(label: str, r: Run) -> list[Claim]:
         Claim(
             label,
             "the planner keeps the ZMP inside for as long as an admissible motion exists, and says when none does",
-            "every step solved with the task hard, or the first failing step named with its diagnosis; "
+            "every step solved (the task hard or scaled along its path), or at the first failing step an LP "
+            "finds no rate within the bounds that keeps the TPC and follows the path at any speed; "
             f"max_j u_j <= {TOL_U:g} N m s at every step (fallback commands included)",
             measured,
-            bool(n == len(r.log) and mu.max() <= TOL_U),
+            bool((n == len(r.log) or r.no_path_motion) and mu.max() <= TOL_U),
         )
     )
     return claims

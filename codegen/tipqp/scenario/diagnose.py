@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import linprog
 
+from . import ref_time
 from .reference_planner import ReferencePlanner
 
 
@@ -19,16 +20,16 @@ def _feasible(A_eq, b_eq, A_ub, b_ub, lo, hi) -> bool:
     return res.status == 0
 
 
-def infeasibility_reason(sym, run, k: int) -> str:
-    """A sentence on the constraints of step k of `run` (a log_view.Run whose step k failed)."""
+def _step_data(sym, run, k: int):
+    """Step k's task twist and its QP (A dense, l, u) as the planner formed them, from the log."""
     cfg, sc = sym.cfg, run.sc
     q = run.cols_of([f"q_{s}" for s in cfg.suffixes])[k]
     qd_prev = run.cols_of([f"qd_{s}" for s in cfg.suffixes])[k - 1] if k > 0 else np.zeros(cfg.nq)
     pose = run.cols_of(["base_x", "base_y", "base_yaw"])[k]
-    task = ReferencePlanner(sym.functions, cfg, {}).task_twist(
-        q, pose, sc.ee_ref_p[k + 1], sc.ee_ref_R[k + 1], sc.task_gain
-    )
-    P, qlin, A, l, u = sym.functions["qp"](
+    T = ref_time.targets_of_log(run.col("ref_t"), cfg.dt, sc.n_steps)[k] if "ref_t" in run.c else k + 1
+    ref_p, ref_R = ref_time.ref_at(sc.ee_ref_p, sc.ee_ref_R, T)
+    task = ReferencePlanner(sym.functions, cfg, {}).task_twist(q, pose, ref_p, ref_R, sc.task_gain)
+    _, _, A, l, u = sym.functions["qp"](
         q,
         qd_prev,
         sc.g_C,
@@ -41,7 +42,37 @@ def infeasibility_reason(sym, run, k: int) -> str:
         sc.posture_weight,
         sc.limit_weight,
     )
-    A, l, u = np.array(A), np.array(l).ravel(), np.array(u).ravel()
+    return task, np.array(A), np.array(l).ravel(), np.array(u).ravel()
+
+
+def path_motion_exists(sym, run, k: int) -> bool:
+    """Whether some rate within step k's bounds keeps the TPC rows and moves the end-effectors
+    along their task at some speed s >= 0 (J qd = s xdot): an LP over (qd, s), no solver tolerance."""
+    cfg = sym.cfg
+    task, A, l, u = _step_data(sym, run, k)
+    nt, ns = cfg.ntask, cfg.ns
+    lo, hi = l[nt + ns :], u[nt + ns :]
+    if np.any(lo > hi):
+        return False
+    A_T, B_T = A[nt : nt + ns], u[nt : nt + ns]
+    rows = np.isfinite(B_T) & (B_T < 1e29)
+    n = A.shape[1]
+    res = linprog(
+        np.zeros(n + 1),
+        A_ub=np.c_[A_T[rows], np.zeros(int(rows.sum()))] if rows.any() else None,
+        b_ub=B_T[rows] if rows.any() else None,
+        A_eq=np.c_[A[:nt], -task],
+        b_eq=np.zeros(nt),
+        bounds=list(zip(lo, hi)) + [(0.0, None)],
+        method="highs",
+    )
+    return res.status == 0
+
+
+def infeasibility_reason(sym, run, k: int) -> str:
+    """A sentence on the constraints of step k of `run` (a log_view.Run whose step k failed)."""
+    cfg = sym.cfg
+    task, A, l, u = _step_data(sym, run, k)
     nt, ns, nq = cfg.ntask, cfg.ns, cfg.nq
     lo, hi = l[nt + ns :], u[nt + ns :]
     crossed = [cfg.suffixes[j] for j in range(nq) if lo[j] > hi[j] + 1e-12]

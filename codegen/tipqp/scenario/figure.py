@@ -23,7 +23,7 @@ ARM_NAMES = {"l": "left arm", "r": "right arm"}
 MARKS = {
     "binding": ("a TPC row binds (max u_j within [-1e-6, 1e-6])", "tab:orange"),
     "outside": ("ZMP outside the CSP (max u_j > 1e-6)", "tab:red"),
-    "scaled": ("task scaled (task_scale < 1)", "tab:cyan"),
+    "scaled": ("task scaled (task_scale != 1)", "tab:cyan"),
     "relaxed": ("task relaxed (TASK_RELAXED)", "tab:purple"),
     "fault": ("fault (not solved)", "k"),
 }
@@ -46,8 +46,12 @@ def marked_steps(log: np.ndarray, cols: list[str]) -> dict[str, np.ndarray]:
     mu = log[:, [cols.index(f"u_{j + 1}") for j in range(ns)]].max(axis=1)
     st = log[:, cols.index("qp_status")]
     solved = is_solved(st)
+    # a scaled task has s != 1 (above 1 where braking as the reference does would tip); a relaxed
+    # or faulted step logs s = 0 and is marked as such instead
     scaled = (
-        (log[:, cols.index("task_scale")] < 1.0 - 1e-12) & solved if "task_scale" in cols else np.zeros(len(log), bool)
+        (np.abs(log[:, cols.index("task_scale")] - 1.0) > 1e-12) & solved & (st != STATUS["TASK_RELAXED"])
+        if "task_scale" in cols
+        else np.zeros(len(log), bool)
     )
     return {
         "binding": solved & (mu >= -DELTA) & (mu <= TOL_U),

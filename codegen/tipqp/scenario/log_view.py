@@ -22,6 +22,7 @@ class Run:
     log: np.ndarray
     cols: list
     failure_reason: str = ""  # diagnose.infeasibility_reason of the failing step, if any
+    no_path_motion: bool = False  # diagnose.path_motion_exists found no rate along the path at the failing step
 
     def __post_init__(self):
         self.c = {n: i for i, n in enumerate(self.cols)}

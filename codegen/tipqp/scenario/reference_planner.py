@@ -16,6 +16,7 @@ from scipy.spatial.transform import Rotation
 from ..generate.osqp_code import casadi_to_csc
 from ..interface import STATUS, config_log_columns, is_solved
 from ..symbolic.quantities import OSQP_INFTY
+from . import ref_time
 from .frames import rz
 from .scenario import Scenario
 
@@ -34,6 +35,15 @@ TIPQP_QP_OTHER = STATUS["QP_OTHER"]
 TIPQP_PRIMAL_INFEASIBLE = STATUS["QP_PRIMAL_INFEASIBLE"]
 TIPQP_WARN_TASK_RELAXED = STATUS["TASK_RELAXED"]
 TIPQP_WARN_MARGIN_LOW = STATUS["MARGIN_LOW"]
+TIPQP_WARN_TASK_SCALED = STATUS["TASK_SCALED"]
+TIPQP_TIP_UNAVOIDABLE = STATUS["TIP_UNAVOIDABLE"]
+QP_FAILURES = range(STATUS["QP_PRIMAL_INFEASIBLE"], STATUS["QP_OTHER"] + 1)
+
+# runtime/src/internal.h and task_scale.c: the bisections' probes and the scale search
+SCALE_PROBES = 7
+TIP_PROBES = 8
+SCALE_MAX = 2.0
+SCALE_REACH = (1.0 / 16.0, 1.0 / 8.0, 1.0 / 4.0, 1.0 / 2.0, 1.0)
 
 
 def se2_step(pose, V_C, dt):
@@ -90,6 +100,7 @@ class ReferencePlanner:
             P0, A0 = P.copy(), A.copy()
             P0.data[P0.data == 0.0] = 1e-30
             A0.data[A0.data == 0.0] = 1e-30
+            self.m = A.shape[0]
             self.solver = osqp.OSQP()
             self.solver.setup(P0, qlin, A0, l, u, verbose=False, **self.settings)
             if self.solver.update is not None:
@@ -97,6 +108,96 @@ class ReferencePlanner:
         else:
             self.solver.update(q=qlin, l=l, u=u, Px=P.data, Ax=A.data)
         return self.solver.solve(raise_error=False)
+
+    def cold(self):
+        """osqp_glue.c priv_osqp_reset: zero iterates and the generated rho."""
+        self.solver.warm_start(x=np.zeros(self.cfg.nq), y=np.zeros(self.m))
+        self.solver.update_settings(rho=self.settings["rho"])
+
+    def probe(self, A, l, u, tol, P=None, qlin=None):
+        """task_scale.c priv_probe: a cold re-solve with new bounds (and P, q when given), accepted
+        when its x meets every row within tol, whatever OSQP's status. (x or None, result,
+        stalled: rejected at the iteration limit)."""
+        if P is None:
+            self.solver.update(l=l, u=u)
+        else:
+            self.solver.update(q=qlin, l=l, u=u, Px=P.data, Ax=A.data)
+        self.cold()
+        res = self.solver.solve(raise_error=False)
+        stalled = OSQP_TO_TIPQP.get(res.info.status_val) == STATUS["QP_MAX_ITER"]
+        x = None if res.x is None else np.array(res.x, dtype=float)
+        if x is None or not np.all(np.isfinite(x)):
+            return None, res, stalled
+        Ax = A @ x
+        ok = bool(np.all(Ax >= l - tol) and np.all(Ax <= u + tol))
+        return (x if ok else None), res, stalled and not ok
+
+    def scale_task(self, A, l, u, task, tol):
+        """task_scale.c priv_scale_task: the task scale nearest to 1 found, (s, x, result) or None."""
+        nt = self.cfg.ntask
+        best = {}
+
+        def attempt(s):
+            """The verdict: ok, no, or stalled (rejected at the iteration limit: at s = 0, the search ends)."""
+            lo, hi = l.copy(), u.copy()
+            lo[:nt] = hi[:nt] = s * task
+            x, res, stalled = self.probe(A, lo, hi, tol)
+            if x is not None:
+                best.update(x=x, res=res)
+                return "ok"
+            return "stalled" if stalled else "no"
+
+        good, bad = -1.0, 1.0
+        v = attempt(0.0)
+        if v == "ok":
+            good = 0.0
+        elif v == "stalled":
+            return None
+        else:
+            for d in SCALE_REACH:
+                for c in (1.0 - d, 1.0 + d):
+                    if good < 0.0 and 0.0 < c <= SCALE_MAX and attempt(c) == "ok":
+                        good = c
+            if good < 0.0:
+                return None
+        for _ in range(SCALE_PROBES):
+            mid = 0.5 * (good + bad)
+            if attempt(mid) == "ok":
+                good = mid
+            else:
+                bad = mid
+        return good, best["x"], best["res"]
+
+    def safe_command(self, P, A, l, u, b, tol):
+        """fallback.c priv_safe_command: min |qd - b|^2 over the TPC and rate rows (b clipped into
+        the rate box), else the least max_j u_j by bisection. (x, kind) with kind "safe" or
+        "least_tip"."""
+        cfg = self.cfg
+        nt, b0 = cfg.ntask, cfg.ntask + cfg.ns
+        l, u = l.copy(), u.copy()
+        cmd = np.clip(b, l[b0:], u[b0:])
+        l[:nt], u[:nt] = -OSQP_INFTY, OSQP_INFTY
+        tpc_hi = u[nt:b0].copy()
+        excess = float(np.max(A[nt:b0] @ cmd - tpc_hi)) if cfg.ns else -np.inf
+        if excess <= 0.0:
+            return cmd, "safe"
+        Pd = P.copy()
+        rows = Pd.indices
+        cols = np.repeat(np.arange(Pd.shape[1]), np.diff(Pd.indptr))
+        Pd.data = np.where(rows == cols, 2.0, 0.0)
+        x, _, _ = self.probe(A, l, u, tol, P=Pd, qlin=-2.0 * cmd)
+        if x is not None:
+            return x, "safe"
+        lo, hi, best = 0.0, excess, cmd
+        for _ in range(TIP_PROBES):
+            mid = 0.5 * (lo + hi)
+            u[nt:b0] = tpc_hi + mid
+            x, _, _ = self.probe(A, l, u, tol)
+            if x is not None:
+                hi, best = mid, x
+            else:
+                lo = mid
+        return best, "least_tip"
 
     def relaxed(self, P, qlin, A, l, u, task, weight):
         """The runtime's second chance (step.c relax_task): the task rows as a weighted penalty."""
@@ -110,7 +211,7 @@ class ReferencePlanner:
         l_new, u_new = np.array(l).ravel().copy(), np.array(u).ravel().copy()
         l_new[:nt], u_new[:nt] = -1e30, 1e30
         self.solver.update(q=q_new, l=l_new, u=u_new, Px=P_new.data, Ax=Ac.data)
-        self.solver.warm_start(x=np.zeros(Pc.shape[0]), y=np.zeros(Ac.shape[0]))
+        self.cold()
         return self.solver.solve(raise_error=False)
 
     def tightened(self, A, l, u):
@@ -124,6 +225,7 @@ class ReferencePlanner:
         xmax = np.maximum(np.abs(l[b0:]), np.abs(u[b0:]))
         S = float(np.max(abs(Ac) @ xmax))
         margin = 2.0 * (self.settings["eps_abs"] + self.settings["eps_rel"] * S)
+        self.row_tol = 0.5 * margin  # step.c: a re-solve's x within it meets the original rows
         tpc = slice(cfg.ntask, b0)
         u[tpc] = np.where(u[tpc] < OSQP_INFTY, u[tpc] - margin, u[tpc])
         lo, hi = l[b0:] + margin, u[b0:] - margin
@@ -139,9 +241,13 @@ class ReferencePlanner:
         csp = sc.csp.reshape(-1)
         rows = []
         result = STATUS_OK
+        tau = 0.0  # run.c: the reference time in steps
+        weight = getattr(sc, "task_relax_weight", 0.0)
         for k in range(sc.n_steps):
             t0 = time.perf_counter()
-            task = self.task_twist(q, pose, sc.ee_ref_p[k + 1], sc.ee_ref_R[k + 1], sc.task_gain)
+            T = ref_time.target(tau, k, sc.n_steps)
+            ref_p, ref_R = ref_time.ref_at(sc.ee_ref_p, sc.ee_ref_R, T)
+            task = self.task_twist(q, pose, ref_p, ref_R, sc.task_gain)
             data = self.f["qp"](
                 q,
                 qd_prev,
@@ -155,19 +261,22 @@ class ReferencePlanner:
                 sc.posture_weight,
                 sc.limit_weight,
             )
-            if not np.any(np.array(data[3]) > np.array(data[4])):  # l > u: OSQP refuses it untouched
+            crossed = np.any(np.array(data[3]) > np.array(data[4]))
+            if not crossed:  # l > u: OSQP refuses it untouched
                 data = (*data[:3], *self.tightened(data[2], data[3], data[4]))
             res = self.solve(*data)
             status = OSQP_TO_TIPQP.get(res.info.status_val, TIPQP_QP_OTHER)
-            weight = getattr(sc, "task_relax_weight", 0.0)
-            if status == TIPQP_PRIMAL_INFEASIBLE and weight > 0.0:
-                res = self.relaxed(*data, task, weight)
-                status = OSQP_TO_TIPQP.get(res.info.status_val, TIPQP_QP_OTHER)
-                status = TIPQP_WARN_TASK_RELAXED if status == STATUS_OK else status
             qd = np.array(res.x, dtype=float)
-            if not is_solved(status) or not np.all(np.isfinite(qd)):
-                # The runtime's documented fallback: brake towards rest within the acceleration limits.
+            if status == STATUS_OK and not np.all(np.isfinite(qd)):
+                status = STATUS["QP_NONFINITE"]
+            scale, have_cmd = (1.0 if status == STATUS_OK else 0.0), status == STATUS_OK
+            if status in QP_FAILURES and not crossed:
+                have_cmd, status, scale, qd, res = self.recover(data, task, weight, status, qd_prev, res)
+            if not have_cmd:
+                # fallback.c: brake towards rest within the acceleration limits
                 qd = np.sign(qd_prev) * np.maximum(np.abs(qd_prev) - cfg.brake, 0.0)
+            if status in QP_FAILURES or status in (TIPQP_TIP_UNAVOIDABLE, TIPQP_WARN_TASK_SCALED):
+                self.cold()  # step.c: the next step does not warm-start from a failed solve or a probe
             mon = self.f["monitor"](q, qd_prev, qd, sc.g_C, sc.load[k], csp)
             u, zmp, V_C = (np.array(x).ravel() for x in (mon[0], mon[2], mon[3]))
             margin = -float(np.max(u))
@@ -175,11 +284,10 @@ class ReferencePlanner:
             if status == STATUS_OK and sc.tpc_on and threshold > 0.0 and margin < threshold:
                 status = TIPQP_WARN_MARGIN_LOW  # step.c: the re-planning trigger, not a fault
             step_us = (time.perf_counter() - t0) * 1e6
+            now_p, now_R = ref_time.ref_at(sc.ee_ref_p, sc.ee_ref_R, tau)
             p_W, R_W = self.ee_world(q, pose)
-            pos_err = np.linalg.norm(sc.ee_ref_p[k] - p_W, axis=1)
-            rot_err = [
-                np.linalg.norm(Rotation.from_matrix(sc.ee_ref_R[k][e] @ R_W[e].T).as_rotvec()) for e in range(len(p_W))
-            ]
+            pos_err = np.linalg.norm(now_p - p_W, axis=1)
+            rot_err = [np.linalg.norm(Rotation.from_matrix(now_R[e] @ R_W[e].T).as_rotvec()) for e in range(len(p_W))]
             rows.append(
                 np.concatenate(
                     [
@@ -193,15 +301,39 @@ class ReferencePlanner:
                         qd,
                         q,
                         pose,
-                        [res.info.prim_res, res.info.dual_res, margin],
+                        [res.info.prim_res, res.info.dual_res, margin, scale, tau * dt],
                     ]
                 )
             )
             if not is_solved(status):
-                return status, np.array(rows), log_columns(cfg)
-            if status != STATUS_OK and result == STATUS_OK:
+                if not getattr(sc, "continue_on_fault", False):
+                    return status, np.array(rows), log_columns(cfg)
+                if is_solved(result):
+                    result = status  # run.c: the first fault wins over any warning
+            elif status != STATUS_OK and result == STATUS_OK:
                 result = status  # the first warning, as run() returns it
+            tau = ref_time.advance(tau, T, scale)
             q = q + dt * qd
             pose = se2_step(pose, V_C, dt)
             qd_prev = qd
         return result, np.array(rows), log_columns(cfg)
+
+    def recover(self, data, task, weight, failed, qd_prev, res):
+        """step.c plan() after the QP failed: task scaling, the relaxed task, the safe command, the
+        least tip-over. Returns (have_cmd, status, task scale, qd, the result logged)."""
+        cfg = self.cfg
+        P, qlin, A, l, u = data
+        Pc, Ac = casadi_to_csc(P), casadi_to_csc(A)
+        l, u = np.asarray(l, dtype=float), np.asarray(u, dtype=float)
+        scaled = self.scale_task(Ac, l, u, task, self.row_tol)
+        if scaled is not None:
+            s, x, r = scaled
+            return True, TIPQP_WARN_TASK_SCALED, s, x, r
+        if failed == TIPQP_PRIMAL_INFEASIBLE and weight > 0.0:
+            r = self.relaxed(*data, task, weight)
+            if OSQP_TO_TIPQP.get(r.info.status_val, TIPQP_QP_OTHER) == STATUS_OK and np.all(np.isfinite(r.x)):
+                return True, TIPQP_WARN_TASK_RELAXED, 0.0, np.array(r.x, dtype=float), r
+            res = r
+        brake = np.sign(qd_prev) * np.maximum(np.abs(qd_prev) - cfg.brake, 0.0)
+        x, kind = self.safe_command(Pc, Ac, l, u, brake, self.row_tol)
+        return True, (failed if kind == "safe" else TIPQP_TIP_UNAVOIDABLE), 0.0, x, res

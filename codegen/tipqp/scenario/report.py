@@ -15,7 +15,7 @@ import numpy as np
 
 from ..paths import repo_root
 from . import claims as cl
-from .diagnose import infeasibility_reason
+from .diagnose import infeasibility_reason, path_motion_exists
 from .figure import draw_figure, write_csv
 from .log_view import Run
 from .progress import ProgressBar, run_scenario_with_progress
@@ -61,6 +61,7 @@ def run_all(scenario_dir: Path, sym, lib: Path, steps: int | None = None, progre
         run = Run(key, sc, int(st), log, cols)
         if not run.completed and run.ok_rows < len(run.log):
             run.failure_reason = infeasibility_reason(sym, run, run.ok_rows)
+            run.no_path_motion = not path_motion_exists(sym, run, run.ok_rows)
         runs[key] = run
     return runs
 

@@ -70,6 +70,8 @@ def summarize(sc: Scenario, status, log: np.ndarray, cols: list[str]) -> dict:
         "status": "ok" if is_solved(status) else f"failed (status {int(status)})",
         "task_relaxed_steps": int(np.sum(log[:, c["qp_status"]] == STATUS["TASK_RELAXED"])),
         "margin_low_steps": int(np.sum(log[:, c["qp_status"]] == STATUS["MARGIN_LOW"])),
+        "task_scaled_steps": int(np.sum(log[:, c["qp_status"]] == STATUS["TASK_SCALED"])),
+        "tip_unavoidable_steps": int(np.sum(log[:, c["qp_status"]] == STATUS["TIP_UNAVOIDABLE"])),
         "steps": int(len(log)),
         "max_u": float(us.max()),
         "max_ee_pos_err_m": float(pos.max()),

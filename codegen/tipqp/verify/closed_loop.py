@@ -47,14 +47,16 @@ def compiled_vs_reference(
                 f"closed loop {sc.name}: compiled vs reference", n, np.inf, tol, f"log columns missing {missing}"
             )
         ]
-    # Compare every step both planners solved, warnings included (MARGIN_LOW, TASK_RELAXED: the
-    # steps at the edge of stability are the ones that matter); from the first step either one
-    # did not solve, the states part (the reference planner stops there).
+    # Compare every step both planners logged: warnings included (MARGIN_LOW, TASK_RELAXED,
+    # TASK_SCALED: the steps at the edge of stability are the ones that matter), and the fault
+    # steps too, whose safe or least-tip commands both planners compute the same way (with
+    # continue_on_fault both go on; without it both stop at the fault). What must hold is that they
+    # agree, step by step, on the status as well.
     stat_c, stat_r = log_c[:, cols.index("qp_status")], log_r[:, cols_r.index("qp_status")]
-    ok_c, ok_r = is_solved(stat_c), is_solved(stat_r)
-    n_ok = next((k for k in range(n) if not (ok_c[k] and ok_r[k])), n)
-    unsolved = sc.n_steps - n_ok
-    differ = int(np.sum(stat_c[:n_ok] != stat_r[:n_ok]))
+    ok_c = is_solved(stat_c)
+    n_ok = n
+    differ = int(np.sum(stat_c[:n] != stat_r[:n])) + abs(len(log_c) - len(log_r))
+    unsolved = int(np.sum(~ok_c[:n]))
 
     def dev(prefix):
         # Columns matched by name: the runtime's log may carry extra columns.
@@ -65,12 +67,12 @@ def compiled_vs_reference(
 
     out = [
         CheckResult(
-            f"closed loop {sc.name}: steps not solved by both planners",
+            f"closed loop {sc.name}: steps whose status differs between the planners",
             sc.n_steps,
-            float(unsolved),
+            float(differ),
             0.0,
             f"run status compiled {st_c} after {len(log_c)} steps, reference {st_r} after {len(log_r)} steps; "
-            f"{differ} of the {n_ok} compared steps with different statuses",
+            f"{unsolved} of the {n} compared steps not solved (fault commands compared too)",
         ),
         CheckResult(
             f"closed loop {sc.name}: compiled vs reference, max |qd| deviation "

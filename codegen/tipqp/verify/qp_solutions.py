@@ -5,9 +5,10 @@ qd_prev and base pose give the task twist as the reference planner forms it); th
 rates x are tested against l <= A x <= u (task, TPC and joint-bound rows separately) and the
 KKT stationarity P x + q + A' y = 0 with multipliers y fitted on the active rows.
 
-Every solved step is checked (OK, MARGIN_LOW, TASK_RELAXED: the statuses interface.is_solved
-accepts); a TASK_RELAXED step against the QP the runtime solved there, the task as a penalty
-(reference_planner.relaxed). The active tip-over rows are counted, and their multipliers are
+Every solved step is checked (OK, MARGIN_LOW, TASK_RELAXED, TASK_SCALED: the statuses
+interface.is_solved accepts); a TASK_RELAXED step against the QP the runtime solved there, the task
+as a penalty (reference_planner.relaxed), a TASK_SCALED one against its task rows scaled by the
+logged task_scale, at the reference time the step asked for (ref_t). The active tip-over rows are counted, and their multipliers are
 fitted a second time with every sign imposed (y >= 0 on a row active at its upper bound): the
 stationarity of that fit is the KKT check of the TPC at the edge of stability, since an
 unconstrained least-squares fit can hide a wrong sign behind a non-unique y.
@@ -21,6 +22,7 @@ from scipy.optimize import lsq_linear
 
 from ..generate.osqp_code import casadi_to_csc
 from ..interface import STATUS, is_solved
+from ..scenario import ref_time
 from ..scenario.reference_planner import ReferencePlanner
 from .checks import CheckResult
 
@@ -116,11 +118,19 @@ def check_qp_solutions(sc, sym, osqp_settings, log, cols, tol=1e-6) -> list[Chec
     if not np.all(is_solved(status)):
         raise ValueError("check_qp_solutions: the log holds a step that was not solved")
     n = len(log)
-    by_status = {name: int(np.sum(status == STATUS[name])) for name in ("OK", "MARGIN_LOW", "TASK_RELAXED")}
+    by_status = {
+        name: int(np.sum(status == STATUS[name])) for name in ("OK", "MARGIN_LOW", "TASK_RELAXED", "TASK_SCALED")
+    }
+    # the reference each step asked for (run.c: late or early after a scaled task), and its scale
+    targets = ref_time.targets_of_log(log[:, c["ref_t"]], cfg.dt, sc.n_steps) if "ref_t" in c else np.arange(1, n + 1.0)
+    scales = log[:, c["task_scale"]] if "task_scale" in c else np.ones(n)
     for k in range(n):
         row = log[k]
         q, x, pose = row[q_i], row[qd_i], row[pose_i]
-        task = ref.task_twist(q, pose, sc.ee_ref_p[k + 1], sc.ee_ref_R[k + 1], sc.task_gain)
+        ref_p, ref_R = ref_time.ref_at(sc.ee_ref_p, sc.ee_ref_R, float(targets[k]))
+        task = ref.task_twist(q, pose, ref_p, ref_R, sc.task_gain)
+        if status[k] == STATUS["TASK_SCALED"]:
+            task = scales[k] * task  # the rows the accepted probe met: J qd = s xdot
         P, qlin, A, l, u = sym.functions["qp"](
             q,
             qd_prev,

@@ -29,7 +29,7 @@ extern "C" {
 #endif
 
 /** Changes whenever a public struct, enum value or signature changes (tipqp_abi.abi_version). */
-#define TIPQP_ABI_VERSION 1
+#define TIPQP_ABI_VERSION 2
 
 /* Numbers are stable (they are written to logs); new codes are appended. */
 typedef enum tipqp_status {
@@ -56,7 +56,13 @@ typedef enum tipqp_status {
                                          valid and safe but the end-effectors leave their reference. Not a fault. */
   TIPQP_ERR_ALREADY_INITIALISED = 14, /* init while another planner of this library is live (OSQP's workspace is
                                          static: one planner per library); release it first */
-  TIPQP_STATUS_COUNT = 15
+  TIPQP_WARN_TASK_SCALED = 15,        /* the QP with the task as given failed; it was solved with the task rows
+                                         J qd = s xdot for the largest s in [0, 1) found (out->task_scale), the
+                                         tip-over and rate rows hard: the end-effectors stay on their path and
+                                         slow down along it. Valid and safe; run() lets the reference run late. */
+  TIPQP_ERR_TIP_UNAVOIDABLE = 16,     /* no QP gave a command and no rate within the bounds keeps every u_j <= 0:
+                                         out->qd approximately minimises max_j u_j over the bounds. A fault. */
+  TIPQP_STATUS_COUNT = 17
 } tipqp_status;
 
 typedef struct tipqp_planner tipqp_planner; /* opaque; lives inside the caller's memory block */
@@ -119,19 +125,21 @@ typedef struct tipqp_step_input {
 
 /* Results of one step; every array must be caller-provided (sizes in brackets). */
 typedef struct tipqp_step_output {
-  double *qd;      /* [TIPQP_NQ] command over [t_k, t_{k+1}] (fallback command on failure) */
-  double *u;       /* [TIPQP_NS] tip-over indicators A_T qd - B_T */
-  double *zmp;     /* [3] ZMP on the support plane, in C */
-  double *F_S;     /* [6] support wrench in C (linear first) */
-  double *V_C;     /* [6] trunk body twist produced by qd (linear first) */
-  double *ee_p;    /* [3*TIPQP_NEE] world EE positions at t_k */
-  double *ee_R;    /* [9*TIPQP_NEE] world EE rotations at t_k, column-major */
-  int qp_iter;     /* OSQP iterations (0 if the QP was not solved) */
-  int osqp_status; /* raw OSQP status_val (0 if the QP was not solved) */
-  double prim_res; /* OSQP primal residual (unscaled) */
-  double dual_res; /* OSQP dual residual (unscaled) */
-  double max_viol; /* max over rows of violation of l <= A qd <= u, on the CasADi data */
-  double margin;   /* -max_j u_j for the output command (> 0: ZMP strictly inside the CSP); 0 when unknown */
+  double *qd;        /* [TIPQP_NQ] command over [t_k, t_{k+1}] (fallback command on failure) */
+  double *u;         /* [TIPQP_NS] tip-over indicators A_T qd - B_T */
+  double *zmp;       /* [3] ZMP on the support plane, in C */
+  double *F_S;       /* [6] support wrench in C (linear first) */
+  double *V_C;       /* [6] trunk body twist produced by qd (linear first) */
+  double *ee_p;      /* [3*TIPQP_NEE] world EE positions at t_k */
+  double *ee_R;      /* [9*TIPQP_NEE] world EE rotations at t_k, column-major */
+  int qp_iter;       /* OSQP iterations (0 if the QP was not solved) */
+  int osqp_status;   /* raw OSQP status_val (0 if the QP was not solved) */
+  double prim_res;   /* OSQP primal residual (unscaled) */
+  double dual_res;   /* OSQP dual residual (unscaled) */
+  double max_viol;   /* max over rows of violation of l <= A qd <= u, on the CasADi data */
+  double margin;     /* -max_j u_j for the output command (> 0: ZMP strictly inside the CSP); 0 when unknown */
+  double task_scale; /* s with J qd = s xdot met: 1 (task met), in [0, 1) (TIPQP_WARN_TASK_SCALED), 0 when no
+                        command held the task rows (relaxed, fallback) */
 } tipqp_step_output;
 
 /**
@@ -204,20 +212,31 @@ tipqp_status TIPQP_API(release)(tipqp_planner *p);
  * @brief One control step: fk, task twist, qp, OSQP update + warm-started solve, monitor.
  * Allocates nothing; every output is finite whatever the status.
  *
- * On any fault (status 4..11) out->qd is the fallback command (fallback.c): the applied rates
- * qd_prev (or, if those are not finite, the last command of a solved QP, else rest) moved towards
- * zero by at most brake[j] per joint, so the robot decays to rest within its acceleration limits.
- * The monitor outputs (u, zmp, F_S, V_C, margin) describe whichever command is output.
+ * When the QP fails (OSQP status, 6..10) the step tries, in this order, each re-solve cold-started
+ * and bounded in number (docs/model.md "When the task and the TPC cannot both hold"):
+ *  1. task scaling: J qd = s xdot with the largest s in [0, 1) a fixed bisection finds, everything
+ *     else unchanged -> TIPQP_WARN_TASK_SCALED;
+ *  2. with task_relax_weight > 0 and a primal-infeasible QP, the task as a penalty -> TIPQP_WARN_TASK_RELAXED;
+ *  3. the safe command: min |qd - b|^2 over the tip-over and rate rows, no task, b the braking
+ *     command below; the step then returns the QP's failure status (6..10) with that command;
+ *  4. where no rate within the bounds keeps u <= 0, the command minimising max_j u_j (a bisection)
+ *     -> TIPQP_ERR_TIP_UNAVOIDABLE.
+ * On any other fault, or when even 3 cannot be solved, out->qd is the braking command b (fallback.c):
+ * the applied rates qd_prev (or, if those are not finite, the last command of a solved QP, else
+ * rest) moved towards zero by at most brake[j] per joint, so the robot decays to rest within its
+ * acceleration limits. The monitor outputs (u, zmp, F_S, V_C, margin) describe whichever command is output.
  * @param p   the live planner (init)
  * @param in  inputs at t_k (arrays caller-owned, only read)
  * @param out caller-provided output arrays, all non-NULL; overwritten
- * @return TIPQP_OK, TIPQP_WARN_MARGIN_LOW, TIPQP_WARN_TASK_RELAXED: out->qd comes from a solved QP;
+ * @return TIPQP_OK, TIPQP_WARN_MARGIN_LOW, TIPQP_WARN_TASK_RELAXED, TIPQP_WARN_TASK_SCALED: out->qd comes
+ *         from a solved QP;
  *         TIPQP_ERR_NULL_ARG: @p p not the live planner, @p in or @p out or a required array NULL;
  *         TIPQP_ERR_NONFINITE_INPUT, TIPQP_ERR_INPUT_RANGE: an input refused (no generated function ran);
  *         TIPQP_ERR_EVAL: a generated function failed or gave NaN/Inf data;
  *         TIPQP_ERR_QP_PRIMAL_INFEASIBLE, TIPQP_ERR_QP_DUAL_INFEASIBLE, TIPQP_ERR_QP_MAX_ITER,
- *         TIPQP_ERR_QP_NONFINITE, TIPQP_ERR_QP_OTHER: OSQP gave no usable solution (the next step
- *         cold-starts). Never MEM_TOO_SMALL, PATTERN_MISMATCH or ALREADY_INITIALISED.
+ *         TIPQP_ERR_QP_NONFINITE, TIPQP_ERR_QP_OTHER: OSQP gave no usable solution for the task (the next
+ *         step cold-starts); out->qd is the safe command (3) or, failing that, the braking one;
+ *         TIPQP_ERR_TIP_UNAVOIDABLE: (4). Never MEM_TOO_SMALL, PATTERN_MISMATCH or ALREADY_INITIALISED.
  */
 tipqp_status TIPQP_API(step)(tipqp_planner *p, const tipqp_step_input *in, tipqp_step_output *out);
 

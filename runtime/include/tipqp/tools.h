@@ -47,28 +47,37 @@ typedef struct tipqp_scenario {
  *   t, zmp_x, zmp_y, zmp_z, u_norm (2-norm), u_1..u_ns, ee_pos_err per EE (|p_ref(t_k) - p_W(t_k)|),
  *   ee_rot_err per EE (angle of R_ref(t_k) R_W(t_k)^T), qp_status (tipqp_status), qp_iter,
  *   step_us (CLOCK_MONOTONIC around step()), qd (nq, command over [t_k, t_{k+1}]), q (nq, at t_k),
- *   base x, y, yaw (at t_k), prim_res, dual_res, margin (-max_j u_j).   log_cols = 14 + ns + 2 nee + 2 nq. */
+ *   base x, y, yaw (at t_k), prim_res, dual_res, margin (-max_j u_j), task_scale (s of step k),
+ *   ref_t (the reference time tau_k the row's errors are measured against; t_k unless a scaled task
+ *   left the reference late).   log_cols = 16 + ns + 2 nee + 2 nq. */
 
 /**
  * @brief Doubles per row of run()'s log. Allocates nothing.
- * @return 14 + ns + 2 nee + 2 nq
+ * @return 16 + ns + 2 nee + 2 nq
  */
 size_t TIPQP_API(log_cols)(void);
 
 /**
- * @brief Runs a scenario: step k with reference k+1, integrates q and the SE(2) base pose, writes
- * log row k. Allocates nothing.
+ * @brief Runs a scenario: step k towards the reference a stretch after the reference time tau_k,
+ * integrates q and the SE(2) base pose, writes log row k. Allocates nothing.
+ *
+ * tau_0 = 0; a step with task scale s moves the reference time by s times the stretch it asked
+ * for, so a scaled task leaves the reference late (s < 1) or early (s > 1, where braking as the
+ * reference does would tip the robot). The stretch is one step on time, up to two while late
+ * (catching up when the bounds allow) and down to half a step while early; the reference tables
+ * are interpolated at tau (linearly in position, along the geodesic in rotation). Without
+ * scaling tau_k = t_k exactly.
  *
  * Stops after the first failing step (its row is written) unless sc->continue_on_fault, which
- * integrates the fallback command and goes on. TIPQP_WARN_MARGIN_LOW and TIPQP_WARN_TASK_RELAXED
- * never stop it.
+ * integrates the fallback command and goes on. TIPQP_WARN_MARGIN_LOW, TIPQP_WARN_TASK_RELAXED and
+ * TIPQP_WARN_TASK_SCALED never stop it.
  * @param p            the live planner (init)
  * @param sc           the scenario (arrays caller-owned, only read)
  * @param log          caller-owned, log_rows * log_cols() doubles, row-major
  * @param log_rows     rows of @p log, at least sc->n_steps
  * @param rows_written receives the rows written (updated after every step)
  * @return TIPQP_OK when every step gave OK; else the first fault's status if any step faulted;
- *         else the first warning (MARGIN_LOW or TASK_RELAXED);
+ *         else the first warning (MARGIN_LOW, TASK_RELAXED or TASK_SCALED);
  *         TIPQP_ERR_NULL_ARG if a pointer argument or a required scenario array is NULL (or @p p
  *         is not the live planner); TIPQP_ERR_MEM_TOO_SMALL if @p log_rows < sc->n_steps
  */
