@@ -3,7 +3,7 @@
 #define TIPQP_MECANUM6_ROBOT_H
 
 #define TIPQP_ROBOT_NAME "mecanum6"
-#define TIPQP_MANIFEST_HASH "d6ffcc1edd2434c2d7cf68d898442e9e3ed9e395c79cad92aef8f1583a4349e4"
+#define TIPQP_MANIFEST_HASH "52b69a1a1d12f8c82aca1b1db78bc8cd413a4b01bc68dc6abfe8e54c4228783e"
 #define TIPQP_API(name) tipqp_mecanum6_##name
 #define TIPQP_NQ 10
 #define TIPQP_NWHEEL 4

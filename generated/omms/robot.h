@@ -3,7 +3,7 @@
 #define TIPQP_OMMS_ROBOT_H
 
 #define TIPQP_ROBOT_NAME "omms"
-#define TIPQP_MANIFEST_HASH "e5d30359b138eed234071ba2f268c7fde5b02263f32ba73862ceb547d5cb3e25"
+#define TIPQP_MANIFEST_HASH "a7e31669ecae885ed410d997bf2e3abd72ad72521274ca459e232a301c02a6f0"
 #define TIPQP_API(name) tipqp_omms_##name
 #define TIPQP_NQ 17
 #define TIPQP_NWHEEL 3
