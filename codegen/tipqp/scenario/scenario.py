@@ -15,7 +15,7 @@ from ..model.polygon import check_csp
 from ..model.support_geometry import check_scenario_csp
 from .frames import rz
 from .joint_units import check_in_range, read_joint_vector
-from .loads import load_table, read_load_laws
+from .loads import LoadLaw, load_table, read_load_laws
 from .profiles import lambda_profile
 from .tasks import TaskSpec, read_task, task_reference
 
@@ -51,6 +51,8 @@ class Scenario:
     posture: np.ndarray | None = None  # nominal positions (rad or m) of the posture term (None: q0)
     posture_weight: float = 0.0  # > 0: the posture term of docs/model.md M13; 0: the paper's cost
     limit_weight: float = 0.0  # > 0: the limit weighting of docs/model.md M14; 0: the paper's cost
+    # the laws behind `load`, one per load frame: the simulator applies them between the rows too
+    load_laws: tuple[LoadLaw, ...] = ()
 
     @property
     def posture_target(self) -> np.ndarray:
@@ -187,6 +189,7 @@ def parse_scenario(path: Path, n_steps: int | None = None) -> ParsedScenario:
         csp=csp,
         lam=lam,
         load=load,
+        load_laws=tuple(laws),
         title=title,
         margin_threshold=margin_threshold,
         continue_on_fault=continue_on_fault,

@@ -23,26 +23,36 @@ class SimResult:
     sample_index: np.ndarray  # per log row: the trace index the CoP is compared at
     sim: Simulation
     first_fault_t: float | None = None  # closed loop: the first step without a solved QP
+    load_steps: tuple = ()  # the times a load jumps (load_discontinuities)
 
 
 def _load_fn(sc, scale):
-    """The loads at any times: linear in t between rows and past the last one (the scenario's
-    laws are affine in t), held at the first row's before t = 0, times the model error's scale."""
-    t = sc.t
-    load = np.asarray(sc.load, dtype=float)
-    nload = load.shape[1]
+    """The loads at any times, times the model error's scale: the scenario's laws themselves
+    (a step switches at its time, not over the step before it, as an interpolation of the
+    sampled rows would have it), held at their t = 0 value before the start."""
+    laws = sc.load_laws
+    nload = np.asarray(sc.load).shape[1]
+    if len(laws) != nload:
+        raise ValueError("the scenario's load laws do not match its load table")
 
     def at(ts):
-        ts = np.asarray(ts, dtype=float)
+        ts = np.maximum(np.asarray(ts, dtype=float), 0.0)
         if nload == 0:
             return np.zeros((len(ts), 0))
-        if len(t) == 1:
-            return np.repeat(scale * load[:1], len(ts), axis=0)
-        k = np.clip((ts / sc.cfg.dt).astype(int), 0, len(t) - 2)
-        w = (np.maximum(ts - t[k], 0.0) / (t[k + 1] - t[k]))[:, None]
-        return scale * (load[k] + w * (load[k + 1] - load[k]))
+        return scale * np.stack([law.sample(ts, sc.cfg.dt) for law in laws], axis=1)
 
     return at
+
+
+def load_discontinuities(sc) -> list[float]:
+    """The times in the run at which a load jumps (a step law's switch): the contacts lag it."""
+    end = sc.n_steps * sc.cfg.dt
+    out = {
+        float(law.time)
+        for law in sc.load_laws
+        if law.law == "step" and law.value != law.initial and 0.0 <= law.time <= end
+    }
+    return sorted(out)
 
 
 def _task_errors(r, ref_p, ref_R):
@@ -86,7 +96,7 @@ def replay(
     sim.settle(s0, loads([0.0])[0], t_start=-lead * sim.hold * contact.timestep)
     sim.advance(len(log) * cfg.dt, ref, loads)
     sample = np.arange(len(log)) * sim.per_step + lead
-    return SimResult("replay", log, cols, status, sample, sim)
+    return SimResult("replay", log, cols, status, sample, sim, load_steps=tuple(load_discontinuities(sc)))
 
 
 def closed_loop(
@@ -178,4 +188,4 @@ def closed_loop(
     n = len(log)
     # the ramp settles the new acceleration within the step: compare mid-step
     sample = np.minimum(np.arange(n) * sim.per_step + sim.per_step // 2, len(sim.trace.t) - 1)
-    return SimResult("closed-loop", log, cols, result, sample, sim, first_fault)
+    return SimResult("closed-loop", log, cols, result, sample, sim, first_fault, tuple(load_discontinuities(sc)))

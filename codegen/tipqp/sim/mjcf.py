@@ -19,6 +19,12 @@ from ..errors import TipqpError
 
 CONTACT_RADIUS = 0.001  # m: a point contact in effect; rolling it over a tilt moves it by r * tilt
 LEVEL_TOL = 1e-9
+# kg m^2: added to a body's principal moments when one is zero (a point mass, a rod), since MuJoCo
+# takes only positive ones: 0.1 kg spread over a 5 um ball; at 10 rad/s^2 a torque of 1e-11 N m
+MIN_INERTIA = 1e-12
+# below -this * max(1, trace) a principal moment is negative, not rounding (tipqp's URDF rules
+# refuse such an inertia; a body Pinocchio merged from valid ones has none)
+NEGATIVE_INERTIA_TOL = 1e-12
 
 
 @dataclass(frozen=True)
@@ -153,7 +159,19 @@ def build_mjcf(
         if m <= 0.0:
             # MuJoCo refuses a moving body without mass; a massless link between joints is legal
             # in tipqp's URDF rule (its children carry the mass), so give it a negligible one.
-            m, Ic = 1e-9, np.eye(3) * 1e-12
+            m, Ic = 1e-9, np.eye(3) * MIN_INERTIA
+        lowest = float(np.linalg.eigvalsh(0.5 * (Ic + Ic.T)).min())
+        if lowest < -NEGATIVE_INERTIA_TOL * max(1.0, float(np.trace(Ic))):
+            raise TipqpError(
+                cfg.urdf,
+                f"inertia of the links moved by joint {model.names[j]}",
+                "principal moments >= 0 (kg m^2)",
+                np.linalg.eigvalsh(0.5 * (Ic + Ic.T)).tolist(),
+            )
+        if lowest < MIN_INERTIA:
+            # MuJoCo needs every principal moment positive; a point mass (zero inertia about its
+            # centre, legal in tipqp's URDF rules) or a thin rod gets MIN_INERTIA added to each
+            Ic = Ic + np.eye(3) * (MIN_INERTIA - min(lowest, 0.0))
         full = [Ic[0, 0], Ic[1, 1], Ic[2, 2], Ic[0, 1], Ic[0, 2], Ic[1, 2]]
         return f'<inertial pos="{_fmt(c)}" mass="{m!r}" fullinertia="{_fmt(full)}"/>'
 

@@ -7,6 +7,11 @@ import numpy as np
 from .contacts import edge_distances, first_crossing, spans_area
 from .support import csp_inside
 
+# Rows this many contact time constants after a load step are not compared: the soft contacts
+# are still taking up the step there (a critically damped response keeps (1 + 10) e^-10 = 5e-4 of
+# it after 10 of them), and the planner's ZMP, a rigid-body quantity, has none of that lag.
+LAG_TIME_CONSTANTS = 10.0
+
 
 def analyse(res, csp) -> dict:
     """Per planner row: the CoP (at the row's sample) vs the planner's ZMP, edge margins to the
@@ -25,6 +30,10 @@ def analyse(res, csp) -> dict:
     unloaded = np.flatnonzero(np.any(F <= 0.0, axis=1))
     lost = np.flatnonzero(~spans_area(F, support.points))
     standing = idx < (lost[0] if lost.size else len(t))
+    lag_window = LAG_TIME_CONSTANTS * res.sim.contact.time_constant
+    since = t[idx][:, None] - np.asarray(res.load_steps, dtype=float)[None, :]
+    lagging = np.any((since > -1e-9) & (since < lag_window), axis=1)
+    compared = standing & ~lagging
     err = np.linalg.norm(cop[idx] - zmp, axis=1)
     zmp_margin = edge_distances(zmp, csp).min(axis=1)
     cop_d = edge_distances(cop[idx], csp)
@@ -35,7 +44,7 @@ def analyse(res, csp) -> dict:
     crossing = first_crossing(t_rows, zmp_margin)
     # how much nearer an edge the real CoP is than the planner believes (while the robot stands)
     shift = (zmp_d - cop_d)[standing]
-    ok = err[standing]
+    ok = err[compared]
     return {
         "rows": dict(
             t=t_rows,
@@ -43,6 +52,7 @@ def analyse(res, csp) -> dict:
             zmp=zmp,
             err=err,
             standing=standing,
+            compared=compared,
             zmp_margin=zmp_margin,
             cop_margin=cop_d.min(axis=1),
             cop_support_margin=cop_s,
@@ -57,7 +67,11 @@ def analyse(res, csp) -> dict:
             "csp_inside_support_mm": float(csp_inside(support, csp) * 1e3),
             "planner_status": int(res.status),
             "planner_first_fault_t": res.first_fault_t,
-            "rows_compared": int(standing.sum()),
+            "rows_standing": int(standing.sum()),
+            "rows_compared": int(compared.sum()),
+            "load_steps_t": list(res.load_steps),
+            "rows_after_load_step": int((standing & lagging).sum()),
+            "lag_window_s": lag_window,
             "rows": int(n),
             "max_cop_zmp_mm": float(ok.max() * 1e3) if ok.size else None,
             "median_cop_zmp_mm": float(np.median(ok) * 1e3) if ok.size else None,
@@ -132,7 +146,7 @@ def draw(a: dict, path, title: str) -> None:
         ax[1].plot(r["t"], r["cop"][:, j] * 1e3, "--", label=f"simulated CoP {axis}")
     ax[1].set_ylabel("in C (mm)")
     ax[1].legend(fontsize=8)
-    ax[2].semilogy(r["t"][r["standing"]], np.maximum(r["err"][r["standing"]] * 1e3, 1e-6))
+    ax[2].semilogy(r["t"][r["compared"]], np.maximum(r["err"][r["compared"]] * 1e3, 1e-6))
     ax[2].set_ylabel("|CoP - ZMP| (mm)")
     ax[3].plot(tr["t"], np.degrees(tr["tilt"]))
     ax[3].set_ylabel("trunk tilt (deg)")

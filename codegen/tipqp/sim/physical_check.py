@@ -29,6 +29,10 @@ def main(argv=None) -> int:
     keys = (
         "rows",
         "rows_compared",
+        "rows_standing",
+        "rows_after_load_step",
+        "load_steps_t",
+        "lag_window_s",
         "max_cop_zmp_mm",
         "median_cop_zmp_mm",
         "first_unload_t",

@@ -203,14 +203,23 @@ def physical_row(scenario: Path, runtime_lib: Path, steps: int | None) -> checks
         )
     # a scenario that tips the robot (a ZMP outside or on the CSP's edge) is the planner's
     # margin, not a disagreement: the rows before the unload are compared, the unload is reported
+    standing = s["rows_standing"]
     tipped = (
         (
-            f"; {s['rows'] - s['rows_compared']} rows not compared: a contact unloads at t = {s['first_unload_t']} s "
+            f"; {s['rows'] - standing} rows not compared: a contact unloads at t = {s['first_unload_t']} s "
             "(the robot does not stay on its wheels, docs/simulation.md)"
         )
-        if s["rows_compared"] < s["rows"]
+        if standing < s["rows"]
         else ""
     )
+    if s["rows_after_load_step"]:
+        # the soft contacts take up a load step within a few time constants; the rigid-body ZMP
+        # has no such lag, so those rows compare the contact model, not the planner
+        n = s["rows_after_load_step"]
+        tipped += (
+            f"; {n} row{'s' if n != 1 else ''} within {s['lag_window_s'] * 1e3:g} ms after a load step "
+            f"(t = {', '.join(f'{x:g}' for x in s['load_steps_t'])} s) not compared"
+        )
     return checks.CheckResult(
         name,
         s["rows_compared"],
