@@ -202,9 +202,11 @@ def test_sweep_cli_rejects_a_bad_limit_weight(capsys):
     assert len(err) == 1 and "--limit-weight" in err[0]
 
 
-def _hold_chunks(p, sc, chunks):
+def _hold_chunks(p, sc, chunks, stop_below=None):
     """hold_lambda's 1001-step chunks back to back, as the soak driver runs them; returns the
-    statuses and the smallest distance (rad) of joints l3/r3 to their limits at each chunk end."""
+    statuses and the smallest distance (rad) of joints l3/r3 to their limits at each chunk end.
+    stop_below: stop after the first chunk whose gap is below it (the chunks after a joint has
+    reached its limit only repeat failing steps, each of which now runs the fallback's re-solves)."""
     cfg = sc.cfg
     brake = cfg.brake
     q0, qd0, base0 = sc.q0, None, sc.base0
@@ -242,6 +244,8 @@ def _hold_chunks(p, sc, chunks):
         gaps.append(min(min(q[j] - cfg.q_lo[j], cfg.q_hi[j] - q[j]) for j in j3))
         q0, qd0 = q, log[-2, qdcols]
         base0 = log[-1, [c["base_x"], c["base_y"], c["base_yaw"]]]
+        if stop_below is not None and gaps[-1] < stop_below:
+            break
     return np.concatenate(statuses), np.array(gaps)
 
 
@@ -251,8 +255,8 @@ def test_the_weighting_is_a_damper_the_held_pose_needs_the_posture_spring_too(om
     scenario's posture term added they stay well inside, every step solved."""
     p = Planner(omms_runtime_lib)
     sc = load_scenario(SCEN / "soak" / "hold_lambda.toml", fk=omms_sym.fk)
-    _, gaps_alone = _hold_chunks(p, replace(sc, posture_weight=0.0), 80)
-    assert gaps_alone[-1] < np.radians(0.01) and gaps_alone[10] > np.radians(5.0)
+    _, gaps_alone = _hold_chunks(p, replace(sc, posture_weight=0.0), 80, stop_below=np.radians(0.01))
+    assert len(gaps_alone) > 11 and gaps_alone[-1] < np.radians(0.01) and gaps_alone[10] > np.radians(5.0)
     st_both, gaps_both = _hold_chunks(p, sc, 80)
     assert np.all(st_both == 0) and gaps_both.min() > np.radians(5.0)
 
