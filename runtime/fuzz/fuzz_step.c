@@ -11,8 +11,9 @@
  * state (the walk's, with loads, tilted gravity and random CSP size), the same with some entries replaced by extreme
  * values (+-1e300, 1e-310, NaN, +-Inf, -0), the same with one input array overwritten by random
  * bytes, and garbage scalars (lambda, tpc_on, task_gain, margin_threshold, posture and limit weights). After every
- * step it checks the contract of planner.h: a known status, every output finite, and on a fault
- * the fallback contract (each rate moved towards zero by at most brake[j]). Built with
+ * step it checks the contract of planner.h: a known status, every output finite, and on an input or
+ * evaluation fault (no QP formed) the braking contract (each rate moved towards zero by at most
+ * brake[j]); a failed QP outputs the safe command instead, which need not brake. Built with
  * -fsanitize=address,undefined this also catches any memory error or undefined behaviour.
  * Exit status 0 = no violation; 1 = a violation (printed with the seed and iteration). */
 #include <math.h>
@@ -102,6 +103,16 @@ static int all_finite(const double *v, size_t n) {
   for (i = 0; i < n; i++)
     if (!isfinite(v[i])) return 0;
   return 1;
+}
+
+/* planner.h: these statuses carry a command of a solved QP. */
+static int solved(tipqp_status st) {
+  return st == TIPQP_OK || st == TIPQP_WARN_MARGIN_LOW || st == TIPQP_WARN_TASK_RELAXED || st == TIPQP_WARN_TASK_SCALED;
+}
+
+/* planner.h: a fault before any QP was formed outputs the braking command. */
+static int brakes(tipqp_status st) {
+  return st == TIPQP_ERR_NONFINITE_INPUT || st == TIPQP_ERR_INPUT_RANGE || st == TIPQP_ERR_EVAL;
 }
 
 static int brake_usable(const double *b) {
@@ -203,8 +214,7 @@ int main(int argc, char **argv) {
              !all_finite(V_C, 6) || !all_finite(ee_p, 3 * TIPQP_NEE) || !all_finite(ee_R, 9 * TIPQP_NEE) ||
              !isfinite(out.margin) || !isfinite(out.prim_res) || !isfinite(out.dual_res) || !isfinite(out.max_viol))
       bad = "non-finite output";
-    else if (st != TIPQP_OK && st != TIPQP_WARN_MARGIN_LOW && in.brake && brake_usable(brake_copy) &&
-             all_finite(qd_prev_copy, TIPQP_NQ))
+    else if (brakes(st) && in.brake && brake_usable(brake_copy) && all_finite(qd_prev_copy, TIPQP_NQ))
       for (i = 0; i < TIPQP_NQ && !bad; i++)
         if (fabs(qd[i]) > fabs(qd_prev_copy[i]) ||
             fabs(qd[i] - qd_prev_copy[i]) > brake_copy[i] + 4e-16 * fabs(qd_prev_copy[i]) ||
@@ -217,7 +227,7 @@ int main(int argc, char **argv) {
       return 1;
     }
     counts[st]++;
-    if (mode == 0 && w.have_q0 && (st == TIPQP_OK || st == TIPQP_WARN_MARGIN_LOW)) { /* walk on */
+    if (mode == 0 && w.have_q0 && solved(st)) { /* walk on */
       for (i = 0; i < TIPQP_NQ; i++) w.q[i] += TIPQP_DT * qd[i], w.qd[i] = qd[i];
     }
   }
