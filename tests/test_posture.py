@@ -128,7 +128,10 @@ def test_the_cycle_fails_without_the_posture_term_and_holds_with_it(one_cycle, o
     zero = _reach(omms_sym, posture_weight=0.0, continue_on_fault=False)
     st0, log0, _ = p.run_scenario(zero, no_timing=True)
     assert st0 == STATUS["QP_PRIMAL_INFEASIBLE"] and len(log0) < sc.n_steps
-    assert np.all(log0[:-1, c["qp_status"]] == 0) and len(log0) > sc.n_steps // 2  # on the way back
+    # on the way back; the last steps before the failure slow the hands along their path (issue 14)
+    before = log0[:-1, c["qp_status"]]
+    assert np.all(np.isin(before, [STATUS["OK"], STATUS["TASK_SCALED"]])) and len(log0) > sc.n_steps // 2
+    assert np.all(before[:-10] == STATUS["OK"])
     shoulders = [c["q_l1"], c["q_r1"]]
     assert np.max(np.abs(log0[-1, shoulders])) == pytest.approx(np.radians(28.5), abs=np.radians(1.5))
 
