@@ -11,7 +11,7 @@ import numpy as np
 from scipy.optimize import linprog
 
 from . import ref_time
-from .reference_planner import ReferencePlanner
+from .reference_planner import ReferencePlanner, qp_at_step
 
 
 def _feasible(A_eq, b_eq, A_ub, b_ub, lo, hi) -> bool:
@@ -29,19 +29,7 @@ def _step_data(sym, run, k: int):
     T = ref_time.targets_of_log(run.col("ref_t"), cfg.dt, sc.n_steps)[k] if "ref_t" in run.c else k + 1
     ref_p, ref_R = ref_time.ref_at(sc.ee_ref_p, sc.ee_ref_R, T)
     task = ReferencePlanner(sym.functions, cfg, {}).task_twist(q, pose, ref_p, ref_R, sc.task_gain)
-    _, _, A, l, u = sym.functions["qp"](
-        q,
-        qd_prev,
-        sc.g_C,
-        sc.load[k],
-        task,
-        sc.lam[k],
-        float(sc.tpc_on),
-        sc.csp.reshape(-1),
-        sc.posture_target,
-        sc.posture_weight,
-        sc.limit_weight,
-    )
+    _, _, A, l, u = qp_at_step(sym.functions["qp"], sc, k, q, qd_prev, task, sc.csp.reshape(-1))
     return task, np.array(A), np.array(l).ravel(), np.array(u).ravel()
 
 

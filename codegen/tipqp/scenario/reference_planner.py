@@ -65,6 +65,24 @@ def log_columns(cfg) -> list[str]:
     return config_log_columns(cfg)
 
 
+def qp_at_step(f_qp, sc, k: int, q, qd_prev, task, csp):
+    """The generated qp function's data at scenario step k (P, q, A, l, u): the one place that
+    lists its eleven inputs in order, for the planner and for the checks that rebuild its QPs."""
+    return f_qp(
+        q,
+        qd_prev,
+        sc.g_C,
+        sc.load[k],
+        task,
+        sc.lam[k],
+        float(sc.tpc_on),
+        csp,
+        sc.posture_target,
+        sc.posture_weight,
+        sc.limit_weight,
+    )
+
+
 class ReferencePlanner:
     def __init__(self, functions: dict, cfg, osqp_settings: dict):
         self.f = functions
@@ -248,19 +266,7 @@ class ReferencePlanner:
             T = ref_time.target(tau, k, sc.n_steps)
             ref_p, ref_R = ref_time.ref_at(sc.ee_ref_p, sc.ee_ref_R, T)
             task = self.task_twist(q, pose, ref_p, ref_R, sc.task_gain)
-            data = self.f["qp"](
-                q,
-                qd_prev,
-                sc.g_C,
-                sc.load[k],
-                task,
-                sc.lam[k],
-                float(sc.tpc_on),
-                csp,
-                sc.posture_target,
-                sc.posture_weight,
-                sc.limit_weight,
-            )
+            data = qp_at_step(self.f["qp"], sc, k, q, qd_prev, task, csp)
             crossed = np.any(np.array(data[3]) > np.array(data[4]))
             if not crossed:  # l > u: OSQP refuses it untouched
                 data = (*data[:3], *self.tightened(data[2], data[3], data[4]))

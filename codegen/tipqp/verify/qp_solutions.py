@@ -23,7 +23,7 @@ from scipy.optimize import lsq_linear
 from ..generate.osqp_code import casadi_to_csc
 from ..interface import STATUS, is_solved
 from ..scenario import ref_time
-from ..scenario.reference_planner import ReferencePlanner
+from ..scenario.reference_planner import ReferencePlanner, qp_at_step
 from .checks import CheckResult
 
 ACTIVE = 1e-7  # a row counts as active when A x is this close (relative) to a bound
@@ -131,19 +131,7 @@ def check_qp_solutions(sc, sym, osqp_settings, log, cols, tol=1e-6) -> list[Chec
         task = ref.task_twist(q, pose, ref_p, ref_R, sc.task_gain)
         if status[k] == STATUS["TASK_SCALED"]:
             task = scales[k] * task  # the rows the accepted probe met: J qd = s xdot
-        P, qlin, A, l, u = sym.functions["qp"](
-            q,
-            qd_prev,
-            sc.g_C,
-            sc.load[k],
-            task,
-            sc.lam[k],
-            float(sc.tpc_on),
-            csp,
-            sc.posture_target,
-            sc.posture_weight,
-            sc.limit_weight,
-        )
+        P, qlin, A, l, u = qp_at_step(sym.functions["qp"], sc, k, q, qd_prev, task, csp)
         Pu = casadi_to_csc(P)
         Pf = (Pu + sp.triu(Pu, 1).T).toarray()
         A = casadi_to_csc(A).toarray()
