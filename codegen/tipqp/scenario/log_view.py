@@ -10,6 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..interface import is_solved
+from .scenario import Scenario
 
 
 @dataclass
@@ -17,7 +18,7 @@ class Run:
     """One scenario's result: the scenario, the C status and the log with its column names."""
 
     name: str
-    sc: object
+    sc: Scenario
     status: int
     log: np.ndarray
     cols: list
