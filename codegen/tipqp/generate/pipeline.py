@@ -68,7 +68,8 @@ def generate_into(cfg: PlannerConfig, record: dict, outdir: Path) -> None:
         casadi_to_csc(nom["A"]),
         np.array(nom["l"]).ravel(),
         np.array(nom["u"]).ravel(),
-        cfg.solver,
+        # OSQP's settings only: the backend choice reaches robot.h, not OSQP's workspace
+        {k: v for k, v in cfg.solver.items() if k != "backend"},
         prefix=f"tipqp_{cfg.robot}_",
     )
     qp = functions["qp"]

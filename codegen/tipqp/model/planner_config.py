@@ -230,10 +230,11 @@ def load_planner_config(path: Path) -> PlannerConfig:
         t.finish()
     check_suffixes([ld.suffix for ld in loads], path, "load", ".suffix")
 
-    solver = {}
+    solver = {"backend": DEFAULT_BACKEND}
     if top.has("solver"):
         st = top.table("solver")
         solver = {
+            "backend": st.string("backend", DEFAULT_BACKEND, choices=BACKENDS),
             "eps_abs": st.number("eps_abs", 1e-10, lo=0.0, lo_open=True),
             "eps_rel": st.number("eps_rel", 1e-10, lo=0.0),
             "max_iter": st.integer("max_iter", 4000, lo=1, hi=MAX_ITER_MAX),
@@ -273,6 +274,10 @@ def load_planner_config(path: Path) -> PlannerConfig:
 
 
 BASE_TYPES = ("omni", "mecanum", "differential", "planar", "fixed")
+# The QP solver of the compiled and the reference planner (issue 16); eps_abs, eps_rel and max_iter
+# are OSQP's settings, DAQP's tolerances are fixed in tipqp.interface (docs/model.md).
+BACKENDS = ("osqp", "daqp")
+DEFAULT_BACKEND = "osqp"
 # OSQP's max_iter is an OSQPInt, a 32-bit int in the generated code (no OSQP_USE_LONG), and a
 # control step that needs more than a million iterations has long missed its deadline.
 MAX_ITER_MAX = 1_000_000
