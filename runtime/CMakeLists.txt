@@ -1,4 +1,4 @@
-# libtipqp_<robot>.so = this runtime + the robot's generated CasADi C + its OSQP embedded code.
+# libtipqp_<robot>.so = this runtime + the robot's generated CasADi C + its OSQP embedded code + DAQP.
 #   cmake -S runtime -B BUILD -DTIPQP_GENERATED_DIR=/abs/generated/omms -DTIPQP_ROBOT=omms
 cmake_minimum_required(VERSION 3.16)
 project(tipqp_runtime LANGUAGES C)
@@ -39,14 +39,14 @@ set(CASADI_SOURCES ${TIPQP_CASADI_SOURCES})
 set(OSQP_SOURCES ${TIPQP_OSQP_SOURCES})
 set(RUNTIME_SOURCES
   src/memory.c src/step.c src/run.c src/osqp_glue.c src/casadi_sparsity.c src/geometry.c
-  src/fallback.c src/status.c src/task_scale.c)
+  src/fallback.c src/status.c src/task_scale.c src/qp_backend.c src/daqp_glue.c src/qp_daqp.c)
 
 set(STRICT -Wall -Wextra -Werror)
 set(OSQP_INCLUDES ${TIPQP_OSQP_INCLUDE_DIRS})
 if(TIPQP_SANITIZE)
   set(SAN -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
 endif()
-include("${CMAKE_CURRENT_SOURCE_DIR}/cmake/tipqp_daqp.cmake")  # the DAQP backend, optional until wired
+include("${CMAKE_CURRENT_SOURCE_DIR}/cmake/tipqp_daqp.cmake")  # target tipqp_daqp
 
 # OSQP's own sources: -O2 but default warnings only (they are OSQP's, not ours to fix)
 add_library(tipqp_osqp OBJECT ${OSQP_SOURCES})
@@ -63,13 +63,14 @@ target_include_directories(${LIB} PRIVATE include src "${GEN}")
 target_include_directories(${LIB} SYSTEM PRIVATE ${OSQP_INCLUDES})  # -Werror stays on our code
 target_compile_options(${LIB} PRIVATE -O2 ${STRICT} ${SAN})
 target_compile_definitions(${LIB} PRIVATE "TIPQP_VERSION=\"${TIPQP_VERSION_VALUE}\"")
-target_link_libraries(${LIB} PRIVATE m)
+# libdaqp.a's objects land in the library; the version script below keeps their symbols local
+target_link_libraries(${LIB} PRIVATE tipqp_daqp m)
 
 # export exactly the public API of include/tipqp/planner.h and tools.h (run, log_cols, and the generated
 # fk with its work sizes, so that a tool anchors a task without the symbolic model); OSQP's osqp_* and
 # CasADi's other symbols stay local so they cannot interpose with another OSQP in the same process
-# (e.g. Python's osqp)
-set(EXPORTS memory_size init release step dims status_str version abi run log_cols fk fk_work)
+# (e.g. Python's osqp); DAQP's daqp_* and the backend's tipqp_daqp_* likewise (Python's daqp)
+set(EXPORTS memory_size init release step dims status_str version abi run log_cols fk fk_work set_backend backend)
 set(MAP "{\n  global:\n")
 foreach(s ${EXPORTS})
   string(APPEND MAP "    tipqp_${TIPQP_ROBOT}_${s};\n")
@@ -92,3 +93,13 @@ foreach(tool tools/scenario_driver fuzz/fuzz_step)
 endforeach()
 # the driver's --se2 check runs the private integrator of run(), which the library does not export
 target_sources(tipqp_scenario_driver PRIVATE src/geometry.c)
+# the same driver counting the heap calls of run() (tools/heap_count.c replaces malloc for the
+# process, which the sanitizers do themselves: normal builds only)
+if(NOT TIPQP_SANITIZE)
+  add_executable(tipqp_scenario_driver_counted tools/scenario_driver.c tools/heap_count.c src/geometry.c)
+  target_include_directories(tipqp_scenario_driver_counted PRIVATE include src tools "${GEN}")
+  target_compile_definitions(tipqp_scenario_driver_counted PRIVATE TIPQP_COUNT_HEAP)
+  target_compile_options(tipqp_scenario_driver_counted PRIVATE -O2 ${STRICT})
+  target_link_libraries(tipqp_scenario_driver_counted PRIVATE ${LIB} m)
+  set_target_properties(tipqp_scenario_driver_counted PROPERTIES BUILD_RPATH "${CMAKE_BINARY_DIR}")
+endif()

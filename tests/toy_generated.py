@@ -257,6 +257,7 @@ def _write_tables(fns, base, outdir: Path):
         f"#define TIPQP_FN_QP tipqp_{ROBOT}_fn_qp",
         f"#define TIPQP_FN_MONITOR tipqp_{ROBOT}_fn_monitor",
         f"#define TIPQP_FN_FK tipqp_{ROBOT}_fn_fk",
+        "#define TIPQP_QP_BACKEND_DEFAULT TIPQP_BACKEND_OSQP",
         "#endif",
     ]
     (outdir / "robot.h").write_text("\n".join(r) + "\n")

@@ -22,7 +22,20 @@ import numpy as np
 
 #: Bumped whenever a public struct, enum value or function signature of planner.h/tools.h changes;
 #: the binding refuses a library that reports another one (planner.h: TIPQP_ABI_VERSION).
-ABI_VERSION = 2
+ABI_VERSION = 3
+
+#: planner.h's tipqp_backend, by planner.toml's [solver] backend name, in the enum's order.
+BACKENDS: tuple[str, ...] = ("osqp", "daqp")
+BACKEND: dict[str, int] = {name: i for i, name in enumerate(BACKENDS)}
+
+#: DAQP's settings and the tightening 2 (DAQP_TOL_ABS + DAQP_TOL_REL S) of the TPC rows and rate
+#: bounds for the DAQP backend, as runtime/src/daqp_glue.c and qp_daqp.c set them (the reference
+#: planner uses the same; tests/test_backend_daqp_step.py holds the C to these numbers).
+DAQP_PRIMAL_TOL = 1e-12
+DAQP_DUAL_TOL = 1e-12
+DAQP_ITER_LIMIT = 1000
+DAQP_TOL_ABS = 1e-11
+DAQP_TOL_REL = 1e-13
 
 
 @dataclass(frozen=True)
@@ -152,10 +165,10 @@ STEP_OUTPUT: tuple[Field, ...] = (
     _f("V_C", "double *", "6", "trunk body twist produced by qd (linear first)"),
     _f("ee_p", "double *", "3*TIPQP_NEE", "world end-effector positions at t_k"),
     _f("ee_R", "double *", "9*TIPQP_NEE", "world end-effector rotations at t_k, column-major"),
-    _f("qp_iter", "int", None, "OSQP iterations (0 if no QP was solved)"),
-    _f("osqp_status", "int", None, "raw OSQP status_val (0 if no QP was solved)"),
-    _f("prim_res", "double", None, "OSQP primal residual"),
-    _f("dual_res", "double", None, "OSQP dual residual"),
+    _f("qp_iter", "int", None, "the backend's iterations over the step's solves (0 if no QP was solved)"),
+    _f("osqp_status", "int", None, "the backend's raw status: OSQP status_val or DAQP exit flag (0: none)"),
+    _f("prim_res", "double", None, "OSQP primal residual; DAQP: max row violation of its solution"),
+    _f("dual_res", "double", None, "OSQP dual residual; DAQP: 0"),
     _f("max_viol", "double", None, "largest violation of l <= A qd <= u on the CasADi data"),
     _f("margin", "double", None, "-max_j u_j of the output command (> 0: ZMP strictly inside the CSP)"),
     _f("task_scale", "double", None, "s of J qd = s xdot: 1 task met, < 1 scaled, 0 when no task row held"),

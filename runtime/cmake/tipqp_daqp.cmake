@@ -1,25 +1,38 @@
 # DAQP (issue 16): the C library that .ci/build-daqp builds from its pinned sdist into .build/daqp/.
-# Optional until step() uses the backend: when it is found, TIPQP_HAVE_DAQP is ON, the imported
-# library tipqp_daqp (libdaqp.a, its headers) exists and the object library tipqp_qp_daqp compiles
-# src/qp_daqp.c with the runtime's flags; nothing links them yet. Include after STRICT and SAN.
-set(TIPQP_DAQP_DEFAULT_DIR "${CMAKE_CURRENT_LIST_DIR}/../../.build/daqp")
-set(TIPQP_DAQP_DIR "${TIPQP_DAQP_DEFAULT_DIR}" CACHE PATH "DAQP built by .ci/build-daqp (include/, lib/libdaqp.a)")
-set(TIPQP_HAVE_DAQP OFF)
-if(EXISTS "${TIPQP_DAQP_DIR}/lib/libdaqp.a" AND EXISTS "${TIPQP_DAQP_DIR}/include/api.h")
-  set(TIPQP_HAVE_DAQP ON)
+# Required: every QP of the step may run on it (tipqp_backend). Defines the target tipqp_daqp that
+# the runtime links: libdaqp.a as built, or, in a sanitizer build, DAQP's own C files compiled with
+# the sanitizers (libdaqp.a is built without them, so accesses inside DAQP would go unchecked).
+# DAQP's headers come in as SYSTEM includes: -Werror stays on our files. Include after SAN is set.
+set(TIPQP_DAQP_DIR "${CMAKE_CURRENT_LIST_DIR}/../../.build/daqp" CACHE PATH "DAQP built by .ci/build-daqp (include/, lib/, src/)")
+get_filename_component(TIPQP_DAQP_DIR "${TIPQP_DAQP_DIR}" ABSOLUTE)
+# the sources of .ci/build-daqp's SOURCES, listed so that a file left over in src/ is not compiled in
+set(TIPQP_DAQP_FILES api avi auxiliary bnb daqp daqp_prox eq_elim factorization hierarchical presolve utils)
+set(TIPQP_DAQP_NEED "${TIPQP_DAQP_DIR}/lib/libdaqp.a" "${TIPQP_DAQP_DIR}/include/api.h")
+if(TIPQP_SANITIZE)
+  foreach(f ${TIPQP_DAQP_FILES})
+    list(APPEND TIPQP_DAQP_NEED "${TIPQP_DAQP_DIR}/src/${f}.c")
+  endforeach()
+endif()
+foreach(f ${TIPQP_DAQP_NEED})
+  if(NOT EXISTS "${f}")
+    message(FATAL_ERROR "TIPQP_DAQP_DIR='${TIPQP_DAQP_DIR}' lacks ${f}: run `bash .ci/build-daqp`")
+  endif()
+endforeach()
+set(TIPQP_DAQP_INCLUDE "${TIPQP_DAQP_DIR}/include")
+if(TIPQP_SANITIZE)
+  set(TIPQP_DAQP_SOURCES "")
+  foreach(f ${TIPQP_DAQP_FILES})
+    list(APPEND TIPQP_DAQP_SOURCES "${TIPQP_DAQP_DIR}/src/${f}.c")
+  endforeach()
+  # DAQP's flags of .ci/build-daqp (C99, -O2, no fast-math) plus the sanitizers; its own warnings
+  add_library(tipqp_daqp STATIC ${TIPQP_DAQP_SOURCES})
+  target_include_directories(tipqp_daqp SYSTEM PUBLIC "${TIPQP_DAQP_INCLUDE}")
+  target_compile_options(tipqp_daqp PRIVATE -O2 ${SAN})
+else()
   add_library(tipqp_daqp STATIC IMPORTED)
   set_target_properties(tipqp_daqp PROPERTIES
     IMPORTED_LOCATION "${TIPQP_DAQP_DIR}/lib/libdaqp.a"
-    INTERFACE_SYSTEM_INCLUDE_DIRECTORIES "${TIPQP_DAQP_DIR}/include"
-    INTERFACE_INCLUDE_DIRECTORIES "${TIPQP_DAQP_DIR}/include")
-  add_library(tipqp_qp_daqp OBJECT "${CMAKE_CURRENT_LIST_DIR}/../src/qp_daqp.c")
-  target_include_directories(tipqp_qp_daqp PRIVATE "${CMAKE_CURRENT_LIST_DIR}/../src")
-  # SYSTEM: -Werror stays on qp_daqp.c, not on DAQP's headers
-  target_include_directories(tipqp_qp_daqp SYSTEM PRIVATE "${TIPQP_DAQP_DIR}/include")
-  target_compile_definitions(tipqp_qp_daqp PRIVATE TIPQP_HAVE_DAQP)
-  target_compile_options(tipqp_qp_daqp PRIVATE -O2 ${STRICT} ${SAN})
-elseif(NOT TIPQP_DAQP_DIR STREQUAL TIPQP_DAQP_DEFAULT_DIR)
-  # a folder named on purpose must hold the build
-  message(FATAL_ERROR "TIPQP_DAQP_DIR='${TIPQP_DAQP_DIR}' lacks lib/libdaqp.a or include/api.h: run .ci/build-daqp")
+    INTERFACE_SYSTEM_INCLUDE_DIRECTORIES "${TIPQP_DAQP_INCLUDE}"
+    INTERFACE_INCLUDE_DIRECTORIES "${TIPQP_DAQP_INCLUDE}")
 endif()
-message(STATUS "DAQP backend: ${TIPQP_HAVE_DAQP} (TIPQP_DAQP_DIR=${TIPQP_DAQP_DIR})")
+message(STATUS "DAQP: ${TIPQP_DAQP_DIR} (${TIPQP_SANITIZE}: compiled from its sources with the sanitizers)")

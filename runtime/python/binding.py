@@ -26,6 +26,8 @@ from numpy.typing import ArrayLike
 from tipqp.interface import (  # noqa: F401
     ABI,
     ABI_VERSION,
+    BACKEND,
+    BACKENDS,
     DIMS,
     SCENARIO,
     STATUS,
@@ -218,6 +220,10 @@ class Planner:
         self._step = f("step")
         self._step.restype = C.c_int
         self._step.argtypes = [C.c_void_p, C.POINTER(_StepInput), C.POINTER(_StepOutput)]
+        self._set_backend = f("set_backend")
+        self._set_backend.restype, self._set_backend.argtypes = C.c_int, [C.c_void_p, C.c_int]
+        self._backend = f("backend")
+        self._backend.restype, self._backend.argtypes = C.c_int, [C.c_void_p]
         self._run = f("run")
         self._run.restype = C.c_int
         self._run.argtypes = [C.c_void_p, C.POINTER(_Scenario), _dp, C.c_size_t, C.POINTER(C.c_size_t)]
@@ -260,6 +266,23 @@ class Planner:
         if st != 0:
             raise PlannerError(st, self.status_str(st))
         self._mem, self._p = mem, p
+
+    @property
+    def backend(self) -> str:
+        """The live planner's QP solver, "osqp" or "daqp" (init: planner.toml's [solver] backend)."""
+        return BACKENDS[self._backend(self._p)]
+
+    def set_backend(self, name: str) -> None:
+        """Run every QP of the following steps on `name` ("osqp" | "daqp"); the next step starts cold.
+
+        Raises ValueError for another name, PlannerError when the library refuses (no live planner)."""
+        if name not in BACKEND:
+            raise ValueError(f"backend: expected one of {', '.join(repr(b) for b in BACKENDS)}, found {name!r}")
+        st = self._set_backend(self._p, BACKEND[name])
+        if st != 0:
+            raise PlannerError(
+                st, self.status_str(st), f"set_backend({name!r}) failed: {self.status_str(st)} (status {st})"
+            )
 
     def release(self) -> None:
         """Free the library's planner slot (a no-op when this Planner holds none); step/run then

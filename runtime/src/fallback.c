@@ -5,8 +5,8 @@
  *     b the braking command below clipped into the rate box. Braking alone ignores the TPC, and where the task failed
  * because the TPC bound, braking is what pushes the ZMP out of the CSP. P = 2 I, so the problem is strictly convex, and
  * it is infeasible only when no rate within the bounds keeps u <= 0;
- *  2. then the least tip-over: min over (qd, c) of c s.t. A_T qd <= B_T + c and the bounds. OSQP's
- *     problem has no variable for c, so c is found by bisection on the shift of the TPC rows' upper
+ *  2. then the least tip-over: min over (qd, c) of c s.t. A_T qd <= B_T + c and the bounds. The
+ *     QP has no variable for c, so c is found by bisection on the shift of the TPC rows' upper
  *     bounds, each probe one re-solve with the same P (bounds only). Feasibility is monotone in c,
  *     c = 0 failed in 1, and the clipped braking command certifies an upper end, so the bisection
  *     always has a command to output;
@@ -17,7 +17,8 @@
  *     last command of a solved QP, and removes at most brake[j] from each joint's rate (brake =
  *     gamma * qdd_max * dt, the acceleration rows of eq. 33). Without a usable brake entry the
  *     joint is stopped at once (documented in planner.h), the only choice left.
- * A re-solve's x is accepted by its rows, not by OSQP's status (task_scale.c, priv_probe). */
+ * A re-solve's x is accepted by its rows, not by the solver's status (task_scale.c, priv_probe).
+ * Every re-solve runs on the planner's backend (qp_backend.c). */
 #include <math.h>
 #include <string.h>
 
@@ -74,7 +75,8 @@ static void least_tip(tipqp_planner *p, tipqp_step_output *out, double hi) {
   for (i = 0; i < TIPQP_TIP_PROBES; i++) {
     double mid = 0.5 * (lo + hi);
     shift_tpc(p, mid);
-    if (TIPQP_API(priv_probe)(p, out, 0) == TIPQP_PROBE_ACCEPTED) { /* the safe P and q are in OSQP: bounds only */
+    if (TIPQP_API(priv_probe)(p, out, 0) ==
+        TIPQP_PROBE_ACCEPTED) { /* the safe P and q are in the solver: bounds only */
       hi = mid;
       memcpy(p->xbest, p->x, TIPQP_QP_N * sizeof(double));
     } else {
@@ -86,7 +88,7 @@ static void least_tip(tipqp_planner *p, tipqp_step_output *out, double hi) {
 }
 
 int TIPQP_API(priv_safe_command)(tipqp_planner *p, const tipqp_step_input *in, tipqp_step_output *out) {
-  double inf = TIPQP_API(priv_osqp_infty)(), excess;
+  double inf = TIPQP_API(priv_qp_infty)(), excess;
   int i;
   TIPQP_API(priv_fallback)(p, in, p->cmd);
   for (i = 0; i < TIPQP_QP_N; i++) {

@@ -10,6 +10,11 @@
 #include "robot.h"
 #include "tipqp/planner.h"
 #include "tipqp/tools.h"
+#include "qp_daqp.h"
+
+#ifndef TIPQP_QP_BACKEND_DEFAULT
+#error "robot.h lacks TIPQP_QP_BACKEND_DEFAULT (planner.toml [solver] backend): regenerate with `tipqp generate`"
+#endif
 
 /* Work arrays of one generated CasADi function, carved from the planner's block. */
 typedef struct tipqp_fn_ws {
@@ -69,7 +74,7 @@ struct tipqp_planner {
    * public API uses for the tip-over indicators */
   double *Px, *qlin, *Ax, *qp_lo, *qp_hi;
   double *task_vel;  /* [TIPQP_NTASK] desired task twist in C */
-  double *x;         /* [TIPQP_QP_N] OSQP solution copy */
+  double *x;         /* [TIPQP_QP_N] the backend's solution copy */
   double *Ax_qd;     /* [TIPQP_QP_M] A x, for the row-violation check */
   double *ee_p_C;    /* [3*NEE] fk outputs in C */
   double *ee_R_C;    /* [9*NEE] */
@@ -80,6 +85,10 @@ struct tipqp_planner {
   double *tpc_hi;    /* [NS] the step's tightened TPC upper bounds (the least-tip bisection shifts them) */
   double row_tol;    /* a re-solve's x is accepted when it meets every row within this (half the margin) */
   int have_last_safe;
+  tipqp_backend backend; /* the QP solver of every solve (qp_backend.c) */
+  tipqp_daqp *daqp;      /* DAQP's workspace, inside the planner's block (daqp_glue.c) */
+  void *daqp_mem;        /* the block part it is carved from, daqp_bytes long */
+  size_t daqp_bytes;
 };
 
 /* Rows of the QP: task [0, NTASK), TPC [NTASK, NTASK+NS), rate bounds (A's rows there are the
@@ -103,20 +112,48 @@ casadi_int TIPQP_API(priv_sp_nnz)(const casadi_int *sp);
 void TIPQP_API(priv_sp_entry)(const casadi_int *sp, casadi_int k, casadi_int *row, casadi_int *col);
 void TIPQP_API(priv_sp_mv)(const casadi_int *sp, const double *val, const double *v, double *y);
 
-/* osqp_glue.c: the only file that sees OSQP's headers */
+/* One solve's outcome, whichever backend ran it. */
 typedef struct tipqp_qp_result {
-  int solve_flag; /* osqp_solve's return value */
-  int status_val; /* OSQP status */
+  int solve_flag; /* OSQP: osqp_solve's return value; DAQP: 0 */
+  int status_val; /* the backend's raw status: OSQP's status_val, DAQP's exit flag */
+  int mapped;     /* DAQP: its tipqp_daqp_status; OSQP: unused */
   int iter;
-  double prim_res, dual_res;
+  double prim_res, dual_res; /* OSQP's residuals; DAQP: the max row violation of x, and 0 */
 } tipqp_qp_result;
+
+/* qp_backend.c: every solve of the step goes through these, to the planner's backend. Both read
+ * the QP data from p (Px, Ax, qlin, qp_lo, qp_hi) and write the solution to p->x. */
+int TIPQP_API(priv_qp_pattern_ok)(const casadi_int *spP, const casadi_int *spA);
+double TIPQP_API(priv_qp_infty)(void); /* +-this bound means "absent" for both backends */
+/* The tightening of the safety rows is 2 (tol_abs + tol_rel S) (step.c tighten_rows). */
+void TIPQP_API(priv_qp_tolerance)(const tipqp_planner *p, double *tol_abs, double *tol_rel);
+int TIPQP_API(priv_qp_update)(tipqp_planner *p);        /* all of P, A, q, l, u; 0 or an error */
+int TIPQP_API(priv_qp_update_bounds)(tipqp_planner *p); /* only l and u changed since the last update */
+void TIPQP_API(priv_qp_reset)(tipqp_planner *p);        /* the next solve starts cold */
+void TIPQP_API(priv_qp_solve)(tipqp_planner *p, tipqp_qp_result *r);
+tipqp_status TIPQP_API(priv_qp_status_map)(const tipqp_planner *p, const tipqp_qp_result *r);
+
+/* osqp_glue.c: the only file that sees OSQP's headers */
 int TIPQP_API(priv_osqp_pattern_ok)(const casadi_int *spP, const casadi_int *spA);
 void TIPQP_API(priv_osqp_reset)(void);
 double TIPQP_API(priv_osqp_infty)(void);
 void TIPQP_API(priv_osqp_eps)(double *eps_abs, double *eps_rel); /* the solver's stopping tolerances */
 int TIPQP_API(priv_osqp_update)(const double *Px, const double *Ax, const double *q, const double *l, const double *u);
+int TIPQP_API(priv_osqp_update_bounds)(const double *l, const double *u); /* no refactorisation */
 void TIPQP_API(priv_osqp_solve)(double *x, tipqp_qp_result *r);
 tipqp_status TIPQP_API(priv_osqp_status_map)(const tipqp_qp_result *r);
+
+/* daqp_glue.c: the QP data in DAQP's dense form (qp_daqp.h), rows [rate bounds; task; TPC] */
+int TIPQP_API(priv_daqp_pattern_ok)(const casadi_int *spA); /* rate rows of A: the identity pattern */
+size_t TIPQP_API(priv_daqp_bytes)(void);
+int TIPQP_API(priv_daqp_assign)(tipqp_planner *p); /* 0 if the block or the dimensions are refused */
+void TIPQP_API(priv_daqp_unassign)(tipqp_planner *p);
+void TIPQP_API(priv_daqp_tolerance)(double *tol_abs, double *tol_rel);
+int TIPQP_API(priv_daqp_update)(tipqp_planner *p);
+int TIPQP_API(priv_daqp_update_bounds)(tipqp_planner *p);
+void TIPQP_API(priv_daqp_reset)(tipqp_planner *p);
+void TIPQP_API(priv_daqp_solve)(tipqp_planner *p, tipqp_qp_result *r);
+tipqp_status TIPQP_API(priv_daqp_status_map)(const tipqp_qp_result *r);
 
 /* geometry.c */
 void TIPQP_API(priv_rz)(double yaw, double Rz[9]);
@@ -128,11 +165,8 @@ void TIPQP_API(priv_log_so3)(const double R[9], double w[3]);
 double TIPQP_API(priv_rot_angle)(const double R[9]);
 void TIPQP_API(priv_se2_step)(const double pose[3], double vx, double vy, double wz, double dt, double out[3]);
 
-/* osqp_glue.c: only l and u changed since the last update (no refactorisation) */
-int TIPQP_API(priv_osqp_update_bounds)(const double *l, const double *u);
-
 /* task_scale.c: a cold-started re-solve of the planner's QP data (all of P, A, q, l, u with full,
- * else l and u only), accepted when its x meets every row within row_tol, whatever OSQP's status
+ * else l and u only), accepted when its x meets every row within row_tol, whatever the backend's status
  * (a max_iter iterate that meets them is a command; an "infeasible" verdict leaves x NaN) */
 enum { TIPQP_PROBE_REJECTED, TIPQP_PROBE_ACCEPTED, TIPQP_PROBE_STALLED /* rejected at the iteration limit */ };
 int TIPQP_API(priv_probe)(tipqp_planner *p, tipqp_step_output *out, int full);

@@ -1,5 +1,6 @@
-/* memory_size and init: the planner and all its work arrays are carved from one caller block,
- * and the generated functions are checked against robot.h and OSQP's generated matrices. */
+/* memory_size and init: the planner and all its work arrays (DAQP's workspace too) are carved from
+ * one caller block, and the generated functions are checked against robot.h and OSQP's generated
+ * matrices. */
 #include <stdint.h>
 #include <string.h>
 
@@ -48,7 +49,9 @@ static void carve(cursor *c, const tipqp_layout *L, tipqp_planner *p) {
       take(c, TIPQP_QP_N * sizeof(double)),    take(c, TIPQP_QP_N * sizeof(double)),
       take(c, TIPQP_NS * sizeof(double)),
   };
+  void *daqp = take(c, TIPQP_API(priv_daqp_bytes)());
   if (p) {
+    p->daqp_mem = daqp, p->daqp_bytes = TIPQP_API(priv_daqp_bytes)();
     p->Px = d[0], p->qlin = d[1], p->Ax = d[2], p->qp_lo = d[3], p->qp_hi = d[4], p->task_vel = d[5];
     p->x = d[6], p->Ax_qd = d[7], p->ee_p_C = d[8], p->ee_R_C = d[9], p->last_safe = d[10];
     p->Jd = d[11], p->xbest = d[12], p->cmd = d[13], p->tpc_hi = d[14];
@@ -139,7 +142,7 @@ static int patterns_ok(void) {
   if (!ports_ok(&TIPQP_FN_FK, TIPQP_FK_N_IN, fk_in, TIPQP_FK_N_OUT, fk_out, none)) return 0;
   if (!matrix_ok(qp->sparsity_out(TIPQP_QP_OUT_P), TIPQP_QP_N, TIPQP_QP_N, TIPQP_P_NNZ, 1)) return 0;
   if (!matrix_ok(qp->sparsity_out(TIPQP_QP_OUT_A), TIPQP_QP_M, TIPQP_QP_N, TIPQP_A_NNZ, 0)) return 0;
-  return TIPQP_API(priv_osqp_pattern_ok)(qp->sparsity_out(TIPQP_QP_OUT_P), qp->sparsity_out(TIPQP_QP_OUT_A));
+  return TIPQP_API(priv_qp_pattern_ok)(qp->sparsity_out(TIPQP_QP_OUT_P), qp->sparsity_out(TIPQP_QP_OUT_A));
 }
 
 /* The planner that owns OSQP's static workspace, or NULL. A second planner would share that
@@ -161,13 +164,17 @@ tipqp_status TIPQP_API(init)(void *mem, size_t size, tipqp_planner **out) {
   unsigned char *base = (unsigned char *)mem + pad;
   /* the live planner's own block may be initialised again: that is a reset, not a second planner */
   if (live && (unsigned char *)live != base) return TIPQP_ERR_ALREADY_INITIALISED;
-  if (L.sz_arg[0] < 0 || L.sz_arg[1] < 0 || L.sz_arg[2] < 0 || !patterns_ok()) return TIPQP_ERR_PATTERN_MISMATCH;
+  if (L.sz_arg[0] < 0 || L.sz_arg[1] < 0 || L.sz_arg[2] < 0 || !patterns_ok() || TIPQP_API(priv_daqp_bytes)() == 0)
+    return TIPQP_ERR_PATTERN_MISMATCH;
+  if (live) TIPQP_API(priv_daqp_unassign)(live); /* a reset: DAQP's guards (ASan) before the memset */
   memset(base, 0, L.bytes); /* all-zero bytes are 0.0 / NULL on the IEEE-754 targets we build for */
   tipqp_planner *p = (tipqp_planner *)base;
   cursor c = {.base = base, .off = 0};
   take(&c, sizeof(tipqp_planner));
   carve(&c, &L, p);
   p->have_last_safe = 0;
+  if (!TIPQP_API(priv_daqp_assign)(p)) return TIPQP_ERR_PATTERN_MISMATCH;
+  p->backend = TIPQP_QP_BACKEND_DEFAULT;
   TIPQP_API(priv_osqp_reset)();
   p->magic = TIPQP_MAGIC;
   live = p;
@@ -178,6 +185,7 @@ tipqp_status TIPQP_API(init)(void *mem, size_t size, tipqp_planner **out) {
 tipqp_status TIPQP_API(release)(tipqp_planner *p) {
   if (!TIPQP_API(priv_is_live)(p)) return TIPQP_ERR_NULL_ARG;
   p->magic = 0; /* a step() through a stale pointer is then refused, not run on a foreign workspace */
+  TIPQP_API(priv_daqp_unassign)(p);
   live = NULL;
   return TIPQP_OK;
 }

@@ -3,10 +3,6 @@
  * The only runtime file that includes DAQP's headers (the build's TIPQP_DAQP_DIR/include). */
 #include "qp_daqp.h"
 
-/* Compiled only where the build found DAQP (TIPQP_DAQP_DIR, runtime/cmake/tipqp_daqp.cmake): until
- * step() uses the backend, a build without DAQP (e.g. runtime/bench's glob of src/) skips it. */
-#ifdef TIPQP_HAVE_DAQP
-
 #include <limits.h>
 #include <stdint.h>
 #include <string.h>
@@ -227,6 +223,14 @@ tipqp_daqp_data tipqp_daqp_arrays(tipqp_daqp *d) {
   return d->data;
 }
 
+void tipqp_daqp_unassign(void *mem, size_t size) {
+  tipqp_daqp *d;
+  if (mem == NULL || size < sizeof(*d) + ALIGN) return;
+  UNPOISON(mem, size);
+  d = (tipqp_daqp *)(((uintptr_t)mem + ALIGN - 1) / ALIGN * ALIGN);
+  d->magic = 0;
+}
+
 void tipqp_daqp_reset(tipqp_daqp *d) {
   if (d != NULL && d->magic == TIPQP_DAQP_MAGIC) d->have_ws = 0;
 }
@@ -336,5 +340,3 @@ const char *tipqp_daqp_status_str(tipqp_daqp_status s) {
   }
   return "unknown status";
 }
-
-#endif /* TIPQP_HAVE_DAQP */

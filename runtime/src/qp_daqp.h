@@ -1,4 +1,4 @@
-/* The DAQP backend (issue 16; not wired into step() yet): a dense QP
+/* The DAQP backend (issue 16; step() reaches it through daqp_glue.c): a dense QP
  *
  *   min 1/2 x'Hx + f'x   s.t.   lo_i <= x_i <= hi_i          (i < ms, simple bounds)
  *                               lo_i <= A_(i-ms) x <= hi_i   (ms <= i < m, general rows)
@@ -69,6 +69,9 @@ size_t tipqp_daqp_size(int n, int m, int ms);
  * the data are zero, no row is an equality, the next solve is cold. s NULL: the defaults. */
 tipqp_daqp *tipqp_daqp_assign(void *mem, size_t size, int n, int m, int ms, const tipqp_daqp_settings *s);
 tipqp_daqp_data tipqp_daqp_arrays(tipqp_daqp *d);
+/* Gives mem[size] back after tipqp_daqp_assign (any workspace in it is dead): under AddressSanitizer
+ * the guards between its arrays are unpoisoned, so the caller may reuse or clear the block. */
+void tipqp_daqp_unassign(void *mem, size_t size);
 /* Forget the active set: the next solve is cold. */
 void tipqp_daqp_reset(tipqp_daqp *d);
 /* Solves the data; warm != 0 starts from the previous solve's active set (ignored after a reset or

@@ -1,4 +1,4 @@
-/* One control step: fk -> world EE poses -> task twist in C -> qp data -> OSQP -> monitor. */
+/* One control step: fk -> world EE poses -> task twist in C -> qp data -> QP backend -> monitor. */
 #include <math.h>
 #include <string.h>
 
@@ -81,9 +81,9 @@ static void ee_and_task(tipqp_planner *p, const tipqp_step_input *in, tipqp_step
 
 static void tighten_rows(tipqp_planner *p);
 
-/* QP data from the generated function, checked, clipped to OSQP's infinity, its safety rows tightened. */
+/* QP data from the generated function, checked, clipped to the solvers' infinity, its safety rows tightened. */
 static tipqp_status qp_data(tipqp_planner *p, const tipqp_step_input *in) {
-  double tpc = in->tpc_on ? 1.0 : 0.0, inf = TIPQP_API(priv_osqp_infty)();
+  double tpc = in->tpc_on ? 1.0 : 0.0, inf = TIPQP_API(priv_qp_infty)();
   /* without a posture (weight 0) any finite angles do: q makes the term's data exactly zero */
   const double *posture = in->posture ? in->posture : in->q;
   const double *args[TIPQP_QP_N_IN] = {
@@ -123,14 +123,16 @@ static tipqp_status qp_data(tipqp_planner *p, const tipqp_step_input *in) {
  * was seen with the TPC binding. The tip-over rows and the rate bounds are therefore tightened by
  * twice that tolerance, bounded before the solve over the rate box (|A x| <= S = max_r sum_c |A_rc|
  * max(|lo_c|, |hi_c|)): a solved step then meets the original rows exactly (docs/model.md M15).
- * The task equalities are not tightened. Ax_qd serves as scratch; max_violation overwrites it. */
+ * DAQP meets its active rows to rounding and the others within its primal_tol on normalised rows;
+ * its (tol_abs, tol_rel) cover both (daqp_glue.c). The task equalities are not tightened. Ax_qd
+ * serves as scratch; max_violation overwrites it. */
 static void tighten_rows(tipqp_planner *p) {
   const casadi_int *spA = p->qp.fn->sparsity_out(TIPQP_QP_OUT_A);
   const int b0 = TIPQP_NTASK + TIPQP_NS; /* first rate-bound row: A's rows there are the identity */
-  double eps_abs, eps_rel, S = 0.0, margin, inf = TIPQP_API(priv_osqp_infty)();
+  double eps_abs, eps_rel, S = 0.0, margin, inf = TIPQP_API(priv_qp_infty)();
   casadi_int k, r, c;
   int i;
-  TIPQP_API(priv_osqp_eps)(&eps_abs, &eps_rel);
+  TIPQP_API(priv_qp_tolerance)(p, &eps_abs, &eps_rel);
   for (i = 0; i < TIPQP_QP_M; i++) p->Ax_qd[i] = 0.0;
   for (k = 0; k < TIPQP_A_NNZ; k++) {
     TIPQP_API(priv_sp_entry)(spA, k, &r, &c);
@@ -139,7 +141,7 @@ static void tighten_rows(tipqp_planner *p) {
   for (i = 0; i < TIPQP_QP_M; i++)
     if (p->Ax_qd[i] > S) S = p->Ax_qd[i];
   margin = 2.0 * (eps_abs + eps_rel * S);
-  p->row_tol = 0.5 * margin; /* what OSQP's own test allows: a re-solve's x within it meets the original rows */
+  p->row_tol = 0.5 * margin; /* what the solver's own test allows: a re-solve's x within it meets the original rows */
   for (i = TIPQP_NTASK; i < b0; i++)
     if (p->qp_hi[i] < inf) p->qp_hi[i] -= margin;
   for (i = b0; i < TIPQP_QP_M; i++) {
@@ -165,7 +167,7 @@ static double max_violation(const tipqp_planner *p) {
  * mass-matrix rows do); returns 0 when the pattern cannot hold J'J. */
 static int relax_task(tipqp_planner *p, double w) {
   const casadi_int *spA = p->qp.fn->sparsity_out(TIPQP_QP_OUT_A), *spP = p->qp.fn->sparsity_out(TIPQP_QP_OUT_P);
-  double inf = TIPQP_API(priv_osqp_infty)();
+  double inf = TIPQP_API(priv_qp_infty)();
   casadi_int k, r, c, i;
   if (TIPQP_P_NNZ != TIPQP_QP_N * (TIPQP_QP_N + 1) / 2) return 0;
   memset(p->Jd, 0, TIPQP_NTASK * TIPQP_QP_N * sizeof(double));
@@ -191,11 +193,11 @@ static int relax_task(tipqp_planner *p, double w) {
 static tipqp_status solve(tipqp_planner *p, tipqp_step_output *out) {
   tipqp_qp_result r;
   tipqp_status st;
-  if (TIPQP_API(priv_osqp_update)(p->Px, p->Ax, p->qlin, p->qp_lo, p->qp_hi) != 0) return TIPQP_ERR_QP_OTHER;
-  TIPQP_API(priv_osqp_solve)(p->x, &r);
+  if (TIPQP_API(priv_qp_update)(p) != 0) return TIPQP_ERR_QP_OTHER;
+  TIPQP_API(priv_qp_solve)(p, &r);
   out->qp_iter += r.iter, out->osqp_status = r.status_val;
   out->prim_res = r.prim_res, out->dual_res = r.dual_res;
-  if ((st = TIPQP_API(priv_osqp_status_map)(&r)) != TIPQP_OK) return st;
+  if ((st = TIPQP_API(priv_qp_status_map)(p, &r)) != TIPQP_OK) return st;
   if (!FIN(p->x, TIPQP_QP_N)) return TIPQP_ERR_QP_NONFINITE;
   return TIPQP_OK;
 }
@@ -230,7 +232,7 @@ static tipqp_status plan(tipqp_planner *p, const tipqp_step_input *in, tipqp_ste
   }
   if (failed == TIPQP_ERR_QP_PRIMAL_INFEASIBLE && in->task_relax_weight > 0.0 && relax_task(p, in->task_relax_weight)) {
     /* From a cold start: the failed iterate is no guide. */
-    TIPQP_API(priv_osqp_reset)();
+    TIPQP_API(priv_qp_reset)(p);
     if (solve(p, out) == TIPQP_OK) {
       st = TIPQP_WARN_TASK_RELAXED;
       goto command;
@@ -287,9 +289,10 @@ tipqp_status TIPQP_API(step)(tipqp_planner *p, const tipqp_step_input *in, tipqp
       out->max_viol = 0.0;
     }
     if (qp_failure(st) || st == TIPQP_ERR_TIP_UNAVOIDABLE)
-      TIPQP_API(priv_osqp_reset)(); /* do not warm-start the next step from a failed solve */
+      TIPQP_API(priv_qp_reset)(p); /* do not warm-start the next step from a failed solve */
   }
-  if (st == TIPQP_WARN_TASK_SCALED) TIPQP_API(priv_osqp_reset)(); /* OSQP holds the last probe, maybe a rejected one */
+  if (st == TIPQP_WARN_TASK_SCALED)
+    TIPQP_API(priv_qp_reset)(p); /* the solver holds the last probe, maybe a rejected one */
   /* the monitor reports what the output command does, also for the fallback command */
   if (monitor(p, in, out)) {
     out->margin = margin_of(out->u);

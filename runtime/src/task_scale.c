@@ -8,9 +8,9 @@
  * the interval lies on one side of 1; probes at growing distances from 1 find a point of it, and
  * the bisection then runs between that point and 1, so s may exceed 1 (up to TIPQP_SCALE_MAX): the
  * end-effectors stay on their path, ahead of their schedule. Only the task rows' bounds change
- * between probes: the same OSQP pattern and factorisation, no refactorisation.
+ * between probes: for OSQP the same pattern and factorisation, no refactorisation.
  *
- * A probe is judged by its solution, not by OSQP's verdict: OSQP's infeasibility test (eps_prim_inf)
+ * A probe is judged by its solution, not by the solver's verdict: OSQP's infeasibility test (eps_prim_inf)
  * fires on problems that are only nearly infeasible, and an iteration limit says nothing about
  * feasibility. x is accepted when it meets every row within row_tol (half the margin by which the
  * safety rows are tightened), so an accepted x meets the untightened tip-over and rate rows. Every
@@ -32,15 +32,14 @@ static int meets_rows(tipqp_planner *p) {
 
 int TIPQP_API(priv_probe)(tipqp_planner *p, tipqp_step_output *out, int full) {
   tipqp_qp_result r;
-  int e = full ? TIPQP_API(priv_osqp_update)(p->Px, p->Ax, p->qlin, p->qp_lo, p->qp_hi)
-               : TIPQP_API(priv_osqp_update_bounds)(p->qp_lo, p->qp_hi);
+  int e = full ? TIPQP_API(priv_qp_update)(p) : TIPQP_API(priv_qp_update_bounds)(p);
   if (e != 0) return TIPQP_PROBE_REJECTED;
-  TIPQP_API(priv_osqp_reset)();
-  TIPQP_API(priv_osqp_solve)(p->x, &r);
+  TIPQP_API(priv_qp_reset)(p);
+  TIPQP_API(priv_qp_solve)(p, &r);
   out->qp_iter += r.iter, out->osqp_status = r.status_val;
   out->prim_res = r.prim_res, out->dual_res = r.dual_res;
   if (meets_rows(p)) return TIPQP_PROBE_ACCEPTED;
-  return TIPQP_API(priv_osqp_status_map)(&r) == TIPQP_ERR_QP_MAX_ITER ? TIPQP_PROBE_STALLED : TIPQP_PROBE_REJECTED;
+  return TIPQP_API(priv_qp_status_map)(p, &r) == TIPQP_ERR_QP_MAX_ITER ? TIPQP_PROBE_STALLED : TIPQP_PROBE_REJECTED;
 }
 
 static void set_task(tipqp_planner *p, double s) {

@@ -79,6 +79,10 @@ def write_function_table(functions: dict[str, ca.Function], robot: str, outdir: 
     return ["functions.c", "functions.h"]
 
 
+# planner.toml's [solver] backend -> planner.h's tipqp_backend (init's choice)
+BACKEND_ENUM = {"osqp": "TIPQP_BACKEND_OSQP", "daqp": "TIPQP_BACKEND_DAQP"}
+
+
 def write_robot_header(cfg, functions: dict[str, ca.Function], input_hash: str, outdir: Path) -> list[str]:
     r = cfg.robot
     qp = functions["qp"]
@@ -108,6 +112,7 @@ def write_robot_header(cfg, functions: dict[str, ca.Function], input_hash: str, 
         f"#define TIPQP_FN_QP tipqp_{r}_fn_qp",
         f"#define TIPQP_FN_MONITOR tipqp_{r}_fn_monitor",
         f"#define TIPQP_FN_FK tipqp_{r}_fn_fk",
+        f"#define TIPQP_QP_BACKEND_DEFAULT {BACKEND_ENUM[cfg.solver.get('backend', 'osqp')]}",
         "",
         f"#endif /* TIPQP_{r.upper()}_ROBOT_H */",
         "",

@@ -29,7 +29,7 @@ extern "C" {
 #endif
 
 /** Changes whenever a public struct, enum value or signature changes (tipqp_abi.abi_version). */
-#define TIPQP_ABI_VERSION 2
+#define TIPQP_ABI_VERSION 3
 
 /* Numbers are stable (they are written to logs); new codes are appended. */
 typedef enum tipqp_status {
@@ -39,11 +39,12 @@ typedef enum tipqp_status {
   TIPQP_ERR_PATTERN_MISMATCH = 3,     /* CasADi function shapes/sparsity differ from robot.h or OSQP's matrices */
   TIPQP_ERR_NONFINITE_INPUT = 4,      /* NaN or Inf in a step input */
   TIPQP_ERR_EVAL = 5,                 /* a generated function failed or returned NaN/Inf data */
-  TIPQP_ERR_QP_PRIMAL_INFEASIBLE = 6, /* OSQP primal infeasible (also l > u in the QP data) */
-  TIPQP_ERR_QP_DUAL_INFEASIBLE = 7,   /* OSQP dual infeasible */
-  TIPQP_ERR_QP_MAX_ITER = 8,          /* OSQP reached max_iter (also "solved inaccurate") */
-  TIPQP_ERR_QP_NONFINITE = 9,         /* OSQP returned NaN/Inf in the solution */
-  TIPQP_ERR_QP_OTHER = 10,            /* any other OSQP failure (update error, non-convex, ...) */
+  TIPQP_ERR_QP_PRIMAL_INFEASIBLE = 6, /* QP primal infeasible (OSQP or DAQP; also l > u in the QP data) */
+  TIPQP_ERR_QP_DUAL_INFEASIBLE = 7,   /* QP dual infeasible (DAQP: unbounded) */
+  TIPQP_ERR_QP_MAX_ITER = 8,          /* OSQP reached max_iter (also "solved inaccurate"); DAQP's iteration limit,
+                                         cycling, or a row beyond its tolerance */
+  TIPQP_ERR_QP_NONFINITE = 9,         /* the backend returned NaN/Inf in the solution */
+  TIPQP_ERR_QP_OTHER = 10,            /* any other backend failure (update error, non-convex, ...) */
   TIPQP_ERR_INPUT_RANGE = 11,         /* finite input out of its range (task_gain not in (0,1], tpc_on not 0/1,
                                          lambda < 0, margin_threshold < 0, task_relax_weight < 0, posture_weight < 0,
                                          limit_weight < 0, a brake entry < 0) */
@@ -66,6 +67,14 @@ typedef enum tipqp_status {
 } tipqp_status;
 
 typedef struct tipqp_planner tipqp_planner; /* opaque; lives inside the caller's memory block */
+
+/* The QP solver of every solve of a step. init selects TIPQP_QP_BACKEND_DEFAULT (robot.h, from
+ * planner.toml [solver] backend); set_backend switches a live planner. */
+typedef enum tipqp_backend {
+  TIPQP_BACKEND_OSQP = 0, /* OSQP's embedded workspace generated with the robot (static in the library) */
+  TIPQP_BACKEND_DAQP = 1, /* DAQP's dual active set, warm-started from the last step's active set */
+  TIPQP_BACKEND_COUNT = 2
+} tipqp_backend;
 
 /* Sizes of this build (robot.h), for bindings that cannot read the macros. */
 typedef struct tipqp_dims {
@@ -132,10 +141,10 @@ typedef struct tipqp_step_output {
   double *V_C;       /* [6] trunk body twist produced by qd (linear first) */
   double *ee_p;      /* [3*TIPQP_NEE] world EE positions at t_k */
   double *ee_R;      /* [9*TIPQP_NEE] world EE rotations at t_k, column-major */
-  int qp_iter;       /* OSQP iterations (0 if the QP was not solved) */
-  int osqp_status;   /* raw OSQP status_val (0 if the QP was not solved) */
-  double prim_res;   /* OSQP primal residual (unscaled) */
-  double dual_res;   /* OSQP dual residual (unscaled) */
+  int qp_iter;       /* the backend's iterations, summed over the step's solves (0 if no QP was solved) */
+  int osqp_status;   /* the backend's raw status: OSQP's status_val or DAQP's exit flag (0 if no QP was solved) */
+  double prim_res;   /* OSQP's primal residual (unscaled); DAQP: the max row violation of its solution */
+  double dual_res;   /* OSQP's dual residual (unscaled); DAQP: 0 */
   double max_viol;   /* max over rows of violation of l <= A qd <= u, on the CasADi data */
   double margin;     /* -max_j u_j for the output command (> 0: ZMP strictly inside the CSP); 0 when unknown */
   double task_scale; /* s with J qd = s xdot met: 1 (task met), in [0, 1) (TIPQP_WARN_TASK_SCALED), 0 when no
@@ -182,7 +191,8 @@ size_t TIPQP_API(memory_size)(void);
 
 /**
  * @brief Carves the planner out of mem[size], checks the generated functions' shapes and
- * sparsity against robot.h and OSQP's matrices, resets OSQP (cold start, generated rho) and
+ * sparsity against robot.h and OSQP's matrices, resets OSQP (cold start, generated rho), sets up
+ * DAQP's workspace in the block, selects the backend TIPQP_QP_BACKEND_DEFAULT (robot.h) and
  * takes the library's one planner slot. Allocates nothing.
  *
  * init on the block of the live planner re-initialises it (a reset); another block is refused
@@ -209,10 +219,27 @@ tipqp_status TIPQP_API(init)(void *mem, size_t size, tipqp_planner **out);
 tipqp_status TIPQP_API(release)(tipqp_planner *p);
 
 /**
- * @brief One control step: fk, task twist, qp, OSQP update + warm-started solve, monitor.
+ * @brief Switches the live planner's QP solver; the next step starts cold. Allocates nothing
+ * (DAQP's workspace is in the planner's block, OSQP's static in the library).
+ * @param p the live planner
+ * @param b TIPQP_BACKEND_OSQP or TIPQP_BACKEND_DAQP
+ * @return TIPQP_OK; TIPQP_ERR_NULL_ARG if @p p is not the live planner; TIPQP_ERR_INPUT_RANGE if
+ *         @p b is not a backend (the planner keeps its backend)
+ */
+tipqp_status TIPQP_API(set_backend)(tipqp_planner *p, tipqp_backend b);
+
+/**
+ * @brief The live planner's QP solver. Allocates nothing.
+ * @return its backend; TIPQP_BACKEND_OSQP for NULL or a planner that is not live
+ */
+tipqp_backend TIPQP_API(backend)(const tipqp_planner *p);
+
+/**
+ * @brief One control step: fk, task twist, qp, the backend's update + warm-started solve, monitor.
  * Allocates nothing; every output is finite whatever the status.
  *
- * When the QP fails (OSQP status, 6..10) the step tries, in this order, each re-solve cold-started
+ * When the QP fails (the backend's status, 6..10) the step tries, in this order, each re-solve cold-started
+ * on the same backend
  * and bounded in number (docs/model.md "When the task and the TPC cannot both hold"):
  *  1. task scaling: J qd = s xdot with the largest s in [0, 1) a fixed bisection finds, everything
  *     else unchanged -> TIPQP_WARN_TASK_SCALED;
@@ -234,7 +261,7 @@ tipqp_status TIPQP_API(release)(tipqp_planner *p);
  *         TIPQP_ERR_NONFINITE_INPUT, TIPQP_ERR_INPUT_RANGE: an input refused (no generated function ran);
  *         TIPQP_ERR_EVAL: a generated function failed or gave NaN/Inf data;
  *         TIPQP_ERR_QP_PRIMAL_INFEASIBLE, TIPQP_ERR_QP_DUAL_INFEASIBLE, TIPQP_ERR_QP_MAX_ITER,
- *         TIPQP_ERR_QP_NONFINITE, TIPQP_ERR_QP_OTHER: OSQP gave no usable solution for the task (the next
+ *         TIPQP_ERR_QP_NONFINITE, TIPQP_ERR_QP_OTHER: the backend gave no usable solution for the task (the next
  *         step cold-starts); out->qd is the safe command (3) or, failing that, the braking one;
  *         TIPQP_ERR_TIP_UNAVOIDABLE: (4). Never MEM_TOO_SMALL, PATTERN_MISMATCH or ALREADY_INITIALISED.
  */

@@ -1,0 +1,146 @@
+/* The planner's QP in DAQP's dense form (qp_daqp.h). CasADi's rows are [task; TPC; rate bounds]
+ * with A's rate rows the identity; DAQP's are [rate bounds as simple bounds; task; TPC], so CasADi
+ * row r < TIPQP_ROW_RATE is DAQP's general row r and CasADi row TIPQP_ROW_RATE + j is the simple
+ * bound of x_j. H is P's upper triangle mirrored, row-major. The task rows (lo == hi) are DAQP
+ * equalities, kept in the active set; a relaxed task (bounds +-1e30) is absent. */
+#include <math.h>
+#include <string.h>
+
+#include "internal.h"
+
+#define NV TIPQP_QP_N
+#define NG (TIPQP_QP_M - TIPQP_QP_N) /* DAQP's general rows: the task and TPC rows */
+
+/* primal_tol: qp_daqp.c's default (1e-12) on DAQP's normalised rows. tol_abs and tol_rel set the
+ * tightening 2 (tol_abs + tol_rel S) of the TPC rows and rate bounds (step.c): an active row is met
+ * to rounding and an inactive one within primal_tol times its norm, both far inside it (measured
+ * in tests/test_backend_daqp_step.py: the largest excess over a tightened row). */
+#define DAQP_PRIMAL_TOL 1e-12
+#define DAQP_TOL_ABS 1e-11
+#define DAQP_TOL_REL 1e-13
+
+/* CasADi's pattern walked column by column (priv_sp_entry would scan the columns for every entry):
+ * column c's entries are [col_begin(c), col_begin(c + 1)), also in the short dense form. */
+static casadi_int col_begin(const casadi_int *sp, casadi_int c) {
+  return sp[2] == 1 ? c * sp[0] : sp[2 + c];
+}
+
+static casadi_int row_of(const casadi_int *sp, casadi_int k) {
+  return sp[2] == 1 ? k % sp[0] : sp[3 + sp[1] + k];
+}
+
+int TIPQP_API(priv_daqp_pattern_ok)(const casadi_int *spA) {
+  casadi_int k, r, c, seen[NV];
+  if (TIPQP_QP_M - TIPQP_ROW_RATE != NV || spA[1] != NV) return 0;
+  memset(seen, 0, sizeof seen);
+  for (c = 0; c < NV; c++)
+    for (k = col_begin(spA, c); k < col_begin(spA, c + 1); k++) {
+      if ((r = row_of(spA, k)) < TIPQP_ROW_RATE) continue;
+      if (r - TIPQP_ROW_RATE != c) return 0; /* a rate row must be the identity row of its variable */
+      seen[c]++;
+    }
+  for (c = 0; c < NV; c++)
+    if (seen[c] != 1) return 0;
+  return 1;
+}
+
+size_t TIPQP_API(priv_daqp_bytes)(void) {
+  return tipqp_daqp_size(NV, TIPQP_QP_M, NV);
+}
+
+int TIPQP_API(priv_daqp_assign)(tipqp_planner *p) {
+  tipqp_daqp_settings s;
+  tipqp_daqp_default_settings(&s);
+  s.primal_tol = DAQP_PRIMAL_TOL;
+  p->daqp = tipqp_daqp_assign(p->daqp_mem, p->daqp_bytes, NV, TIPQP_QP_M, NV, &s);
+  return p->daqp != NULL;
+}
+
+void TIPQP_API(priv_daqp_unassign)(tipqp_planner *p) {
+  if (p->daqp_mem) tipqp_daqp_unassign(p->daqp_mem, p->daqp_bytes);
+  p->daqp = NULL;
+}
+
+void TIPQP_API(priv_daqp_tolerance)(double *tol_abs, double *tol_rel) {
+  *tol_abs = DAQP_TOL_ABS;
+  *tol_rel = DAQP_TOL_REL;
+}
+
+int TIPQP_API(priv_daqp_update_bounds)(tipqp_planner *p) {
+  tipqp_daqp_data d = tipqp_daqp_arrays(p->daqp);
+  double inf = TIPQP_API(priv_qp_infty)();
+  int i;
+  for (i = 0; i < NV; i++) d.lo[i] = p->qp_lo[TIPQP_ROW_RATE + i], d.hi[i] = p->qp_hi[TIPQP_ROW_RATE + i];
+  for (i = 0; i < NG; i++) {
+    d.lo[NV + i] = p->qp_lo[i], d.hi[NV + i] = p->qp_hi[i];
+    d.eq[NV + i] = p->qp_lo[i] == p->qp_hi[i] && fabs(p->qp_lo[i]) < inf;
+  }
+  return 0;
+}
+
+/* 1 if A's rate rows are not the identity's values (DAQP takes them as simple bounds). */
+int TIPQP_API(priv_daqp_update)(tipqp_planner *p) {
+  const casadi_int *spP = p->qp.fn->sparsity_out(TIPQP_QP_OUT_P), *spA = p->qp.fn->sparsity_out(TIPQP_QP_OUT_A);
+  tipqp_daqp_data d = tipqp_daqp_arrays(p->daqp);
+  casadi_int k, r, c;
+  memset(d.H, 0, (size_t)NV * NV * sizeof(double));
+  for (c = 0; c < NV; c++)
+    for (k = col_begin(spP, c); k < col_begin(spP, c + 1); k++) {
+      r = row_of(spP, k);
+      d.H[r * NV + c] = d.H[c * NV + r] = p->Px[k];
+    }
+  memcpy(d.f, p->qlin, NV * sizeof(double));
+  memset(d.A, 0, (size_t)NG * NV * sizeof(double));
+  for (c = 0; c < NV; c++)
+    for (k = col_begin(spA, c); k < col_begin(spA, c + 1); k++) {
+      if ((r = row_of(spA, k)) < TIPQP_ROW_RATE)
+        d.A[r * NV + c] = p->Ax[k];
+      else if (p->Ax[k] != 1.0)
+        return 1;
+    }
+  return TIPQP_API(priv_daqp_update_bounds)(p);
+}
+
+void TIPQP_API(priv_daqp_reset)(tipqp_planner *p) {
+  tipqp_daqp_reset(p->daqp);
+}
+
+/* The largest violation of qp_lo <= A x <= qp_hi (CasADi's rows, as OSQP's prim_res measures them);
+ * 0 when x is not finite (no residual to report; the step reports QP_NONFINITE). */
+static double row_violation(tipqp_planner *p) {
+  double v = 0.0;
+  int i;
+  if (!TIPQP_API(priv_all_finite)(p->x, NV)) return 0.0;
+  TIPQP_API(priv_sp_mv)(p->qp.fn->sparsity_out(TIPQP_QP_OUT_A), p->Ax, p->x, p->Ax_qd);
+  for (i = 0; i < TIPQP_QP_M; i++) v = fmax(v, fmax(p->qp_lo[i] - p->Ax_qd[i], p->Ax_qd[i] - p->qp_hi[i]));
+  return v;
+}
+
+/* Warm from the last optimal solve's active set unless reset since (qp_daqp.c keeps it). */
+void TIPQP_API(priv_daqp_solve)(tipqp_planner *p, tipqp_qp_result *r) {
+  tipqp_daqp_info info = {0, 0, 0, 0};
+  r->mapped = (int)tipqp_daqp_solve(p->daqp, 1, p->x, NULL, &info);
+  r->solve_flag = 0;
+  r->status_val = info.exitflag;
+  r->iter = info.iter;
+  r->prim_res = row_violation(p);
+  r->dual_res = 0.0;
+}
+
+/* planner.h's QP statuses for DAQP's outcomes (the issue 16 contract; "optimal inexact", a row left
+ * beyond primal_tol, is "other"); a non-finite x is step()'s check (QP_NONFINITE). */
+tipqp_status TIPQP_API(priv_daqp_status_map)(const tipqp_qp_result *r) {
+  switch ((tipqp_daqp_status)r->mapped) {
+    case TIPQP_DAQP_OPTIMAL:
+      return TIPQP_OK;
+    case TIPQP_DAQP_INFEASIBLE:
+      return TIPQP_ERR_QP_PRIMAL_INFEASIBLE;
+    case TIPQP_DAQP_UNBOUNDED:
+      return TIPQP_ERR_QP_DUAL_INFEASIBLE;
+    case TIPQP_DAQP_ITER_LIMIT:
+    case TIPQP_DAQP_CYCLING:
+      return TIPQP_ERR_QP_MAX_ITER;
+    default:
+      return TIPQP_ERR_QP_OTHER;
+  }
+}
