@@ -1,8 +1,9 @@
 /* tipqp_fuzz_step: a self-contained fuzz driver for the runtime's step() (no libFuzzer: clang is
  * not part of the set-up, and a seeded PRNG makes every failure reproducible from its seed).
  *
- *   tipqp_fuzz_step SEED ITERATIONS [Q0.bin]
+ *   tipqp_fuzz_step SEED ITERATIONS [Q0.bin [osqp|daqp]]
  *
+ * The last argument picks the QP backend (set_backend); without it, the library's default.
  * Q0.bin (optional, TIPQP_NQ float64: a feasible start configuration, e.g. a scenario's q0) seeds
  * a random walk of feasible states: a plausible iteration steps from the walk's state towards a
  * reference about a millimetre from the current end-effector poses, and a solved step moves the
@@ -124,11 +125,20 @@ static int brake_usable(const double *b) {
 
 int main(int argc, char **argv) {
   walk w = {.have_q0 = 0};
-  if (argc != 3 && argc != 4) {
-    fprintf(stderr, "usage: %s SEED ITERATIONS [Q0.bin]\n", argv[0]);
+  int backend = -1;
+  if (argc < 3 || argc > 5) {
+    fprintf(stderr, "usage: %s SEED ITERATIONS [Q0.bin [osqp|daqp]]\n", argv[0]);
     return 2;
   }
-  if (argc == 4) {
+  if (argc == 5) {
+    backend =
+        strcmp(argv[4], "osqp") == 0 ? TIPQP_BACKEND_OSQP : (strcmp(argv[4], "daqp") == 0 ? TIPQP_BACKEND_DAQP : -1);
+    if (backend < 0) {
+      fprintf(stderr, "backend: expected osqp or daqp, found %s\n", argv[4]);
+      return 2;
+    }
+  }
+  if (argc >= 4) {
     FILE *f = fopen(argv[3], "rb");
     w.have_q0 = f && fread(w.q0, sizeof(double), TIPQP_NQ, f) == TIPQP_NQ;
     if (f) fclose(f);
@@ -143,7 +153,8 @@ int main(int argc, char **argv) {
   size_t size = TIPQP_API(memory_size)();
   void *mem = malloc(size);
   tipqp_planner *p = NULL;
-  if (!mem || TIPQP_API(init)(mem, size, &p) != TIPQP_OK) {
+  if (!mem || TIPQP_API(init)(mem, size, &p) != TIPQP_OK ||
+      (backend >= 0 && TIPQP_API(set_backend)(p, (tipqp_backend)backend) != TIPQP_OK)) {
     fprintf(stderr, "init failed\n");
     free(mem);
     return 2;
@@ -223,6 +234,7 @@ int main(int argc, char **argv) {
     if (bad) {
       fprintf(stderr, "fuzz_step: %s (status %d) at seed %llu iteration %ld mode %d\n", bad, (int)st,
               (unsigned long long)seed, it, mode);
+      TIPQP_API(release)(p);
       free(mem);
       return 1;
     }
@@ -231,10 +243,12 @@ int main(int argc, char **argv) {
       for (i = 0; i < TIPQP_NQ; i++) w.q[i] += TIPQP_DT * qd[i], w.qd[i] = qd[i];
     }
   }
-  printf("fuzz_step: seed %llu, %ld steps, no violation; statuses:", (unsigned long long)seed, iters);
+  printf("fuzz_step: seed %llu, %ld steps, backend %s, no violation; statuses:", (unsigned long long)seed, iters,
+         TIPQP_API(backend)(p) == TIPQP_BACKEND_DAQP ? "daqp" : "osqp");
   for (it = 0; it < TIPQP_STATUS_COUNT; it++)
     if (counts[it]) printf(" %ld=%ld", it, counts[it]);
   printf("\n");
+  TIPQP_API(release)(p); /* DAQP's guards (under ASan) unpoisoned before the block is freed */
   free(mem);
   return 0;
 }

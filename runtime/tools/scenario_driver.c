@@ -2,7 +2,10 @@
  * the runtime's run(), without Python, so that AddressSanitizer/UBSan builds and valgrind see
  * only C code (an ASan library cannot be loaded into a normal Python process).
  *
- *   tipqp_scenario_driver SCENARIO.bin LOG.bin            one run, log as raw float64 rows
+ *   tipqp_scenario_driver [--backend osqp|daqp] ARGS...   any mode below on that QP backend
+ *   tipqp_scenario_driver SCENARIO.bin LOG.bin            one run, log as raw float64 rows; the build
+ *                                                         tipqp_scenario_driver_counted also prints
+ *                                                         "heap calls in run(): N" (heap_count.c)
  *   tipqp_scenario_driver SCENARIO.bin --soak N STATS.txt N steps in a row (chunks of the
  *                                                         scenario, each starting where the last
  *                                                         ended), memory and drift figures; with
@@ -28,6 +31,9 @@
 
 #include "internal.h" /* priv_se2_step: the integrator run() uses (geometry.c is linked in) */
 #include "tipqp/tools.h"
+#ifdef TIPQP_COUNT_HEAP
+#include "heap_count.h"
+#endif
 
 #define MAGIC 0x3143535051504954LL /* "TIPQPSC1" little-endian */
 
@@ -229,6 +235,16 @@ static int se2_drift(long long steps, const char *stats_path) {
 
 int main(int argc, char **argv) {
   dump d = {0};
+  int backend = -1;
+  if (argc >= 3 && strcmp(argv[1], "--backend") == 0) {
+    backend =
+        strcmp(argv[2], "osqp") == 0 ? TIPQP_BACKEND_OSQP : (strcmp(argv[2], "daqp") == 0 ? TIPQP_BACKEND_DAQP : -1);
+    if (backend < 0) {
+      fprintf(stderr, "--backend: expected osqp or daqp, found %s\n", argv[2]);
+      return 2;
+    }
+    argc -= 2, argv += 2;
+  }
   if (argc == 4 && strcmp(argv[1], "--se2") == 0) return se2_drift(atoll(argv[2]), argv[3]);
   if (argc < 3 || !read_dump(argv[1], &d)) {
     fprintf(stderr, "usage: %s SCENARIO.bin LOG.bin | SCENARIO.bin --soak N STATS.txt (bad or mismatched file)\n",
@@ -240,7 +256,8 @@ int main(int argc, char **argv) {
   void *mem = malloc(size);
   tipqp_planner *p = NULL;
   int code = 2;
-  if (mem && TIPQP_API(init)(mem, size, &p) == TIPQP_OK) {
+  if (mem && TIPQP_API(init)(mem, size, &p) == TIPQP_OK &&
+      (backend < 0 || TIPQP_API(set_backend)(p, (tipqp_backend)backend) == TIPQP_OK)) {
     if (strcmp(argv[2], "--soak") == 0 && (argc == 5 || argc == 6)) {
       code = soak(&d, p, atoll(argv[3]), argv[4], argc == 6 ? argv[5] : NULL);
     } else if (argc == 3) {
@@ -248,13 +265,27 @@ int main(int argc, char **argv) {
       double *log = malloc((size_t)d.n * cols * sizeof(double));
       size_t rows = 0;
       tipqp_scenario sc = scenario_of(&d, d.q0, d.qd0, d.base0);
+#ifdef TIPQP_COUNT_HEAP
+      void *volatile probe; /* volatile: the compiler may not drop the pair */
+      heap_count_on();      /* the counter's self-test: a malloc and a free it must see */
+      probe = malloc(16);
+      free(probe);
+      heap_count_off();
+      printf("heap calls of the self-test: %llu\n", heap_count());
+      heap_count_on();
+#endif
       tipqp_status st = log ? TIPQP_API(run)(p, &sc, log, (size_t)d.n, &rows) : TIPQP_ERR_MEM_TOO_SMALL;
+#ifdef TIPQP_COUNT_HEAP
+      heap_count_off();
+      printf("heap calls in run(): %llu\n", heap_count());
+#endif
       FILE *f = log ? fopen(argv[2], "wb") : NULL;
       code = f && fwrite(log, sizeof(double), rows * cols, f) == rows * cols ? exit_code(st) : 2;
       if (f) fclose(f);
       free(log);
     }
   }
+  if (p) TIPQP_API(release)(p); /* DAQP's guards (under ASan) unpoisoned before the block is freed */
   free(mem);
   free(d.block);
   return code;
