@@ -87,3 +87,51 @@ def test_bench_cli_rejects_a_missing_output_folder(tmp_path):
     )
     assert proc.returncode == 2
     assert "--json" in proc.stderr and "Traceback" not in proc.stderr
+
+
+RUN_NAMES = {"fig7", "fig9", "fig9_posture", "binding_static_tpc", "binding_reach_tpc", "heavy_hold"}
+
+
+def test_whole_runs_per_backend_and_status_class(quick_bench):
+    """The run()-based bench (run_bench.c): every scenario on every backend, steps split into status
+    classes that add up, no heap call, and the counted steps' instructions repeat exactly."""
+    runs = quick_bench[0]["runs"]
+    assert runs["alloc_self_test"] == 2  # one deliberate malloc + free seen by the counter
+    assert runs["backends"][0] == "osqp"
+    for per in runs["runs"].values():
+        assert set(per) == RUN_NAMES
+        for r in per.values():
+            assert r["heap_calls_in_run"] == 0
+            assert r["steps"] == 30  # --quick: the first 30 steps
+            classes = {k: c for k, c in r["classes"].items() if k != "all"}
+            assert sum(c["steps"] for c in classes.values()) == r["classes"]["all"]["steps"] == r["steps"]
+            for c in r["classes"].values():
+                assert 0.0 < c["wall_us"]["median"] <= c["wall_us"]["p99"] <= c["wall_us"]["max"]
+        for name in ("fig7", "fig9"):  # counted twice under callgrind in --quick
+            ins = per[name]["classes"]["all"]["instructions"]
+            assert per[name]["instructions_equal_across_passes"] is True
+            assert 0 < ins["median"] <= ins["max"]
+        hh = per["heavy_hold"]["classes"]
+        # from step ~16 of the heavy hold no command keeps u <= 0: the least-tip bisection's re-solves
+        assert hh["least_tip"]["steps"] >= 5
+        assert hh["least_tip"]["iterations"]["median"] > hh["solved"]["iterations"]["max"]
+
+
+def test_run_bench_replays_tipqp_run(quick_bench, omms_sym, omms_runtime_lib, tmp_path):
+    """The bench's serialised scenarios give run() what `tipqp run` gives it: the logs agree bit for
+    bit except the timing column, also on the failing steps of the heavy hold (brake, continue_on_fault)."""
+    import numpy as np
+
+    from tipqp.bench import run_bench
+    from tipqp.scenario.run import run_compiled
+
+    exe = quick_bench[1] / "builds" / "bench-omms" / "tipqp_bench_run"
+    scs = run_bench.load_scenarios(tmp_path / "scn", n_steps=30, fk=omms_sym.fk, names={"heavy_hold", "fig9_posture"})
+    res = run_bench.run_logs(exe, scs, tmp_path / "run", 1)
+    keep = [i for i, c in enumerate(res["cols"]) if c != "step_us"]
+    for sc in scs:
+        _st, log, cols = run_compiled(sc, omms_runtime_lib, no_timing=True)
+        assert cols == res["cols"]
+        got = res["logs"]["osqp"][sc.name]["log"][0]
+        assert got.shape == log.shape
+        assert np.array_equal(got[:, keep], log[:, keep]), sc.name

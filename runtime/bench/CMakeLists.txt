@@ -36,6 +36,8 @@ set(OSQP_SOURCES ${TIPQP_OSQP_SOURCES})
 file(GLOB RUNTIME_SOURCES CONFIGURE_DEPENDS "${RT}/src/*.c")
 set(STRICT -Wall -Wextra -Werror)
 set(OSQP_INCLUDES ${TIPQP_OSQP_INCLUDE_DIRS})
+# DAQP (the second QP backend), as the runtime's own build links it: the target tipqp_daqp
+include("${RT}/cmake/tipqp_daqp.cmake")
 
 add_library(bench_osqp OBJECT ${OSQP_SOURCES})
 target_include_directories(bench_osqp PRIVATE ${OSQP_INCLUDES})
@@ -50,6 +52,19 @@ add_executable(tipqp_bench bench.c alloc_count.c ${RUNTIME_SOURCES}
 target_include_directories(tipqp_bench PRIVATE "${RT}/include" "${RT}/src" "${GEN}")
 target_include_directories(tipqp_bench SYSTEM PRIVATE ${OSQP_INCLUDES})
 target_compile_options(tipqp_bench PRIVATE -O2 -g ${STRICT})
-target_link_libraries(tipqp_bench PRIVATE m)
+target_link_libraries(tipqp_bench PRIVATE tipqp_daqp m)
 include("${RT}/cmake/tipqp_version.cmake")
 target_compile_definitions(tipqp_bench PRIVATE "TIPQP_VERSION=\"${TIPQP_VERSION_VALUE}\"")
+
+# tipqp_bench_run: whole scenarios through run(), per backend (run_bench.c), with the same objects
+add_executable(tipqp_bench_run run_bench.c alloc_count.c ${RUNTIME_SOURCES}
+               $<TARGET_OBJECTS:bench_osqp> $<TARGET_OBJECTS:bench_casadi> ${TIPQP_BENCH_CASADI_OBJECT})
+target_include_directories(tipqp_bench_run PRIVATE "${RT}/include" "${RT}/src" "${GEN}")
+target_include_directories(tipqp_bench_run SYSTEM PRIVATE ${OSQP_INCLUDES})
+target_compile_options(tipqp_bench_run PRIVATE -O2 -g ${STRICT})
+target_link_libraries(tipqp_bench_run PRIVATE tipqp_daqp m)
+target_compile_definitions(tipqp_bench_run PRIVATE "TIPQP_VERSION=\"${TIPQP_VERSION_VALUE}\"")
+# symbols bound at load, not at their first call: the dynamic linker's lazy binding would add its
+# own instructions to the first step() that calls a libm function, so counts would differ by pass
+target_link_options(tipqp_bench PRIVATE -Wl,-z,now)
+target_link_options(tipqp_bench_run PRIVATE -Wl,-z,now)

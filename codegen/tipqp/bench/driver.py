@@ -20,11 +20,12 @@ from ..runtime_build import generated_dir, require_fresh
 from ..scenario.reference_planner import ReferencePlanner
 from ..scenario.scenario import load_scenario
 from ..symbolic.model import load_symbolic_model
-from . import c_bench, qp_compare
+from . import c_bench, qp_compare, run_bench, run_report
 from .machine import machine
 from .stats import summary
 
 SCENARIOS = ("fig7", "fig9")  # experiments 2 and 4 of the paper
+REFERENCE_SCENARIOS = SCENARIOS + ("fig9_posture",)  # the Python reference is timed on these
 FULL = {"rounds": 5, "c_reps_per_round": 5, "steps": None, "pin_samples": 20000}  # 25 x 400 = 10,000 steps each
 QUICK = {"rounds": 1, "c_reps_per_round": 2, "steps": 30, "pin_samples": 0}
 
@@ -105,16 +106,27 @@ def _run(quick, p, json_path, docs, work, builds, growth, pinocchio) -> dict:
     settings = man["qp"]["osqp"]["settings"]
     sym = load_symbolic_model(cfg, work / "export")
     scs = [load_scenario(repo_root() / "scenarios" / f"{n}.toml", fk=sym.fk, n_steps=p["steps"]) for n in SCENARIOS]
+    ref_scs = scs + [
+        load_scenario(repo_root() / "scenarios" / f"{n}.toml", fk=sym.fk, n_steps=p["steps"])
+        for n in REFERENCE_SCENARIOS
+        if n not in SCENARIOS
+    ]
+    run_scs = run_bench.load_scenarios(work / "run-scenarios", n_steps=p["steps"], fk=sym.fk)
     _log("building the C bench (runtime + generated code + OSQP, static, malloc counted)")
     exe = c_bench.build_bench(generated_dir(cfg), builds / f"bench-{cfg.robot}")
 
     # Rounds: C bench (all scenarios, interleaved inside), then the Python reference on each
     # scenario; so slow drift of the machine hits both sides alike.
-    c_results, ref_us, ref_steps = [], {s.name: [] for s in scs}, {}
+    c_results, run_results, ref_us, ref_steps = [], [], {s.name: [] for s in ref_scs}, {}
+    exe_run = exe.with_name("tipqp_bench_run")
     for r in range(p["rounds"]):
-        _log(f"round {r + 1}/{p['rounds']}: compiled step x {p['c_reps_per_round']} passes, then the Python reference")
+        _log(
+            f"round {r + 1}/{p['rounds']}: compiled step x {p['c_reps_per_round']} passes, whole runs per backend, "
+            "then the Python reference"
+        )
         c_results.append(c_bench.run_bench(exe, scs, work / f"c{r}", p["c_reps_per_round"]))
-        for sc in scs:
+        run_results.append(run_bench.run_logs(exe_run, run_scs, work / f"r{r}", p["c_reps_per_round"]))
+        for sc in ref_scs:
             us, n = reference_steps(sym, cfg, settings, sc)
             ref_us[sc.name].append(us)
             ref_steps[sc.name] = n
@@ -147,6 +159,12 @@ def _run(quick, p, json_path, docs, work, builds, growth, pinocchio) -> dict:
     if not quick:
         _log("callgrind instruction count of step()")
         cg = callgrind_per_step(exe, scs, work / "callgrind", cfg.robot)
+    # Instructions of every step of the whole runs: all scenarios in one pass (about 2 min under
+    # callgrind); --quick counts the solved experiments' 30 steps twice, to show the count repeats.
+    _log("callgrind instructions of every step of the whole runs")
+    cg_scs = run_scs if not quick else [s for s in run_scs if s.name in SCENARIOS]
+    cg_runs = run_bench.callgrind_steps(exe_run, cg_scs, work / "callgrind-runs", cfg.robot, reps=2 if quick else 1)
+    runs = run_bench.summarize(run_bench.merge(run_results), cg_runs)
 
     _log("regeneration cost (fresh processes)")
     py = [sys.executable, "-m", "tipqp.bench.regen"]
@@ -174,6 +192,7 @@ def _run(quick, p, json_path, docs, work, builds, growth, pinocchio) -> dict:
         "qp_solvers": qps,
         "pinocchio_cpp": pin,
         "callgrind": cg,
+        "runs": runs,
         "regeneration": regen,
         "growth": grow,
         "skipped": [
@@ -183,6 +202,7 @@ def _run(quick, p, json_path, docs, work, builds, growth, pinocchio) -> dict:
     from .report import goals, markdown
 
     result["goals"] = goals(result)
+    result["goals"].update(run_report.goals(runs, reference))
     result["wall_s"] = time.perf_counter() - t_start
     # other work on the machine shows in the tails (p99, max), not much in the medians
     result["machine"]["load_average_1_5_15"] = {"start": list(load_start), "end": list(os.getloadavg())}

@@ -15,7 +15,7 @@ from ..model.planner_config import load_planner_config
 from ..scenario.profiles import quintic
 from ..scenario.scenario import Scenario
 from ..symbolic.model import load_symbolic_model
-from . import c_bench, synthetic
+from . import c_bench, run_bench, synthetic
 
 JOINTS = (7, 14, 28, 56)
 EDGES = (3, 4, 8, 16)
@@ -70,6 +70,25 @@ def one_robot(work: Path, n: int, k: int, steps: int, reps: int) -> dict:
     raw = c_bench.run_bench(exe, [sc], folder / "run", reps)
     summ = c_bench.summarize(raw)
     s = summ["scenarios"][cfg.robot]
+    # the whole step per QP backend (run()), its instructions counted under callgrind
+    run_exe = exe.with_name("tipqp_bench_run")
+    runs = run_bench.summarize(
+        run_bench.run_logs(run_exe, [sc], folder / "runs", reps),
+        run_bench.callgrind_steps(run_exe, [sc], folder / "callgrind", cfg.robot),
+    )
+    backends = {}
+    for b, per in runs["runs"].items():
+        a = per[cfg.robot]["classes"]["all"]
+        backends[b] = {
+            "step": a["wall_us"],
+            "instructions": a["instructions"],
+            "iter_max": a["iterations"]["max"],
+            # steps whose command did not come from a solved QP (scaled and relaxed ones did)
+            "failed_steps": sum(
+                c["steps"] for k, c in per[cfg.robot]["classes"].items() if k in ("safe", "least_tip", "other")
+            ),
+            "heap_calls": per[cfg.robot]["heap_calls_in_run"],
+        }
     return {
         "joints_per_arm": n,
         "edges": k,
@@ -87,6 +106,7 @@ def one_robot(work: Path, n: int, k: int, steps: int, reps: int) -> dict:
         "qp_iter_median": s["qp_iter_median"],
         "casadi_c_bytes": sum(v["bytes"] for f, v in regen["files"].items() if f.endswith("_casadi.c")),
         "heap_allocations_in_steps": s["heap_allocations_in_steps"],
+        "backends": backends,
         "qp_m": raw["meta"]["qp_m"],
         "p_nnz": raw["meta"]["p_nnz"],
         "a_nnz": raw["meta"]["a_nnz"],
@@ -126,6 +146,10 @@ def run_growth(work: Path, joints=JOINTS, edges=EDGES, steps: int = STEPS, reps:
             "write_c_s": [r["regen"]["write_c_s"] for r in rows],
             "compile_casadi_s": [r["compile"]["casadi_c_s"] for r in rows],
         }
+        for b in rows[0]["backends"]:
+            metrics[f"step_median_us_{b}"] = [r["backends"][b]["step"]["median"] for r in rows]
+            if rows[0]["backends"][b]["instructions"]:
+                metrics[f"step_instructions_{b}"] = [r["backends"][b]["instructions"]["median"] for r in rows]
         return {"x": x, "metrics": metrics, "exponents": {m: fit_exponent(x, v) for m, v in metrics.items()}}
 
     return {"by_joints": {"rows": rows_j, **fits(rows_j, "nq")}, "by_edges": {"rows": rows_e, **fits(rows_e, "ns")}}
@@ -149,7 +173,8 @@ def plot(growth: dict, path: Path) -> None:
             ax = axes[row][col]
             ax.loglog(g["x"], g["metrics"][m], "o-", label=f"{m} (exp {g['exponents'][m]:.2f})")
             if m == "step_median_us":
-                for extra in ("qp_function_median_us", "osqp_update_median_us", "osqp_solve_median_us"):
+                per_backend = tuple(k for k in g["metrics"] if k.startswith("step_median_us_"))
+                for extra in ("qp_function_median_us", "osqp_update_median_us", "osqp_solve_median_us", *per_backend):
                     ax.loglog(g["x"], g["metrics"][extra], ".--", label=f"{extra} ({g['exponents'][extra]:.2f})")
             if m == "generate_s":
                 ax.loglog(

@@ -169,6 +169,10 @@ def markdown(r: dict) -> str:
             f"instructions per `step()` on average over {cg['steps']} steps.",
             "",
         ]
+    if r.get("runs"):
+        from .run_report import markdown as runs_markdown
+
+        L += runs_markdown(r["runs"], r["reference_python"])
     L += [
         "## Python reference planner (CasADi numeric evaluation + OSQP's Python interface)",
         "",
@@ -298,6 +302,22 @@ def _growth_md(gr: dict) -> list[str]:
                 f"{_f(row['regen']['compose_s'])} | {_f(row['regen']['write_c_s'])} | "
                 f"{_f(row['compile']['casadi_c_s'])} | {row['failed_steps']} |"
             )
+        if g["rows"] and g["rows"][0].get("backends"):
+            L += [
+                "",
+                "The whole step per QP backend (`run()`; instructions per step from callgrind are the primary number):",
+                "",
+                f"| {xl} | backend | step instructions median | step median us | iterations max | failed steps | "
+                "heap calls |",
+                "|---|---|---|---|---|---|---|",
+            ]
+            for row in g["rows"]:
+                for b, v in row["backends"].items():
+                    ins = v["instructions"]["median"] if v["instructions"] else None
+                    L.append(
+                        f"| {row[xl]} | {b} | {'n/a' if ins is None else f'{ins / 1e3:.1f}k'} | "
+                        f"{_f(v['step']['median'])} | {v['iter_max']} | {v['failed_steps']} | {v['heap_calls']} |"
+                    )
         L += ["", "| quantity | exponent | linear? |", "|---|---|---|"]
         for mname, e in g["exponents"].items():
             L.append(f"| {mname} | {e:.2f} | {'at most linear (<= 1.2)' if e <= 1.2 else 'no: faster than linear'} |")
