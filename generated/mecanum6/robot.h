@@ -3,7 +3,7 @@
 #define TIPQP_MECANUM6_ROBOT_H
 
 #define TIPQP_ROBOT_NAME "mecanum6"
-#define TIPQP_MANIFEST_HASH "52b69a1a1d12f8c82aca1b1db78bc8cd413a4b01bc68dc6abfe8e54c4228783e"
+#define TIPQP_MANIFEST_HASH "b95d75087cab140ac7f4cdf691f1685abe401bcbe98c139ea19cfb5ab4eef76a"
 #define TIPQP_API(name) tipqp_mecanum6_##name
 #define TIPQP_NQ 10
 #define TIPQP_NWHEEL 4
@@ -20,5 +20,6 @@
 #define TIPQP_FN_QP tipqp_mecanum6_fn_qp
 #define TIPQP_FN_MONITOR tipqp_mecanum6_fn_monitor
 #define TIPQP_FN_FK tipqp_mecanum6_fn_fk
+#define TIPQP_QP_BACKEND_DEFAULT TIPQP_BACKEND_OSQP
 
 #endif /* TIPQP_MECANUM6_ROBOT_H */

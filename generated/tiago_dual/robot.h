@@ -3,7 +3,7 @@
 #define TIPQP_TIAGO_DUAL_ROBOT_H
 
 #define TIPQP_ROBOT_NAME "tiago_dual"
-#define TIPQP_MANIFEST_HASH "b4f9441500d69933f70ce2b49691151feec77a7364873a5569089d6392898b60"
+#define TIPQP_MANIFEST_HASH "2ac9e0fef0aacdcca745e32ec1497a42a55b1f1fc7c2488edc0ef51681f1b00b"
 #define TIPQP_API(name) tipqp_tiago_dual_##name
 #define TIPQP_NQ 16
 #define TIPQP_NWHEEL 2
@@ -20,5 +20,6 @@
 #define TIPQP_FN_QP tipqp_tiago_dual_fn_qp
 #define TIPQP_FN_MONITOR tipqp_tiago_dual_fn_monitor
 #define TIPQP_FN_FK tipqp_tiago_dual_fn_fk
+#define TIPQP_QP_BACKEND_DEFAULT TIPQP_BACKEND_OSQP
 
 #endif /* TIPQP_TIAGO_DUAL_ROBOT_H */
