@@ -69,3 +69,11 @@ def test_cli_wrong_backend_exit_2_one_line(tmp_path):
     assert str(p) in r.stderr and "field 'solver.backend'" in r.stderr
     assert "expected one of 'osqp', 'daqp', found qpoases" in r.stderr
     assert not (tmp_path / "g").exists()
+
+
+def test_the_choices_are_the_runtimes_backends():
+    # planner.toml's names are planner.h's tipqp_backend in its order (robot.h TIPQP_QP_BACKEND_DEFAULT)
+    from tipqp.interface import BACKENDS
+    from tipqp.model import planner_config
+
+    assert planner_config.BACKENDS == BACKENDS == ("osqp", "daqp")

@@ -1,7 +1,8 @@
-"""The Python reference planner: CasADi numeric evaluation + OSQP's Python interface.
+"""The Python reference planner: CasADi numeric evaluation + a QP solver's Python interface
+(OSQP's, or the pip `daqp` package: qp_backends.py).
 
 It runs the same loop as the compiled runtime (runtime/src/) but shares none of its C code,
-so agreement between the two checks the generated C, the OSQP embedded code and the loop.
+so agreement between the two checks the generated C, the runtime's QP backend and the loop.
 """
 
 from __future__ import annotations
@@ -9,7 +10,6 @@ from __future__ import annotations
 import time
 
 import numpy as np
-import osqp
 import scipy.sparse as sp
 from scipy.spatial.transform import Rotation
 
@@ -18,19 +18,12 @@ from ..interface import STATUS, config_log_columns, is_solved
 from ..symbolic.quantities import OSQP_INFTY
 from . import ref_time
 from .frames import rz
+from .qp_backends import OSQP_TO_TIPQP, make_backend
 from .scenario import Scenario
 
+__all__ = ["OSQP_TO_TIPQP", "ReferencePlanner", "log_columns", "qp_at_step", "se2_step"]
+
 STATUS_OK = STATUS["OK"]
-# OSQP's status values -> the runtime's tipqp_status codes (osqp_glue.c priv_osqp_status_map).
-OSQP_TO_TIPQP = {
-    1: STATUS_OK,
-    2: STATUS["QP_MAX_ITER"],
-    3: STATUS["QP_PRIMAL_INFEASIBLE"],
-    4: STATUS["QP_PRIMAL_INFEASIBLE"],
-    5: STATUS["QP_DUAL_INFEASIBLE"],
-    6: STATUS["QP_DUAL_INFEASIBLE"],
-    7: STATUS["QP_MAX_ITER"],
-}
 TIPQP_QP_OTHER = STATUS["QP_OTHER"]
 TIPQP_PRIMAL_INFEASIBLE = STATUS["QP_PRIMAL_INFEASIBLE"]
 TIPQP_WARN_TASK_RELAXED = STATUS["TASK_RELAXED"]
@@ -84,11 +77,14 @@ def qp_at_step(f_qp, sc, k: int, q, qd_prev, task, csp):
 
 
 class ReferencePlanner:
-    def __init__(self, functions: dict, cfg, osqp_settings: dict):
+    def __init__(self, functions: dict, cfg, osqp_settings: dict, backend: str | None = None):
+        """backend: "osqp" or "daqp"; None: planner.toml's [solver] backend, as the compiled
+        planner starts with (robot.h TIPQP_QP_BACKEND_DEFAULT)."""
         self.f = functions
         self.cfg = cfg
         self.settings = {k: v for k, v in osqp_settings.items() if k != "verbose"}
-        self.solver = None
+        self.backend = backend or cfg.solver.get("backend", "osqp")
+        self.solver = make_backend(self.backend, self.settings, cfg.ntask + cfg.ns)
 
     def ee_world(self, q, pose):
         p_C, R_C = self.f["fk"](q)
@@ -111,38 +107,31 @@ class ReferencePlanner:
         return np.concatenate(out)
 
     def solve(self, P, qlin, A, l, u):
+        """The step's QP, warm-started from the last solve (the result's x and info)."""
         P, A = casadi_to_csc(P), casadi_to_csc(A)
         qlin, l, u = (np.array(x).ravel() for x in (qlin, l, u))
-        if self.solver is None:
-            # Structural zeros must survive setup so later value updates fit the same pattern.
-            P0, A0 = P.copy(), A.copy()
-            P0.data[P0.data == 0.0] = 1e-30
-            A0.data[A0.data == 0.0] = 1e-30
-            self.m = A.shape[0]
-            self.solver = osqp.OSQP()
-            self.solver.setup(P0, qlin, A0, l, u, verbose=False, **self.settings)
-            if self.solver.update is not None:
-                self.solver.update(Px=P.data, Ax=A.data)
-        else:
-            self.solver.update(q=qlin, l=l, u=u, Px=P.data, Ax=A.data)
-        return self.solver.solve(raise_error=False)
+        self.solver.update(P=P, qlin=qlin, A=A, l=l, u=u)
+        return self.solver.solve()
+
+    def status_of(self, res) -> int:
+        """The runtime's code for the backend's raw status (osqp_glue.c / daqp_glue.c status maps)."""
+        return self.solver.tipqp_status(res)
 
     def cold(self):
-        """osqp_glue.c priv_osqp_reset: zero iterates and the generated rho."""
-        self.solver.warm_start(x=np.zeros(self.cfg.nq), y=np.zeros(self.m))
-        self.solver.update_settings(rho=self.settings["rho"])
+        """qp_backend.c priv_qp_reset: the next solve starts cold."""
+        self.solver.reset()
 
     def probe(self, A, l, u, tol, P=None, qlin=None):
         """task_scale.c priv_probe: a cold re-solve with new bounds (and P, q when given), accepted
-        when its x meets every row within tol, whatever OSQP's status. (x or None, result,
+        when its x meets every row within tol, whatever the backend's status. (x or None, result,
         stalled: rejected at the iteration limit)."""
         if P is None:
             self.solver.update(l=l, u=u)
         else:
-            self.solver.update(q=qlin, l=l, u=u, Px=P.data, Ax=A.data)
+            self.solver.update(P=P, qlin=qlin, A=A, l=l, u=u)
         self.cold()
-        res = self.solver.solve(raise_error=False)
-        stalled = OSQP_TO_TIPQP.get(res.info.status_val) == STATUS["QP_MAX_ITER"]
+        res = self.solver.solve()
+        stalled = self.status_of(res) == STATUS["QP_MAX_ITER"]
         x = None if res.x is None else np.array(res.x, dtype=float)
         if x is None or not np.all(np.isfinite(x)):
             return None, res, stalled
@@ -228,13 +217,13 @@ class ReferencePlanner:
         q_new = np.array(qlin).ravel() - 2.0 * weight * J.T @ task
         l_new, u_new = np.array(l).ravel().copy(), np.array(u).ravel().copy()
         l_new[:nt], u_new[:nt] = -1e30, 1e30
-        self.solver.update(q=q_new, l=l_new, u=u_new, Px=P_new.data, Ax=Ac.data)
+        self.solver.update(P=P_new, qlin=q_new, A=Ac, l=l_new, u=u_new)
         self.cold()
-        return self.solver.solve(raise_error=False)
+        return self.solver.solve()
 
     def tightened(self, A, l, u):
-        """step.c's tighten_rows: the tip-over rows and rate bounds moved inwards by twice OSQP's
-        stopping tolerance, bounded over the rate box, so a solved step meets them exactly."""
+        """step.c's tighten_rows: the tip-over rows and rate bounds moved inwards by twice the
+        backend's stopping tolerance, bounded over the rate box, so a solved step meets them exactly."""
         cfg = self.cfg
         Ac = casadi_to_csc(A)
         l, u = np.array(l, dtype=float).ravel().copy(), np.array(u, dtype=float).ravel().copy()
@@ -242,7 +231,7 @@ class ReferencePlanner:
         b0 = cfg.ntask + cfg.ns
         xmax = np.maximum(np.abs(l[b0:]), np.abs(u[b0:]))
         S = float(np.max(abs(Ac) @ xmax))
-        margin = 2.0 * (self.settings["eps_abs"] + self.settings["eps_rel"] * S)
+        margin = self.solver.margin(S)
         self.row_tol = 0.5 * margin  # step.c: a re-solve's x within it meets the original rows
         tpc = slice(cfg.ntask, b0)
         u[tpc] = np.where(u[tpc] < OSQP_INFTY, u[tpc] - margin, u[tpc])
@@ -271,7 +260,7 @@ class ReferencePlanner:
             if not crossed:  # l > u: OSQP refuses it untouched
                 data = (*data[:3], *self.tightened(data[2], data[3], data[4]))
             res = self.solve(*data)
-            status = OSQP_TO_TIPQP.get(res.info.status_val, TIPQP_QP_OTHER)
+            status = self.status_of(res)
             qd = np.array(res.x, dtype=float)
             if status == STATUS_OK and not np.all(np.isfinite(qd)):
                 status = STATUS["QP_NONFINITE"]
@@ -337,7 +326,7 @@ class ReferencePlanner:
             return True, TIPQP_WARN_TASK_SCALED, s, x, r
         if failed == TIPQP_PRIMAL_INFEASIBLE and weight > 0.0:
             r = self.relaxed(*data, task, weight)
-            if OSQP_TO_TIPQP.get(r.info.status_val, TIPQP_QP_OTHER) == STATUS_OK and np.all(np.isfinite(r.x)):
+            if self.status_of(r) == STATUS_OK and np.all(np.isfinite(r.x)):
                 return True, TIPQP_WARN_TASK_RELAXED, 0.0, np.array(r.x, dtype=float), r
             res = r
         brake = np.sign(qd_prev) * np.maximum(np.abs(qd_prev) - cfg.brake, 0.0)

@@ -1,0 +1,222 @@
+"""The reference planner's QP solvers: OSQP's Python interface or the pip `daqp` package (issue 16).
+
+Both take the generated qp function's form, min 1/2 x'Px + q'x s.t. l <= A x <= u (P upper
+triangle and A as CSC), rows [task; TPC; rate bounds], and keep the last data, so that a probe
+can change the bounds only. Use: update(...), reset() for a cold start, solve(). solve() returns
+an object with .x and .info (status_val: the solver's raw status, iter, prim_res, dual_res);
+tipqp_status() maps it to the runtime's code. Neither shares code with the runtime's backends.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+
+from ..interface import (
+    BACKENDS,
+    DAQP_DUAL_TOL,
+    DAQP_ITER_LIMIT,
+    DAQP_PRIMAL_TOL,
+    DAQP_TOL_ABS,
+    DAQP_TOL_REL,
+    STATUS,
+)
+
+__all__ = ["BACKENDS", "DaqpBackend", "OsqpBackend", "make_backend"]
+
+# OSQP's status values -> the runtime's tipqp_status codes (osqp_glue.c priv_osqp_status_map).
+OSQP_TO_TIPQP = {
+    1: STATUS["OK"],
+    2: STATUS["QP_MAX_ITER"],
+    3: STATUS["QP_PRIMAL_INFEASIBLE"],
+    4: STATUS["QP_PRIMAL_INFEASIBLE"],
+    5: STATUS["QP_DUAL_INFEASIBLE"],
+    6: STATUS["QP_DUAL_INFEASIBLE"],
+    7: STATUS["QP_MAX_ITER"],
+}
+# DAQP's exit flags (its constants.h) -> the runtime's codes (the issue 16 contract): infeasible 6,
+# unbounded 7, iteration limit or cycling 8, anything else 10. Only the optimal exit (1) solves the
+# QP: "optimal inexact" (4) left a row beyond primal_tol.
+DAQP_TO_TIPQP = {
+    1: STATUS["OK"],
+    -1: STATUS["QP_PRIMAL_INFEASIBLE"],
+    -2: STATUS["QP_MAX_ITER"],
+    -3: STATUS["QP_DUAL_INFEASIBLE"],
+    -4: STATUS["QP_MAX_ITER"],
+}
+DAQP_OPTIMAL = 1
+DAQP_EQUALITY = 5  # DAQP's sense bits ACTIVE | IMMUTABLE: a row that stays in the active set
+DAQP_INF = 1e30  # DAQP_INF and OSQP_INFTY: a bound at or beyond it is absent
+
+
+class OsqpBackend:
+    """osqp's Python interface at the generated code's settings, warm-started like the runtime's OSQP."""
+
+    name = "osqp"
+
+    def __init__(self, settings: dict):
+        self.settings = {k: v for k, v in settings.items() if k != "verbose"}
+        self.solver = None
+
+    def margin(self, S: float) -> float:
+        """step.c tighten_rows: twice OSQP's unscaled primal tolerance where |A x| <= S."""
+        return 2.0 * (self.settings["eps_abs"] + self.settings["eps_rel"] * S)
+
+    def update(self, P=None, qlin=None, A=None, l=None, u=None):
+        """P and A (CSC, the generated pattern) go together; None keeps what the solver holds."""
+        if self.solver is None:
+            import osqp
+
+            # Structural zeros must survive setup so later value updates fit the same pattern.
+            P0, A0 = P.copy(), A.copy()
+            P0.data[P0.data == 0.0] = 1e-30
+            A0.data[A0.data == 0.0] = 1e-30
+            self.n, self.m = A.shape[1], A.shape[0]
+            self.solver = osqp.OSQP()
+            self.solver.setup(P0, qlin, A0, l, u, verbose=False, **self.settings)
+            if self.solver.update is not None:
+                self.solver.update(Px=P.data, Ax=A.data)
+            return
+        kw = {"q": qlin, "l": l, "u": u}
+        if P is not None:
+            kw.update(Px=P.data, Ax=A.data)
+        self.solver.update(**{k: v for k, v in kw.items() if v is not None})
+
+    def reset(self):
+        """osqp_glue.c priv_osqp_reset: zero iterates and the generated rho."""
+        self.solver.warm_start(x=np.zeros(self.n), y=np.zeros(self.m))
+        self.solver.update_settings(rho=self.settings["rho"])
+
+    def solve(self):
+        return self.solver.solve(raise_error=False)
+
+    @staticmethod
+    def tipqp_status(res) -> int:
+        return OSQP_TO_TIPQP.get(res.info.status_val, STATUS["QP_OTHER"])
+
+
+@dataclass
+class DaqpInfo:
+    status_val: int  # DAQP's exit flag
+    iter: int
+    prim_res: float  # the largest violation of the rows given to DAQP (the runtime logs the same)
+    dual_res: float  # 0: DAQP reports no dual residual
+
+
+@dataclass
+class DaqpResult:
+    x: np.ndarray
+    info: DaqpInfo
+
+
+class DaqpBackend:
+    """The pip `daqp` package (daqp.Model) on the runtime's layout of the QP (runtime/src/qp_daqp.h):
+    the rate-bound rows, the identity in x, are DAQP's simple bounds; the task and TPC rows its
+    general rows, a task row with l == u an equality held in the active set. Warm-started from the
+    last optimal solve's active set; equality elimination off (it returned wrong solutions with
+    warm starts, issue 16) and no presolve, as in the runtime."""
+
+    name = "daqp"
+
+    def __init__(self, b0: int):
+        self.b0 = b0  # first rate-bound row
+        self.model = None
+        self.warm = False  # the model holds the active set of an optimal solve of the same equalities
+        self.eq = None
+
+    @staticmethod
+    def margin(S: float) -> float:
+        """step.c tighten_rows on the DAQP path: 2 (tol_abs + tol_rel S), the runtime's numbers
+        (interface.DAQP_TOL_ABS, DAQP_TOL_REL; daqp_glue.c)."""
+        return 2.0 * (DAQP_TOL_ABS + DAQP_TOL_REL * S)
+
+    def update(self, P=None, qlin=None, A=None, l=None, u=None):
+        if P is not None:
+            Pu = sp.csc_matrix(P)
+            self.H = np.ascontiguousarray((Pu + sp.triu(Pu, 1).T).toarray())
+            Ad = sp.csc_matrix(A).toarray()
+            n, b0 = Ad.shape[1], self.b0
+            if Ad.shape[0] != b0 + n or not np.array_equal(Ad[b0:], np.eye(n)):
+                raise ValueError("DaqpBackend: the rows from b0 on must be the identity (the rate bounds)")
+            self.A = np.ascontiguousarray(Ad[:b0])
+        if qlin is not None:
+            self.f = np.asarray(qlin, dtype=float).ravel().copy()
+        if l is not None:
+            self.l = np.asarray(l, dtype=float).ravel().copy()
+        if u is not None:
+            self.u = np.asarray(u, dtype=float).ravel().copy()
+
+    def reset(self):
+        self.warm = False
+
+    def _daqp_rows(self):
+        """bupper, blower and the equality mask in DAQP's order: [simple bounds; general rows]."""
+        b0 = self.b0
+        lo = np.maximum(np.concatenate([self.l[b0:], self.l[:b0]]), -DAQP_INF)
+        hi = np.minimum(np.concatenate([self.u[b0:], self.u[:b0]]), DAQP_INF)
+        eq = np.zeros(len(lo), dtype=bool)
+        n = len(lo) - b0
+        # a general row with l == u (the task rows, also scaled) is an equality
+        eq[n:] = (self.l[:b0] == self.u[:b0]) & (np.abs(self.u[:b0]) < DAQP_INF)
+        return hi, lo, eq
+
+    def solve(self):
+        import daqp
+
+        primal_tol, dual_tol, iter_limit = DAQP_PRIMAL_TOL, DAQP_DUAL_TOL, DAQP_ITER_LIMIT
+        hi, lo, eq = self._daqp_rows()
+        cold = np.where(eq, DAQP_EQUALITY, 0).astype(np.int32)
+        if self.model is None:
+            model = daqp.Model()
+            model.settings = {
+                "primal_tol": primal_tol,
+                "dual_tol": dual_tol,
+                "iter_limit": iter_limit,
+                "eq_reduction": -1,
+                "presolve": 0,
+            }
+            e, _setup_time = model.setup(self.H, self.f, self.A, hi, lo, cold)
+            self.model = model if e >= 0 else None  # a refused setup is tried again on the next data
+        elif self.warm and np.array_equal(eq, self.eq):
+            # no sense given: DAQP starts from the last solve's active set
+            e = self.model.update(H=self.H, f=self.f, A=self.A, bupper=hi, blower=lo)
+        else:
+            e = self.model.update(H=self.H, f=self.f, A=self.A, bupper=hi, blower=lo, sense=cold)
+        self.eq = eq
+        n = self.H.shape[0]
+        if e < 0:
+            # DAQP refused the data (lo > hi: its infeasible flag) and kept the old; solve() would
+            # answer the old problem. qp_daqp.c: x zeros, the refusal's flag, no iteration.
+            self.warm = False
+            x = np.zeros(n)
+            return DaqpResult(x, DaqpInfo(int(e), 0, self._violation(x), 0.0))
+        x, _fval, flag, info = self.model.solve()
+        x = np.array(x, dtype=float)
+        self.warm = flag == DAQP_OPTIMAL
+        if self.warm:
+            # an active simple bound holds exactly (qp_daqp.c snap_active_bounds): DAQP's x meets it
+            # only to rounding, which an exact bound check would count
+            lam = np.asarray(info["lam"], dtype=float)[:n]
+            x = np.where(lam > 0.0, hi[:n], np.where(lam < 0.0, lo[:n], x))
+        return DaqpResult(x, DaqpInfo(int(flag), int(info["iterations"]), self._violation(x), 0.0))
+
+    def _violation(self, x) -> float:
+        """daqp_glue.c row_violation: 0 for a non-finite x (the step reports QP_NONFINITE)."""
+        if not np.all(np.isfinite(x)):
+            return 0.0
+        Ax = np.concatenate([self.A @ x, x])  # the rows in the generated order: A's rate rows are the identity
+        return float(np.max(np.maximum(np.maximum(self.l - Ax, Ax - self.u), 0.0), initial=0.0))
+
+    @staticmethod
+    def tipqp_status(res) -> int:
+        return DAQP_TO_TIPQP.get(res.info.status_val, STATUS["QP_OTHER"])
+
+
+def make_backend(name: str, osqp_settings: dict, b0: int):
+    if name == "osqp":
+        return OsqpBackend(osqp_settings)
+    if name == "daqp":
+        return DaqpBackend(b0)
+    raise ValueError(f"unknown QP backend {name!r} (expected one of {', '.join(BACKENDS)})")
