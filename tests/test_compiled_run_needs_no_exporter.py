@@ -58,3 +58,24 @@ def test_library_fk_is_the_symbolic_fk_to_the_bit(omms_sym):
         assert np.array_equal(p, p_ref) and np.array_equal(R, R_ref)
     with pytest.raises(ValueError, match="shape"):
         fk(np.zeros(omms_sym.cfg.nq + 1))
+
+
+def test_sweep_without_the_exporter_matches_a_symbolically_anchored_sweep(omms_sym, tmp_path, monkeypatch):
+    """`tipqp sweep` anchors with the library's fk too: the same points as a sweep of the scenario
+    anchored by the symbolic model, with the exporter unavailable."""
+    from tipqp.scenario.sweep import run_sweep, sweep
+
+    path = repo_root() / "scenarios" / "fig7.toml"
+    lams = [0.1, 1.0]
+    lib = build_for_config(omms_sym.cfg.file)
+    before = run_sweep(load_scenario(path, fk=omms_sym.fk, n_steps=40), lib, lams, processes=1)
+    for module, name in (
+        (tipqp.symbolic.model, "load_symbolic_model"),
+        (tipqp.symbolic.exporter, "export_rigid_body"),
+        (tipqp.symbolic.exporter, "exporter_binary"),
+    ):
+        monkeypatch.setattr(module, name, _unavailable)
+    after = sweep(path, tmp_path / "sweep", lams, processes=1, steps=40, progress=False)
+    assert [p.lam for p in after] == [p.lam for p in before]
+    assert [p.__dict__ for p in after] == [p.__dict__ for p in before]
+    assert (tmp_path / "sweep" / "sweep.csv").read_text().count("\n") == 3

@@ -192,21 +192,23 @@ def sweep(
 ) -> list[SweepPoint]:
     """posture_weight, limit_weight: override the scenario's [posture] / [limit_avoidance] weight in
     every run (None: keep it)."""
+    from ..runtime.library_fk import LibraryFk
     from ..runtime_build import build_for_config, require_fresh
-    from ..symbolic.model import load_symbolic_model
     from .progress import ProgressBar
     from .run import load_scenario_config
-    from .scenario import load_scenario
+    from .scenario import anchor_scenario, parse_scenario
 
     cfg = load_scenario_config(scenario)
+    # the whole file is checked before the library is built; the sweep needs only generated/<robot>/
+    # and its library (the anchor comes from the generated fk, as in `tipqp run`)
+    parsed = parse_scenario(scenario, n_steps=steps)
     require_fresh(cfg)
-    sym = load_symbolic_model(cfg)
-    sc = load_scenario(scenario, fk=sym.fk, n_steps=steps)
+    lib = build_for_config(cfg.file)
+    sc = anchor_scenario(parsed, LibraryFk(lib, cfg.robot, cfg.nq, len(cfg.end_effectors)))
     if posture_weight is not None:
         sc = replace(sc, posture_weight=float(posture_weight))
     if limit_weight is not None:
         sc = replace(sc, limit_weight=float(limit_weight))
-    lib = build_for_config(cfg.file)
     pts = run_sweep(sc, lib, lambdas, processes, ProgressBar(len(lambdas), "sweep", enabled=progress))
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
