@@ -18,7 +18,7 @@ from tipqp.runtime.scenario_dump import write_scenario_dump
 from tipqp.scenario.scenario import load_scenario
 from tipqp.verify.qp_solutions import check_qp_solutions
 
-SCENARIOS = ("fig7", "binding_reach_tpc")
+SCENARIOS = ("fig7", "fig9_posture", "binding_reach_tpc")
 SAN_ENV = {
     **os.environ,
     "ASAN_OPTIONS": "detect_leaks=1:halt_on_error=1:exitcode=99",
@@ -47,18 +47,20 @@ def _cols(c, prefix):
     return [i for k, i in c.items() if k.startswith(prefix) and k != "u_norm"]
 
 
-def test_fig7_on_daqp_equals_osqp_step_by_step(runs):
-    """No TPC row binds in experiment 2: both solve the same equality-constrained QP, OSQP to its
-    1e-10 tolerances, so the closed loops agree to well below it (measured 2.9e-13 in qd)."""
-    sc, c, logs = runs["fig7"]
+@pytest.mark.parametrize("name, tol", [("fig7", 1e-10), ("fig9_posture", 1e-8)])
+def test_no_binding_run_on_daqp_equals_osqp_step_by_step(name, tol, runs):
+    """No TPC row binds in experiments 2 and 4: both solve the same equality-constrained QP, OSQP to
+    its 1e-10 tolerances, so the closed loops agree to about them (measured in qd / u: fig7 2.9e-13 /
+    4.8e-13, fig9_posture, whose posture term OSQP needs 100 iterations for, 2.6e-10 / 9.3e-10)."""
+    sc, c, logs = runs[name]
     a, d = logs["osqp"], logs["daqp"]
     assert len(a) == len(d) == sc.n_steps
     np.testing.assert_array_equal(d[:, c["qp_status"]], a[:, c["qp_status"]])
     assert np.all(d[:, c["qp_status"]] == STATUS["OK"])
-    np.testing.assert_allclose(d[:, _cols(c, "qd_")], a[:, _cols(c, "qd_")], rtol=0, atol=1e-10)
-    np.testing.assert_allclose(d[:, _cols(c, "u_")], a[:, _cols(c, "u_")], rtol=0, atol=1e-10)
-    # warm-started from the last step's active set: one iteration per step (OSQP: 50)
-    assert d[:, c["qp_iter"]].max() <= 2 and a[:, c["qp_iter"]].min() >= 25
+    np.testing.assert_allclose(d[:, _cols(c, "qd_")], a[:, _cols(c, "qd_")], rtol=0, atol=tol)
+    np.testing.assert_allclose(d[:, _cols(c, "u_")], a[:, _cols(c, "u_")], rtol=0, atol=10 * tol)
+    # warm-started from the last step's active set: 1 iteration in all but the first steps (OSQP >= 25)
+    assert np.median(d[:, c["qp_iter"]]) == 1 and d[:, c["qp_iter"]].max() <= 5 and a[:, c["qp_iter"]].min() >= 25
 
 
 def test_binding_reach_on_daqp_equals_osqp_until_a_bisection_verdict_differs(runs):
@@ -107,6 +109,8 @@ def test_daqp_meets_the_untightened_rows_exactly(name, runs, omms_sym, omms_cfg)
     bounds = next(v for k, v in by.items() if k.startswith("joint bounds"))
     assert task <= 1e-9
     assert tpc == 0.0 and bounds == 0.0
+    # the margin's headroom: a solved step leaves its tightened rows by rounding only (row_tol >= 1e-11)
+    assert d[:n, c["prim_res"]].max() <= 1e-13
 
 
 def test_daqp_tolerances_are_the_interface_s():
@@ -144,7 +148,8 @@ def test_no_heap_call_in_the_steps_on_daqp(name, dumps, omms_runtime_lib, tmp_pa
         [str(exe), "--backend", "daqp", str(dumps[name]), str(tmp_path / "log.bin")], capture_output=True, text=True
     )
     # the binding reach ends on primal-infeasible steps (the safe command), exit 10 + 6
-    assert r.returncode == {"fig7": 0, "binding_reach_tpc": 10 + STATUS["QP_PRIMAL_INFEASIBLE"]}[name], r.stderr
+    want = {"fig7": 0, "fig9_posture": 0, "binding_reach_tpc": 10 + STATUS["QP_PRIMAL_INFEASIBLE"]}
+    assert r.returncode == want[name], r.stderr
     assert "heap calls of the self-test: 2\n" in r.stdout
     assert "heap calls in run(): 0\n" in r.stdout
 

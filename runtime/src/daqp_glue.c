@@ -12,9 +12,12 @@
 #define NG (TIPQP_QP_M - TIPQP_QP_N) /* DAQP's general rows: the task and TPC rows */
 
 /* primal_tol: qp_daqp.c's default (1e-12) on DAQP's normalised rows. tol_abs and tol_rel set the
- * tightening 2 (tol_abs + tol_rel S) of the TPC rows and rate bounds (step.c): an active row is met
- * to rounding and an inactive one within primal_tol times its norm, both far inside it (measured
- * in tests/test_backend_daqp_step.py: the largest excess over a tightened row). */
+ * tightening 2 (tol_abs + tol_rel S) of the TPC rows and rate bounds (step.c), and so row_tol, the
+ * half of it a re-solve may use: an active row is met to rounding and an inactive one within
+ * primal_tol on its normalised row. Measured, the largest excess of a solved step over its
+ * tightened rows (prim_res) is 1.1e-16 (fig7), 4.8e-16 (fig9_posture), 1.3e-15 (binding_reach_tpc),
+ * 4.0e-15 (binding_static_tpc), 2500x below row_tol; the margin (2e-11) moves the optimum by
+ * less than OSQP's own tolerance (eps 1e-10). tipqp.interface holds the same numbers. */
 #define DAQP_PRIMAL_TOL 1e-12
 #define DAQP_TOL_ABS 1e-11
 #define DAQP_TOL_REL 1e-13
