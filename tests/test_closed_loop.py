@@ -113,21 +113,22 @@ def test_verify_counts_the_active_tpc_rows_of_the_static_binding_scenario(tmp_pa
     check6 = [
         r for r in rows if r["name"].startswith(("closed loop binding_static_tpc", "QP solutions binding_static_tpc"))
     ]
-    assert len(check6) == 9 and all(r["holds"] for r in check6), [r for r in check6 if not r["holds"]]
-    tpc = by["QP solutions binding_static_tpc: TPC rows, max(A_T qd - B_T, 0)"]
+    # one set of nine rows per QP backend (issue 16)
+    assert len(check6) == 18 and all(r["holds"] for r in check6), [r for r in check6 if not r["holds"]]
+    tpc = by["QP solutions binding_static_tpc [osqp]: TPC rows, max(A_T qd - B_T, 0)"]
     active = int(tpc["detail"].split("active in ")[1].split()[0])
+    assert by["QP solutions binding_static_tpc [daqp]: TPC rows, max(A_T qd - B_T, 0)"]["detail"] == tpc["detail"]
     sc = load_scenario(repo_root() / "scenarios" / "binding_static_tpc.toml", fk=omms_sym.fk, n_steps=120)
     _, log, cols = run_compiled(sc, omms_runtime_lib)
     u = log[:, [cols.index(f"u_{j + 1}") for j in range(sc.cfg.ns)]]
     # from step 69 (t = 1.725 s) the ZMP sits on p1, apart from a withdrawal of up to 8.5 mm around t = 2.7 s
     # a binding row sits at -delta (the tightening of docs/model.md M15, up to ~1e-8 N m s), not at 0
     assert active == int(np.sum(u.max(axis=1) >= -1e-6)) >= 30  # measured 36 of the first 120 steps
-    signed = by["QP solutions binding_static_tpc: active TPC rows, KKT with y >= 0 imposed (relative)"]
-    assert signed["holds"] and signed["samples"] == active and signed["max_error"] < 1e-9, signed
-    assert (
-        "0 multipliers of the wrong sign"
-        in by["QP solutions binding_static_tpc: KKT stationarity |Px + q + A'y| (relative, y fitted)"]["detail"]
-    )
+    for b in ("osqp", "daqp"):
+        signed = by[f"QP solutions binding_static_tpc [{b}]: active TPC rows, KKT with y >= 0 imposed (relative)"]
+        assert signed["holds"] and signed["samples"] == active and signed["max_error"] < 1e-9, signed
+        kkt = by[f"QP solutions binding_static_tpc [{b}]: KKT stationarity |Px + q + A'y| (relative, y fitted)"]
+        assert "0 multipliers of the wrong sign" in kkt["detail"]
 
 
 def test_check_6_compares_margin_low_steps(omms_sym, omms_runtime_lib, tmp_path):

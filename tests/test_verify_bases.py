@@ -109,9 +109,11 @@ def test_verify_passes_with_locked_joints(tmp_path, capsys):
 
 def _closed_loop_holds(by, units="rad/s"):
     loop = {n: r for n, r in by.items() if n.startswith(("closed loop", "QP solutions", "left invariance"))}
-    assert len(loop) == 9 and all(r["samples"] == 80 for r in loop.values()), sorted(loop)
+    # check 6's eight rows per QP backend (issue 16) and the left invariance
+    assert len(loop) == 17 and all(r["samples"] == 80 for r in loop.values()), sorted(loop)
     # the row names its rates' units: rad/s, and m/s too for a planar base's (vx, vy)
-    assert by[f"closed loop reach: compiled vs reference, max |qd| deviation ({units})"]["max_error"] < 1e-6
+    for b in ("osqp", "daqp"):
+        assert by[f"closed loop reach [{b}]: compiled vs reference, max |qd| deviation ({units})"]["max_error"] < 1e-6
 
 
 WHEEL_PLANE = "static ZMP on the wheel-contact plane"

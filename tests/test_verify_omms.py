@@ -14,7 +14,9 @@ def test_verify_all_checks_hold_on_omms(omms_cfg, omms_runtime_lib, tmp_path, ca
     print_table(results)
     table = capsys.readouterr().out
     assert all(r.holds for r in results), table
-    assert len(results) == 33, table  # the 32 cross-checks and MuJoCo's physical row (docs/simulation.md)
+    # the 32 cross-checks with check 6's 8 rows once more for the second QP backend, and MuJoCo's
+    # physical row (docs/simulation.md)
+    assert len(results) == 41, table
     assert results[-1].name.startswith("physical:"), table
     assert "check" in table.splitlines()[0] and "holds" in table.splitlines()[0]
 

@@ -56,7 +56,8 @@ def test_verify_passes_on_second_robot(quad, capsys):
         "per-body sum",
         "fitted slope",
         "left invariance",
-        "QP solutions scenario: TPC rows",
+        "QP solutions scenario [osqp]: TPC rows",
+        "QP solutions scenario [daqp]: TPC rows",
         "KKT",
         "compiled vs reference",
     ):
@@ -67,7 +68,7 @@ def test_verify_passes_on_second_robot(quad, capsys):
     slope = next(r for r in results if "fitted slope" in r["name"])
     assert slope["max_error"] < 0.05, slope  # |slope - 1|
     loop = [r for r in results if r["name"].startswith("closed loop scenario")]
-    assert len(loop) == 4 and all(r["samples"] == 80 for r in loop)
+    assert len(loop) == 8 and all(r["samples"] == 80 for r in loop)  # four per QP backend
 
 
 def test_stale_second_robot_is_reported_with_the_regenerate_command(quad, capsys, tmp_path):

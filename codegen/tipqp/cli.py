@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 from .errors import TipqpError
+from .interface import BACKENDS
 from .paths import repo_root
 from .verify.skip import SKIPPABLE as SKIPPABLE_CHECKS
 
@@ -97,6 +98,7 @@ def cmd_run(args) -> int:
         planner=args.planner,
         no_timing=args.no_timing,
         progress=args.progress,
+        backend=args.backend,
     )
     for k, v in summary.items():
         print(f"{k}: {v}")
@@ -269,6 +271,11 @@ def build_parser() -> argparse.ArgumentParser:
         choices=["compiled", "reference"],
         default="compiled",
         help="compiled C runtime (default) or the Python reference planner",
+    )
+    r.add_argument(
+        "--backend",
+        choices=BACKENDS,
+        help="the QP solver of this run (default: planner.toml's [solver] backend)",
     )
     r.add_argument(
         "--no-timing",

@@ -28,9 +28,15 @@ def load_scenario_config(path: Path):
 
 
 def run_compiled(
-    sc: Scenario, lib: Path, input_hash: str | None = None, no_timing: bool = False, progress: bool | None = None
+    sc: Scenario,
+    lib: Path,
+    input_hash: str | None = None,
+    no_timing: bool = False,
+    progress: bool | None = None,
+    backend: str | None = None,
 ):
-    """input_hash: the manifest's; a library compiled from other generated code is refused."""
+    """input_hash: the manifest's; a library compiled from other generated code is refused.
+    backend: the QP solver ("osqp" | "daqp"); None keeps the library's default (planner.toml's)."""
     from ..runtime.binding import Planner, PlannerError, StaleLibraryError
 
     try:
@@ -52,22 +58,27 @@ def run_compiled(
                     f"{exc.found[:16]} (a library built from older generated code)",
                     hint=f"run `tipqp build --config {sc.cfg.file}`",
                 ) from None
+        if backend is not None:
+            planner.set_backend(backend)
         # progress: None = a bar on stderr only when it is a TTY (progress.py); the log is unchanged.
         bar = ProgressBar(sc.n_steps, sc.name, enabled=progress)
         return run_scenario_with_progress(planner, sc, bar, no_timing=no_timing)
 
 
-def run_reference(sc: Scenario, sym, man: dict):
+def run_reference(sc: Scenario, sym, man: dict, backend: str | None = None):
+    """backend None: planner.toml's [solver] backend."""
     settings = man["qp"]["osqp"]["settings"]
-    return ReferencePlanner(sym.functions, sc.cfg, settings).run(sc)
+    return ReferencePlanner(sym.functions, sc.cfg, settings, backend=backend).run(sc)
 
 
-def summarize(sc: Scenario, status, log: np.ndarray, cols: list[str]) -> dict:
+def summarize(sc: Scenario, status, log: np.ndarray, cols: list[str], backend: str | None = None) -> dict:
     c = {n: i for i, n in enumerate(cols)}
     us = log[:, [c[f"u_{i + 1}"] for i in range(sc.cfg.ns)]]
     pos = log[:, [c[f"ee_pos_err_{e.suffix}"] for e in sc.cfg.end_effectors]]
     return {
         "status": "ok" if is_solved(status) else f"failed (status {int(status)})",
+        # the QP solver the run used (tipqp run --backend, else planner.toml's [solver] backend)
+        "backend": backend or sc.cfg.solver.get("backend", "osqp"),
         "task_relaxed_steps": int(np.sum(log[:, c["qp_status"]] == STATUS["TASK_RELAXED"])),
         "margin_low_steps": int(np.sum(log[:, c["qp_status"]] == STATUS["MARGIN_LOW"])),
         "task_scaled_steps": int(np.sum(log[:, c["qp_status"]] == STATUS["TASK_SCALED"])),
@@ -110,11 +121,14 @@ def run_scenario(
     planner: str = "compiled",
     no_timing: bool = False,
     progress: bool | None = None,
+    backend: str | None = None,
 ) -> dict:
+    """backend: the QP solver of this run ("osqp" | "daqp"), over planner.toml's [solver] backend."""
     # Checked first: a refused --out must cost nothing and touch nothing.
     target = check_output(out, force)
     check_steps(steps)
     cfg = load_scenario_config(path)
+    backend = backend or cfg.solver.get("backend", "osqp")
     check_labels(cfg)
     # the whole file checked before a build or the exporter: a typo in it costs no CMake run
     parsed = parse_scenario(path, n_steps=steps)
@@ -128,17 +142,17 @@ def run_scenario(
         lib = build_for_config(cfg.file)
         fk = LibraryFk(lib, cfg.robot, cfg.nq, len(cfg.end_effectors))
         sc = anchor_scenario(parsed, fk)
-        status, log, cols = run_compiled(sc, lib, man["input_hash"], no_timing, progress)
+        status, log, cols = run_compiled(sc, lib, man["input_hash"], no_timing, progress, backend)
     else:
         from ..symbolic.model import load_symbolic_model
 
         sym = load_symbolic_model(cfg)
         fk = sym.fk
         sc = anchor_scenario(parsed, fk)
-        status, log, cols = run_reference(sc, sym, man)
+        status, log, cols = run_reference(sc, sym, man, backend)
         if no_timing:
             log[:, cols.index("step_us")] = 0.0
-    summary = summarize(sc, status, log, cols)
+    summary = summarize(sc, status, log, cols, backend)
     with fresh_output(out, target, force) as tmp:
         write_csv(log, cols, tmp / "log.csv")
         draw_figure(

@@ -29,23 +29,25 @@ def compiled_vs_reference(
     steps: int | None = None,
     tol: float = 1e-6,
     check_solutions: bool = True,
+    backend: str | None = None,
 ) -> list[CheckResult]:
     """steps None: the whole scenario. man: the manifest of the generated code lib was built from
-    (default: generated/<robot>/manifest.json, refused when stale)."""
+    (default: generated/<robot>/manifest.json, refused when stale). backend: the QP solver both
+    planners run ("osqp" | "daqp"; None: planner.toml's), named in every row."""
     sc = load_scenario(scenario, fk=sym.fk, n_steps=steps)
     if man is None:
         from ..runtime_build import require_fresh
 
         man = require_fresh(sc.cfg)
-    st_c, log_c, cols = run_compiled(sc, lib)
-    st_r, log_r, cols_r = run_reference(sc, sym, man)
+    backend = backend or sc.cfg.solver.get("backend", "osqp")
+    label = f"{sc.name} [{backend}]"
+    st_c, log_c, cols = run_compiled(sc, lib, backend=backend)
+    st_r, log_r, cols_r = run_reference(sc, sym, man, backend)
     n = min(len(log_c), len(log_r))
     missing = sorted(set(cols_r) - set(cols))
     if missing:
         return [
-            CheckResult(
-                f"closed loop {sc.name}: compiled vs reference", n, np.inf, tol, f"log columns missing {missing}"
-            )
+            CheckResult(f"closed loop {label}: compiled vs reference", n, np.inf, tol, f"log columns missing {missing}")
         ]
     # Compare every step both planners logged: warnings included (MARGIN_LOW, TASK_RELAXED,
     # TASK_SCALED: the steps at the edge of stability are the ones that matter), and the fault
@@ -67,7 +69,7 @@ def compiled_vs_reference(
 
     out = [
         CheckResult(
-            f"closed loop {sc.name}: steps whose status differs between the planners",
+            f"closed loop {label}: steps whose status differs between the planners",
             sc.n_steps,
             float(differ),
             0.0,
@@ -75,18 +77,18 @@ def compiled_vs_reference(
             f"{unsolved} of the {n} compared steps not solved (fault commands compared too)",
         ),
         CheckResult(
-            f"closed loop {sc.name}: compiled vs reference, max |qd| deviation "
+            f"closed loop {label}: compiled vs reference, max |qd| deviation "
             f"({'rad/s, m/s' if any(map(is_linear, sc.cfg.joint_types)) else 'rad/s'})",
             n_ok,
             dev("qd_"),
             tol,
         ),
-        CheckResult(f"closed loop {sc.name}: compiled vs reference, max |u| deviation (N m s)", n_ok, dev("u_"), tol),
-        CheckResult(f"closed loop {sc.name}: compiled vs reference, max |ZMP| deviation (m)", n_ok, dev("zmp_"), tol),
+        CheckResult(f"closed loop {label}: compiled vs reference, max |u| deviation (N m s)", n_ok, dev("u_"), tol),
+        CheckResult(f"closed loop {label}: compiled vs reference, max |ZMP| deviation (m)", n_ok, dev("zmp_"), tol),
     ]
     if check_solutions:
         n_sol = next((k for k in range(len(log_c)) if not ok_c[k]), len(log_c))
-        out += check_qp_solutions(sc, sym, man["qp"]["osqp"]["settings"], log_c[:n_sol], cols)
+        out += check_qp_solutions(sc, sym, man["qp"]["osqp"]["settings"], log_c[:n_sol], cols, label=label)
     return out
 
 

@@ -86,8 +86,9 @@ def relaxed_data(cfg, P, qlin, A, l, u, task, weight):
     return Pf, q_new, l_new, u_new
 
 
-def check_qp_solutions(sc, sym, osqp_settings, log, cols, tol=1e-6) -> list[CheckResult]:
-    """log: the compiled run's rows up to (not including) its first step that is not solved."""
+def check_qp_solutions(sc, sym, osqp_settings, log, cols, tol=1e-6, label: str | None = None) -> list[CheckResult]:
+    """log: the compiled run's rows up to (not including) its first step that is not solved.
+    label: how the rows name the run (default the scenario's name; check 6 adds the backend)."""
     cfg = sc.cfg
     ref = ReferencePlanner(sym.functions, cfg, osqp_settings)
     c = {n: i for i, n in enumerate(cols)}
@@ -164,7 +165,7 @@ def check_qp_solutions(sc, sym, osqp_settings, log, cols, tol=1e-6) -> list[Chec
             e["prim"] = max(e["prim"], float(row[c["prim_res"]]))
             e["dual"] = max(e["dual"], float(row[c["dual_res"]]))
         qd_prev = x
-    name = sc.name
+    name = label or sc.name
     seen = ", ".join(f"{v} {k}" for k, v in by_status.items() if v)
     out = [
         CheckResult(

@@ -143,8 +143,18 @@ def all_checks(
 
         if runtime_lib is None and not {"closed-loop", "left-invariance", "physical"} <= skip:
             runtime_lib = build_runtime(gdir, work / f"runtime-{man['input_hash'][:12]}", cfg.robot)
+        from ..scenario.qp_backends import BACKENDS
+
         for sc in scenarios:
-            group("closed-loop", lambda sc=sc: compiled_vs_reference(Path(sc), runtime_lib, sym, man, steps=steps))
+            # check 6 on each QP backend the runtime is built with, both planners on the same one
+            group(
+                "closed-loop",
+                lambda sc=sc: [
+                    r
+                    for b in BACKENDS
+                    for r in compiled_vs_reference(Path(sc), runtime_lib, sym, man, steps, backend=b)
+                ],
+            )
             group(
                 "left-invariance",
                 lambda sc=sc: left_invariance(Path(sc), runtime_lib, sym, steps=min(steps or 100, 100)),
