@@ -109,7 +109,10 @@ def closed_loop(
 ) -> SimResult:
     """planner: a tipqp.runtime.binding.Planner of this robot. The contacts are at support's
     points; planner_csp (default the scenario's CSP) is the polygon the planner is told (a margin
-    study gives it a shrunk one)."""
+    study gives it a shrunk one). Each step is given the end-effector references at the reference
+    time the compiled run() keeps (scenario/ref_time.py), so a scaled task leaves them late as it
+    does there."""
+    from ..scenario import ref_time
     from ..scenario.reference_planner import log_columns, se2_step
 
     cfg = sc.cfg
@@ -123,13 +126,15 @@ def closed_loop(
     sim.settle(s0, loads_true([0.0])[0])
     brake = cfg.gamma * np.asarray(cfg.qdd_max, dtype=float) * dt
     csp = np.asarray(sc.csp if planner_csp is None else planner_csp, dtype=float).reshape(-1)
-    ref_R = np.asarray(sc.ee_ref_R, dtype=float).transpose(0, 1, 3, 2).reshape(sc.n_steps + 1, -1)
-    ref_p = np.asarray(sc.ee_ref_p, dtype=float).reshape(sc.n_steps + 1, -1)
     q_cmd = sc.q0.copy()
     cols = log_columns(cfg)
     rows, result, first_fault = [], 0, None
+    # run.c's reference time (in steps): a scaled task leaves it late, later steps catch up
+    tau = 0.0
     for k in range(sc.n_steps):
         t_k = k * dt
+        T = ref_time.target(tau, k, sc.n_steps)
+        ref_p, ref_R = ref_time.ref_at(sc.ee_ref_p, sc.ee_ref_R, T)
         q, qd_prev, pose = sim.planner_state(q_cmd)
         r = planner.step(
             q,
@@ -138,8 +143,8 @@ def closed_loop(
             sc.g_C,
             sc.load[k],
             csp,
-            ref_p[k + 1],
-            ref_R[k + 1],
+            ref_p,
+            ref_R.transpose(0, 2, 1).reshape(-1),  # column-major per end-effector
             lam=sc.lam[k],
             tpc_on=bool(sc.tpc_on),
             task_gain=sc.task_gain,
@@ -152,7 +157,7 @@ def closed_loop(
         )
         if not is_solved(r.status) and result == 0:
             result, first_fault = r.status, t_k
-        pos_err, rot_err = _task_errors(r, sc.ee_ref_p[k], sc.ee_ref_R[k])
+        pos_err, rot_err = _task_errors(r, *ref_time.ref_at(sc.ee_ref_p, sc.ee_ref_R, tau))
         row = {
             "t": t_k,
             "zmp_x": r.zmp[0],
@@ -174,11 +179,11 @@ def closed_loop(
             row[f"ee_pos_err_{ee.suffix}"], row[f"ee_rot_err_{ee.suffix}"] = pos_err[e], rot_err[e]
         for j, s in enumerate(cfg.suffixes):
             row[f"qd_{s}"], row[f"q_{s}"] = r.qd[j], q[j]
-        # the reference is always the on-time one (step k asks for row k + 1): the time it is on is
-        # t_k; any other column of the compiled run's log is a field of the step's output
+        # any other column of the compiled run's log is a field of the step's output
         if "ref_t" in cols:
-            row["ref_t"] = t_k
+            row["ref_t"] = tau * dt
         rows.append([row[c] if c in row else getattr(r, c) for c in cols])
+        tau = ref_time.advance(tau, T, r.task_scale)
         q_cmd = q + dt * r.qd
         ref.command(t_k, np.concatenate([to_servo(r.qd[idx]), (se2_step(pose, r.V_C, dt) - pose) / dt]))
         sim.advance(t_k + dt, ref, loads_true)
