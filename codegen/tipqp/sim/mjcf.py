@@ -29,12 +29,17 @@ NEGATIVE_INERTIA_TOL = 1e-12
 
 @dataclass(frozen=True)
 class ContactModel:
-    """MuJoCo's soft contact: time constant and damping ratio (solref), friction or none."""
+    """MuJoCo's soft contact: time constant and damping ratio (solref), impedance (solimp's d at
+    no and at 1 mm penetration), friction or none."""
 
     time_constant: float = 0.002
     damping_ratio: float = 1.0
     friction: float = 0.0  # 0: frictionless (condim 1); > 0: Coulomb friction (wheels braked)
     timestep: float = 0.0002
+    # MuJoCo's default: at the 1-4 um penetrations d is 0.9, the share of a jump of the forces on the
+    # robot a single contact takes up at once (the rest sinks in, then comes back with the time
+    # constant); docs/simulation.md, "Acceleration jumps"
+    impedance: tuple = (0.9, 0.95)
 
 
 @dataclass(frozen=True)
@@ -224,13 +229,15 @@ def build_mjcf(
     x0, y0, yaw0 = base_pose
     trunk_pos = np.array([x0, y0, -z_support])
     trunk_quat = np.array([np.cos(yaw0 / 2), 0.0, 0.0, np.sin(yaw0 / 2)])
+    d0, d1 = (float(x) for x in contact.impedance)
+    solimp = f"{d0!r} {d1!r} 0.001 0.5 2"  # d from d0 at no penetration to d1 at 1 mm
     lines = [
         f"<mujoco model={quoteattr('tipqp_' + cfg.robot)}>",
         '  <compiler angle="radian" inertiafromgeom="false" autolimits="false"/>',
         f'  <option timestep="{contact.timestep!r}" gravity="0 0 -9.81" integrator="Euler" cone="pyramidal">',
         '    <flag energy="disable"/>',
         "  </option>",
-        f'  <default><geom solref="{contact.time_constant!r} {contact.damping_ratio!r}" solimp="0.9 0.95 0.001 0.5 2"/></default>',
+        f'  <default><geom solref="{contact.time_constant!r} {contact.damping_ratio!r}" solimp="{solimp}"/></default>',
         "  <worldbody>",
         '    <geom name="floor" type="plane" size="0 0 1" contype="0" conaffinity="1" condim="%d" friction="%r 0 0"/>'
         % (condim, fric),

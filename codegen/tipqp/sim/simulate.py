@@ -97,6 +97,7 @@ def run(
             "robot": sc.cfg.robot,
             "contact_time_constant_s": contact.time_constant,
             "contact_damping_ratio": contact.damping_ratio,
+            "contact_impedance": list(contact.impedance),
             "friction": contact.friction,
             "timestep_s": contact.timestep,
             "load_scale": error.load_scale,
