@@ -14,7 +14,7 @@ from tipqp import interface as itf
 from tipqp.interface import STATUS, is_solved
 from tipqp.paths import repo_root
 from tipqp.runtime.binding import Planner
-from tipqp.runtime.scenario_dump import write_scenario_dump
+from tipqp.runtime.scenario_dump import read_log, write_scenario_dump
 from tipqp.scenario.scenario import load_scenario
 from tipqp.verify.qp_solutions import check_qp_solutions
 
@@ -152,6 +152,28 @@ def test_no_heap_call_in_the_steps_on_daqp(name, dumps, omms_runtime_lib, tmp_pa
     assert r.returncode == want[name], r.stderr
     assert "heap calls of the self-test: 2\n" in r.stdout
     assert "heap calls in run(): 0\n" in r.stdout
+
+
+@pytest.mark.parametrize("name", ["fig9_posture", "binding_reach_tpc"])
+def test_scenario_on_daqp_under_asan_matches_the_normal_build(name, runs, dumps, omms_sanitize_lib, tmp_path):
+    """The scenario driver of the ASan+UBSan build on DAQP: no report, and the log equal to the last
+    bit to the normal library's DAQP run (the binding reach runs the whole fallback sequence)."""
+    _, c, logs = runs[name]
+    r = subprocess.run(
+        [
+            str(omms_sanitize_lib.parent / "tipqp_scenario_driver"),
+            "--backend",
+            "daqp",
+            str(dumps[name]),
+            str(tmp_path / "log.bin"),
+        ],
+        capture_output=True,
+        text=True,
+        env=SAN_ENV,
+        timeout=600,
+    )
+    assert not any(m in r.stderr for m in SAN_MARKERS), r.stderr[-3000:]
+    np.testing.assert_array_equal(read_log(tmp_path / "log.bin", len(c)), logs["daqp"])
 
 
 def test_fuzz_step_on_daqp_under_asan(dumps, omms_sanitize_lib):
