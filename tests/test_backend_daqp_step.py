@@ -209,3 +209,23 @@ def test_set_backend_switches_and_refuses_an_unknown_one(omms_runtime_lib, omms_
         assert f(None, 0) == STATUS["NULL_ARG"] and g(None) == itf.BACKEND["osqp"]
         p.init()  # a re-init selects the default again
         assert p.backend == omms_cfg.solver["backend"]
+
+
+def test_a_build_without_daqp_fails_in_one_line(omms_cfg, tmp_path, monkeypatch):
+    """DAQP is required: the runtime's CMake refuses a tree without .build/daqp, and tipqp build's
+    error line carries CMake's message (TIPQP_DAQP_DIR and the command that builds it)."""
+    import shutil
+
+    import tipqp.build
+    from tipqp.errors import TipqpError
+    from tipqp.runtime_build import generated_dir
+
+    root = tmp_path / "root"
+    shutil.copytree(repo_root() / "runtime", root / "runtime")
+    shutil.copy(repo_root() / "pyproject.toml", root / "pyproject.toml")
+    (root / ".build").mkdir()  # no daqp/ in it
+    monkeypatch.setattr(tipqp.build, "repo_root", lambda: root)
+    with pytest.raises(TipqpError) as exc:
+        tipqp.build.build_runtime(generated_dir(omms_cfg), tmp_path / "build", omms_cfg.robot)
+    line = str(exc.value).splitlines()[0]
+    assert f"TIPQP_DAQP_DIR='{root / '.build' / 'daqp'}' lacks" in line and "run `bash .ci/build-daqp`" in line

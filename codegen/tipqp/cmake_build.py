@@ -28,12 +28,27 @@ _ERROR_LINES = (re.compile(r": (fatal )?error: "), re.compile(r"CMake Error"), r
 
 
 def first_error(output: str) -> str:
-    """The first line of a build tool's output that looks like an error (else its last line)."""
-    lines = [ln.strip() for ln in output.splitlines() if ln.strip()]
+    """The first line of a build tool's output that looks like an error (else its last line).
+
+    CMake writes a message(FATAL_ERROR) as "CMake Error at FILE:LINE (message):" and the text on the
+    indented lines after it (then a blank line or its call stack): the text is what names the
+    cause, so it is joined to that line."""
+    raw = output.splitlines()
     for pattern in _ERROR_LINES:
-        hits = [ln for ln in lines if pattern.search(ln)]
+        hits = [i for i, ln in enumerate(raw) if pattern.search(ln)]
         if hits:
-            return hits[0][:300]
+            i = hits[0]
+            text = raw[i].strip()
+            if text.endswith("(message):"):
+                more = []
+                for ln in raw[i + 1 :]:
+                    if ln.strip() and ln[:1].isspace():
+                        more.append(ln.strip())
+                    elif more or ln.strip():  # a blank or unindented line ends the message
+                        break
+                text = " ".join([text, *more])
+            return text[:300]
+    lines = [ln.strip() for ln in raw if ln.strip()]
     return (lines[-1] if lines else "no output")[:300]
 
 
