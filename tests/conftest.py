@@ -31,13 +31,15 @@ def omms_casadi_lib(omms_cfg, tmp_path_factory):
 
 
 @pytest.fixture(scope="session")
-def omms_runtime_lib(omms_cfg, tmp_path_factory):
-    """The compiled runtime, built once per test session from the committed generated code."""
+def omms_runtime_lib(omms_cfg, _work_in_tmp):
+    """The compiled runtime, built once per test session from the committed generated code, in the
+    folder `tipqp build`/`tipqp run` use (runtime_build_dir under the session's TIPQP_WORK_DIR): the
+    suite's CLI runs then reuse this build (same sources and flags) instead of compiling it again."""
     from tipqp.build import build_runtime
-    from tipqp.runtime_build import generated_dir, require_fresh
+    from tipqp.runtime_build import generated_dir, require_fresh, runtime_build_dir
 
     require_fresh(omms_cfg)
-    return build_runtime(generated_dir(omms_cfg), tmp_path_factory.mktemp("runtime"), omms_cfg.robot)
+    return build_runtime(generated_dir(omms_cfg), runtime_build_dir(omms_cfg), omms_cfg.robot)
 
 
 @pytest.fixture(scope="session")
@@ -57,13 +59,14 @@ def mecanum6_sym(mecanum6_cfg, tmp_path_factory):
 
 
 @pytest.fixture(scope="session")
-def mecanum6_runtime_lib(mecanum6_cfg, tmp_path_factory):
-    """The compiled runtime of the second robot, built once per session from its committed code."""
+def mecanum6_runtime_lib(mecanum6_cfg, _work_in_tmp):
+    """The compiled runtime of the second robot, built once per session from its committed code
+    (in the CLI's build folder, as omms_runtime_lib)."""
     from tipqp.build import build_runtime
-    from tipqp.runtime_build import generated_dir, require_fresh
+    from tipqp.runtime_build import generated_dir, require_fresh, runtime_build_dir
 
     require_fresh(mecanum6_cfg)
-    return build_runtime(generated_dir(mecanum6_cfg), tmp_path_factory.mktemp("runtime_mecanum6"), mecanum6_cfg.robot)
+    return build_runtime(generated_dir(mecanum6_cfg), runtime_build_dir(mecanum6_cfg), mecanum6_cfg.robot)
 
 
 @pytest.fixture(scope="session")
