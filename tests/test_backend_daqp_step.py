@@ -229,3 +229,16 @@ def test_a_build_without_daqp_fails_in_one_line(omms_cfg, tmp_path, monkeypatch)
         tipqp.build.build_runtime(generated_dir(omms_cfg), tmp_path / "build", omms_cfg.robot)
     line = str(exc.value).splitlines()[0]
     assert f"TIPQP_DAQP_DIR='{root / '.build' / 'daqp'}' lacks" in line and "run `bash .ci/build-daqp`" in line
+
+
+def test_the_library_exports_only_the_public_api(omms_runtime_lib):
+    """DAQP's daqp_* and the backend's tipqp_daqp_* are linked in but stay local (the version
+    script), like OSQP's, so they cannot interpose with another DAQP in the process (Python's)."""
+    out = subprocess.run(
+        ["nm", "-D", "--defined-only", str(omms_runtime_lib)], check=True, capture_output=True, text=True
+    )
+    names = {ln.split()[-1] for ln in out.stdout.splitlines() if ln.split()[1:2] == ["T"]}
+    public = "memory_size init release step dims status_str version abi run log_cols fk fk_work set_backend backend"
+    assert names == {f"tipqp_omms_{n}" for n in public.split()}
+    local = subprocess.run(["nm", str(omms_runtime_lib)], check=True, capture_output=True, text=True).stdout
+    assert " t daqp_solve" in local and " t tipqp_daqp_solve" in local  # linked in, local
