@@ -11,7 +11,9 @@ from tipqp.model.planner_config import load_planner_config
 from tipqp.paths import repo_root
 
 OMMS = repo_root() / "scenarios" / "omms"
-CONFIG = (OMMS / "planner.toml").read_text().replace('urdf = "omms.urdf"', f'urdf = "{OMMS / "omms.urdf"}"')
+SHIPPED = (OMMS / "planner.toml").read_text().replace('urdf = "omms.urdf"', f'urdf = "{OMMS / "omms.urdf"}"')
+# the shipped config names its backend; the tests below start from a [solver] table without one
+CONFIG = SHIPPED.replace('backend = "daqp"\n', "")
 SOLVER = "[solver]\n"
 
 
@@ -26,15 +28,16 @@ def _with_backend(tmp_path, value: str):
     return _config(tmp_path, CONFIG.replace(SOLVER, f"{SOLVER}backend = {value}\n"))
 
 
-def test_default_is_osqp_with_and_without_a_solver_table(tmp_path):
-    assert load_planner_config(_config(tmp_path, CONFIG)).solver["backend"] == "osqp"
+def test_default_is_daqp_with_and_without_a_solver_table(tmp_path):
+    assert SHIPPED.count('\nbackend = "daqp"\n') == 1 and "\nbackend" not in CONFIG
+    assert load_planner_config(_config(tmp_path, CONFIG)).solver["backend"] == "daqp"
     head, _, tail = CONFIG.partition(SOLVER)
     # drop the whole [solver] table: its keys run until the next table header or the end
     rest = tail.split("\n[", 1)
     without = head + ("[" + rest[1] if len(rest) == 2 else "")
     assert "max_iter" not in without
     cfg = load_planner_config(_config(tmp_path, without))
-    assert cfg.solver == {"backend": "osqp"}
+    assert cfg.solver == {"backend": "daqp"}
 
 
 @pytest.mark.parametrize("name", ["osqp", "daqp"])

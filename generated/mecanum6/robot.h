@@ -3,7 +3,7 @@
 #define TIPQP_MECANUM6_ROBOT_H
 
 #define TIPQP_ROBOT_NAME "mecanum6"
-#define TIPQP_MANIFEST_HASH "b95d75087cab140ac7f4cdf691f1685abe401bcbe98c139ea19cfb5ab4eef76a"
+#define TIPQP_MANIFEST_HASH "a3f01fa8cc1e238d43ca16d5d347bd70b62b7b0cda47d9ad4453deb8850731ed"
 #define TIPQP_API(name) tipqp_mecanum6_##name
 #define TIPQP_NQ 10
 #define TIPQP_NWHEEL 4
@@ -20,6 +20,6 @@
 #define TIPQP_FN_QP tipqp_mecanum6_fn_qp
 #define TIPQP_FN_MONITOR tipqp_mecanum6_fn_monitor
 #define TIPQP_FN_FK tipqp_mecanum6_fn_fk
-#define TIPQP_QP_BACKEND_DEFAULT TIPQP_BACKEND_OSQP
+#define TIPQP_QP_BACKEND_DEFAULT TIPQP_BACKEND_DAQP
 
 #endif /* TIPQP_MECANUM6_ROBOT_H */

@@ -3,7 +3,7 @@
 #define TIPQP_OMMS_ROBOT_H
 
 #define TIPQP_ROBOT_NAME "omms"
-#define TIPQP_MANIFEST_HASH "cf51eaaee52034143279fa8043bacf76f386ee5786c40c087ee8e720df21f9d2"
+#define TIPQP_MANIFEST_HASH "721a59a937d596518175e9ec1cda324a19abbc758c34f9accde415d0757ec1f8"
 #define TIPQP_API(name) tipqp_omms_##name
 #define TIPQP_NQ 17
 #define TIPQP_NWHEEL 3
@@ -20,6 +20,6 @@
 #define TIPQP_FN_QP tipqp_omms_fn_qp
 #define TIPQP_FN_MONITOR tipqp_omms_fn_monitor
 #define TIPQP_FN_FK tipqp_omms_fn_fk
-#define TIPQP_QP_BACKEND_DEFAULT TIPQP_BACKEND_OSQP
+#define TIPQP_QP_BACKEND_DEFAULT TIPQP_BACKEND_DAQP
 
 #endif /* TIPQP_OMMS_ROBOT_H */

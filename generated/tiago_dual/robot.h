@@ -3,7 +3,7 @@
 #define TIPQP_TIAGO_DUAL_ROBOT_H
 
 #define TIPQP_ROBOT_NAME "tiago_dual"
-#define TIPQP_MANIFEST_HASH "2ac9e0fef0aacdcca745e32ec1497a42a55b1f1fc7c2488edc0ef51681f1b00b"
+#define TIPQP_MANIFEST_HASH "c1e84eb4e6465b6d9de1becb53f0b94ec04e5da802228503cf6431af27c9c7cb"
 #define TIPQP_API(name) tipqp_tiago_dual_##name
 #define TIPQP_NQ 16
 #define TIPQP_NWHEEL 2
@@ -20,6 +20,6 @@
 #define TIPQP_FN_QP tipqp_tiago_dual_fn_qp
 #define TIPQP_FN_MONITOR tipqp_tiago_dual_fn_monitor
 #define TIPQP_FN_FK tipqp_tiago_dual_fn_fk
-#define TIPQP_QP_BACKEND_DEFAULT TIPQP_BACKEND_OSQP
+#define TIPQP_QP_BACKEND_DEFAULT TIPQP_BACKEND_DAQP
 
 #endif /* TIPQP_TIAGO_DUAL_ROBOT_H */

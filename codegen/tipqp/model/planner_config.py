@@ -277,7 +277,9 @@ BASE_TYPES = ("omni", "mecanum", "differential", "planar", "fixed")
 # The QP solver of the compiled and the reference planner (issue 16); eps_abs, eps_rel and max_iter
 # are OSQP's settings, DAQP's tolerances are fixed in tipqp.interface (docs/model.md).
 BACKENDS = ("osqp", "daqp")
-DEFAULT_BACKEND = "osqp"
+# DAQP by measurement (docs/benchmarks.md "Which backend"): ~5x cheaper per step, exact rows, and a
+# failing step's re-solves cost tens of iterations instead of thousands.
+DEFAULT_BACKEND = "daqp"
 # OSQP's max_iter is an OSQPInt, a 32-bit int in the generated code (no OSQP_USE_LONG), and a
 # control step that needs more than a million iterations has long missed its deadline.
 MAX_ITER_MAX = 1_000_000

@@ -250,5 +250,5 @@ def render(s: Survey, urdf_rel: str) -> str:
             f"suffix = {_q(arm.side)}",
             "",
         ]
-    out += ["[solver]", "eps_abs = 1e-10", "eps_rel = 1e-10", "max_iter = 4000", ""]
+    out += ["[solver]", 'backend = "daqp"', "eps_abs = 1e-10", "eps_rel = 1e-10", "max_iter = 4000", ""]
     return "\n".join(out)
