@@ -97,7 +97,7 @@ def test_whole_runs_per_backend_and_status_class(quick_bench):
     classes that add up, no heap call, and the counted steps' instructions repeat exactly."""
     runs = quick_bench[0]["runs"]
     assert runs["alloc_self_test"] == 2  # one deliberate malloc + free seen by the counter
-    assert runs["backends"][0] == "osqp"
+    assert runs["backends"] == ["osqp", "daqp"]  # tipqp_backend order (planner.h)
     for per in runs["runs"].values():
         assert set(per) == RUN_NAMES
         for r in per.values():
@@ -118,20 +118,25 @@ def test_whole_runs_per_backend_and_status_class(quick_bench):
 
 
 def test_run_bench_replays_tipqp_run(quick_bench, omms_sym, omms_runtime_lib, tmp_path):
-    """The bench's serialised scenarios give run() what `tipqp run` gives it: the logs agree bit for
-    bit except the timing column, also on the failing steps of the heavy hold (brake, continue_on_fault)."""
+    """The bench's serialised scenarios give run() what `tipqp run` gives it: on each backend the logs
+    agree bit for bit except the timing column, also on the failing steps of the heavy hold (brake,
+    continue_on_fault, the fallback's re-solves)."""
     import numpy as np
 
     from tipqp.bench import run_bench
-    from tipqp.scenario.run import run_compiled
+    from tipqp.runtime.binding import Planner
 
     exe = quick_bench[1] / "builds" / "bench-omms" / "tipqp_bench_run"
     scs = run_bench.load_scenarios(tmp_path / "scn", n_steps=30, fk=omms_sym.fk, names={"heavy_hold", "fig9_posture"})
     res = run_bench.run_logs(exe, scs, tmp_path / "run", 1)
     keep = [i for i, c in enumerate(res["cols"]) if c != "step_us"]
-    for sc in scs:
-        _st, log, cols = run_compiled(sc, omms_runtime_lib, no_timing=True)
-        assert cols == res["cols"]
-        got = res["logs"]["osqp"][sc.name]["log"][0]
-        assert got.shape == log.shape
-        assert np.array_equal(got[:, keep], log[:, keep]), sc.name
+    assert list(res["logs"]) == ["osqp", "daqp"]
+    for backend, logs in res["logs"].items():
+        for sc in scs:
+            with Planner(omms_runtime_lib) as planner:
+                planner.set_backend(backend)
+                _st, log, cols = planner.run_scenario(sc, no_timing=True)
+            assert cols == res["cols"]
+            got = logs[sc.name]["log"][0]
+            assert got.shape == log.shape
+            assert np.array_equal(got[:, keep], log[:, keep]), (backend, sc.name)

@@ -30,6 +30,21 @@ FULL = {"rounds": 5, "c_reps_per_round": 5, "steps": None, "pin_samples": 20000}
 QUICK = {"rounds": 1, "c_reps_per_round": 2, "steps": 30, "pin_samples": 0}
 
 
+DECISION_SECTION = "## Default QP backend"
+
+
+def kept_text(path: Path, title: str) -> str:
+    """The section `title` of the file as it is ('' when absent), up to the next '## ' heading."""
+    import re
+
+    old = path.read_text() if path.exists() else ""
+    start = old.find(title + "\n")
+    if start < 0:
+        return ""
+    nxt = re.search(r"^## ", old[start + len(title) :], re.M)
+    return old[start:] if nxt is None else old[start : start + len(title) + nxt.start()]
+
+
 def _log(msg: str) -> None:
     print(f"tipqp bench: {msg}", file=sys.stderr, flush=True)
 
@@ -209,9 +224,18 @@ def _run(quick, p, json_path, docs, work, builds, growth, pinocchio) -> dict:
     if json_path:
         Path(json_path).write_text(json.dumps(result, indent=1, default=float) + "\n")
     if docs:
-        from .daqp_bench import kept_section
+        from . import daqp_bench, osqp_settings
 
-        # the DAQP section has its own command (daqp_bench.py) until the backend is wired into step()
-        kept = kept_section(Path(docs))
-        Path(docs).write_text(markdown(result) + ("\n" + kept if kept else ""))
+        # sections with their own commands (daqp_bench.py, osqp_settings.py) and the default-backend
+        # decision written from these numbers are kept as they are; the rest is rewritten
+        kept = [
+            k
+            for k in (
+                daqp_bench.kept_section(Path(docs)),
+                osqp_settings.kept_section(Path(docs)),
+                kept_text(Path(docs), DECISION_SECTION),
+            )
+            if k
+        ]
+        Path(docs).write_text(markdown(result) + "".join("\n" + k.rstrip("\n") + "\n" for k in kept))
     return result
