@@ -82,6 +82,20 @@ def test_verify_counts_the_active_tpc_rows_of_the_static_binding_scenario(tmp_pa
     from tipqp.scenario.scenario import load_scenario
 
     out = tmp_path / "verify.json"
+    # The model's own groups (5 samples here) are tests/test_verify_omms.py's, on the same generated
+    # code with 120 samples; this test runs the scenario's groups: check 6, left invariance, physical.
+    model_groups = [
+        "c-functions",
+        "kinematics",
+        "support-wrench",
+        "adam",
+        "finite-difference",
+        "convergence",
+        "static-zmp",
+        "support-plane",
+        "static-tpc",
+        "tilted-zmp",
+    ]
     # exit 1 is verify's verdict "a check does not hold", not a tool failure: which one is asserted below
     proc = subprocess.run(
         [
@@ -101,6 +115,7 @@ def test_verify_counts_the_active_tpc_rows_of_the_static_binding_scenario(tmp_pa
             str(out),
             "--work",
             str(tmp_path / "work"),
+            *[a for g in model_groups for a in ("--skip", g)],
         ],
         capture_output=True,
         text=True,
