@@ -1,6 +1,6 @@
 # libtipqp_<robot>.so = this runtime + the robot's generated CasADi C + its OSQP embedded code + DAQP.
 #   cmake -S runtime -B BUILD -DTIPQP_GENERATED_DIR=/abs/generated/omms -DTIPQP_ROBOT=omms
-cmake_minimum_required(VERSION 3.16)
+cmake_minimum_required(VERSION 3.18)
 project(tipqp_runtime LANGUAGES C)
 
 set(TIPQP_GENERATED_DIR "" CACHE PATH "generated/<robot> folder written by tipqp generate")
@@ -76,7 +76,9 @@ foreach(s ${EXPORTS})
   string(APPEND MAP "    tipqp_${TIPQP_ROBOT}_${s};\n")
 endforeach()
 string(APPEND MAP "  local: *;\n};\n")
-file(WRITE "${CMAKE_BINARY_DIR}/exports.map" "${MAP}")
+# CONFIGURE writes only a changed content: the library LINK_DEPENDS on the map, and a rewrite on
+# every configure relinked the library and its drivers on every `tipqp build`/`run`
+file(CONFIGURE OUTPUT "${CMAKE_BINARY_DIR}/exports.map" CONTENT "${MAP}" @ONLY)
 target_link_options(${LIB} PRIVATE "-Wl,--version-script=${CMAKE_BINARY_DIR}/exports.map" -Wl,--no-undefined ${SAN})
 set_target_properties(${LIB} PROPERTIES LINK_DEPENDS "${CMAKE_BINARY_DIR}/exports.map")
 
