@@ -13,7 +13,6 @@ from ..runtime_build import require_fresh
 from .figure import draw_figure, joint_groups, joint_limits, write_csv
 from .output_dir import check_output, fresh_output
 from .progress import ProgressBar, run_scenario_with_progress
-from .reference_planner import ReferencePlanner
 from .scenario import Scenario, anchor_scenario, check_steps, parse_scenario
 from .snapshots import Skeleton
 
@@ -67,6 +66,9 @@ def run_compiled(
 
 def run_reference(sc: Scenario, sym, man: dict, backend: str | None = None):
     """backend None: planner.toml's [solver] backend."""
+    # imported here: it pulls in CasADi (2 s on a loaded 2-core VM), which a compiled run never needs
+    from .reference_planner import ReferencePlanner
+
     settings = man["qp"]["osqp"]["settings"]
     return ReferencePlanner(sym.functions, sc.cfg, settings, backend=backend).run(sc)
 
