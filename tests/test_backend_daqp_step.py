@@ -121,6 +121,7 @@ def test_daqp_tolerances_are_the_interface_s():
         "DAQP_PRIMAL_TOL": itf.DAQP_PRIMAL_TOL,
         "DAQP_TOL_ABS": itf.DAQP_TOL_ABS,
         "DAQP_TOL_REL": itf.DAQP_TOL_REL,
+        "DAQP_TASK_BAND_MAX": itf.DAQP_TASK_BAND_MAX,
     }
     src = (repo_root() / "runtime" / "src" / "qp_daqp.c").read_text()
     assert f"s->iter_limit = {itf.DAQP_ITER_LIMIT};" in src and "s->dual_tol = DAQP_DEFAULT_DUAL_TOL;" in src

@@ -36,6 +36,9 @@ DAQP_DUAL_TOL = 1e-12
 DAQP_ITER_LIMIT = 1000
 DAQP_TOL_ABS = 1e-11
 DAQP_TOL_REL = 1e-13
+#: The widest band [t - w, t + w] DAQP's re-solve of dependent task rows gives them (w = row_tol / 2
+#: at most this): a step it solves meets its task within 1e-9 whatever the data's scale.
+DAQP_TASK_BAND_MAX = 5e-10
 
 
 @dataclass(frozen=True)

@@ -21,6 +21,9 @@
 #define DAQP_PRIMAL_TOL 1e-12
 #define DAQP_TOL_ABS 1e-11
 #define DAQP_TOL_REL 1e-13
+/* solve_widened's band at most: row_tol grows with the data (1e-13 S), and a step solved on the
+ * widened rows is to meet its task within 1e-9 as any other solved step. */
+#define DAQP_TASK_BAND_MAX 5e-10
 
 /* CasADi's pattern walked column by column (priv_sp_entry would scan the columns for every entry):
  * column c's entries are [col_begin(c), col_begin(c + 1)), also in the short dense form. */
@@ -119,13 +122,44 @@ static double row_violation(tipqp_planner *p) {
   return v;
 }
 
+/* DAQP refuses equalities that its active ones imply only beyond primal_tol (1e-12 on its
+ * normalised rows): DAQP_EXIT_OVERDETERMINED_INITIAL from daqp_activate_constraints. A singular
+ * task Jacobian gives that for a twist consistent to rounding or a little more (an omms
+ * configuration with rank(J) = 11 of 12: a twist J v solves, the same twist off J's range by
+ * 1e-13 is refused; OSQP solves it to 1.7e-11 up to an inconsistency of about 1e-10). Flagged
+ * or not, a row with lo == hi stays an equality (DAQP marks it AUTO_EQUALITY), so the re-solve
+ * widens each task row to [t - w, t + w], w = row_tol / 2 (at most DAQP_TASK_BAND_MAX): an
+ * inequality row, which DAQP's dual active set takes in or leaves like any other. A solution
+ * meets it within w where it is active, within w and primal_tol where not (5.0e-12 and 5.6e-12
+ * of row_tol 1.0e-11 measured): inside the row_tol every probe is accepted by. Cold, as a probe;
+ * the next solve is cold too (this active set has inequality rows where the next has equalities).
+ * Returns DAQP's status. */
+static tipqp_daqp_status solve_widened(tipqp_planner *p, tipqp_daqp_info *info) {
+  tipqp_daqp_data d = tipqp_daqp_arrays(p->daqp);
+  double w = fmin(0.5 * p->row_tol, DAQP_TASK_BAND_MAX);
+  tipqp_daqp_status st;
+  int i;
+  for (i = NV; i < TIPQP_QP_M; i++)
+    if (d.eq[i]) d.lo[i] -= w, d.hi[i] += w, d.eq[i] = 0;
+  st = tipqp_daqp_solve(p->daqp, 0, p->x, NULL, info);
+  TIPQP_API(priv_daqp_update_bounds)(p);
+  tipqp_daqp_reset(p->daqp);
+  return st;
+}
+
 /* Warm from the last optimal solve's active set unless reset since (qp_daqp.c keeps it). */
 void TIPQP_API(priv_daqp_solve)(tipqp_planner *p, tipqp_qp_result *r) {
   tipqp_daqp_info info = {0, 0, 0, 0};
+  int iter;
   r->mapped = (int)tipqp_daqp_solve(p->daqp, 1, p->x, NULL, &info);
+  iter = info.iter;
+  if (r->mapped == TIPQP_DAQP_OVERDETERMINED) {
+    r->mapped = (int)solve_widened(p, &info);
+    iter += info.iter;
+  }
   r->solve_flag = 0;
   r->status_val = info.exitflag;
-  r->iter = info.iter;
+  r->iter = iter;
   r->prim_res = row_violation(p);
   r->dual_res = 0.0;
 }

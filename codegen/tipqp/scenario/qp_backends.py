@@ -19,6 +19,7 @@ from ..interface import (
     DAQP_DUAL_TOL,
     DAQP_ITER_LIMIT,
     DAQP_PRIMAL_TOL,
+    DAQP_TASK_BAND_MAX,
     DAQP_TOL_ABS,
     DAQP_TOL_REL,
     STATUS,
@@ -47,6 +48,7 @@ DAQP_TO_TIPQP = {
     -4: STATUS["QP_MAX_ITER"],
 }
 DAQP_OPTIMAL = 1
+DAQP_OVERDETERMINED = -6  # DAQP_EXIT_OVERDETERMINED_INITIAL: equalities implied only beyond primal_tol
 DAQP_EQUALITY = 5  # DAQP's sense bits ACTIVE | IMMUTABLE: a row that stays in the active set
 DAQP_INF = 1e30  # DAQP_INF and OSQP_INFTY: a bound at or beyond it is absent
 
@@ -125,6 +127,7 @@ class DaqpBackend:
         self.model = None
         self.warm = False  # the model holds the active set of an optimal solve of the same equalities
         self.eq = None
+        self.row_tol = 0.0  # step.c's row_tol of the current QP (ReferencePlanner.tightened sets it)
 
     @staticmethod
     def margin(S: float) -> float:
@@ -163,10 +166,27 @@ class DaqpBackend:
         return hi, lo, eq
 
     def solve(self):
+        hi, lo, eq = self._daqp_rows()
+        res = self._solve_rows(hi, lo, eq)
+        if res.info.status_val == DAQP_OVERDETERMINED:
+            res = self._solve_widened(hi, lo, eq, res.info.iter)
+        return res
+
+    def _solve_widened(self, hi, lo, eq, iters: int) -> DaqpResult:
+        """daqp_glue.c solve_widened: DAQP refused dependent equalities (the task rows of a singular
+        Jacobian implied only beyond primal_tol); once more, cold, with each task row an inequality
+        [t - w, t + w], w = row_tol / 2 at most DAQP_TASK_BAND_MAX (a row with l == u would stay an equality). The next solve is
+        cold: this active set holds inequality rows where it has equalities."""
+        w = min(0.5 * self.row_tol, DAQP_TASK_BAND_MAX)
+        res = self._solve_rows(np.where(eq, hi + w, hi), np.where(eq, lo - w, lo), np.zeros_like(eq), warm=False)
+        self.warm = False
+        res.info.iter += iters
+        return res
+
+    def _solve_rows(self, hi, lo, eq, warm: bool = True) -> DaqpResult:
         import daqp
 
         primal_tol, dual_tol, iter_limit = DAQP_PRIMAL_TOL, DAQP_DUAL_TOL, DAQP_ITER_LIMIT
-        hi, lo, eq = self._daqp_rows()
         cold = np.where(eq, DAQP_EQUALITY, 0).astype(np.int32)
         if self.model is None:
             model = daqp.Model()
@@ -179,7 +199,7 @@ class DaqpBackend:
             }
             e, _setup_time = model.setup(self.H, self.f, self.A, hi, lo, cold)
             self.model = model if e >= 0 else None  # a refused setup is tried again on the next data
-        elif self.warm and np.array_equal(eq, self.eq):
+        elif warm and self.warm and np.array_equal(eq, self.eq):
             # no sense given: DAQP starts from the last solve's active set
             e = self.model.update(H=self.H, f=self.f, A=self.A, bupper=hi, blower=lo)
         else:

@@ -233,6 +233,7 @@ class ReferencePlanner:
         S = float(np.max(abs(Ac) @ xmax))
         margin = self.solver.margin(S)
         self.row_tol = 0.5 * margin  # step.c: a re-solve's x within it meets the original rows
+        self.solver.row_tol = self.row_tol  # DAQP's re-solve of dependent task rows widens them by half of it
         tpc = slice(cfg.ntask, b0)
         u[tpc] = np.where(u[tpc] < OSQP_INFTY, u[tpc] - margin, u[tpc])
         lo, hi = l[b0:] + margin, u[b0:] - margin
