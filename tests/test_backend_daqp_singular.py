@@ -7,6 +7,7 @@ eps: eps = 1e-13 and 1e-11 were refused before the re-solve (the step then scale
 s = 0.54 and 0), OSQP solves both."""
 
 import dataclasses
+import os
 import subprocess
 
 import numpy as np
@@ -17,7 +18,7 @@ from tipqp import interface as itf
 from tipqp.interface import STATUS
 from tipqp.paths import repo_root
 from tipqp.runtime.binding import Planner
-from tipqp.runtime.scenario_dump import write_scenario_dump
+from tipqp.runtime.scenario_dump import read_log, write_scenario_dump
 from tipqp.scenario.qp_backends import DAQP_OVERDETERMINED
 from tipqp.scenario.reference_planner import ReferencePlanner, casadi_to_csc, qp_at_step
 from tipqp.scenario.scenario import load_scenario
@@ -169,3 +170,31 @@ def test_singular_step_on_daqp_allocates_nothing(cases, omms_runtime_lib, tmp_pa
     assert r.returncode == 0, r.stderr
     assert "heap calls of the self-test: 2\n" in r.stdout
     assert "heap calls in run(): 0\n" in r.stdout
+
+
+def test_singular_step_on_daqp_under_asan_matches_the_normal_build(cases, compiled, omms_sanitize_lib, tmp_path):
+    """The re-solve under ASan+UBSan: no report, and the step's log row equal to the last bit to the
+    normal library's."""
+    _, _, out = cases
+    eps = EPS[0]
+    dump = write_scenario_dump(out[eps][0], tmp_path / "singular.bin")
+    env = {
+        **os.environ,
+        "ASAN_OPTIONS": "detect_leaks=1:halt_on_error=1:exitcode=99",
+        "UBSAN_OPTIONS": "halt_on_error=1:print_stacktrace=1",
+    }
+    exe = omms_sanitize_lib.parent / "tipqp_scenario_driver"
+    r = subprocess.run(
+        [str(exe), "--backend", "daqp", str(dump), str(tmp_path / "log.bin")],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=600,
+    )
+    assert r.returncode == 0, r.stderr[-3000:]
+    assert not any(m in r.stderr for m in ("AddressSanitizer", "LeakSanitizer", "runtime error:")), r.stderr[-3000:]
+    _, row, c = compiled[eps]["daqp"]
+    log = read_log(tmp_path / "log.bin", len(c))
+    row, log = row.copy(), log[0].copy()
+    row[c["step_us"]] = log[c["step_us"]] = 0.0  # the compiled rows' timing is off (no_timing), the driver's on
+    np.testing.assert_array_equal(log, row)
