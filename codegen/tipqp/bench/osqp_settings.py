@@ -44,7 +44,14 @@ VARIANTS: tuple[tuple[str, dict], ...] = (
         "check_termination 5, adaptive_rho_interval 5, scaling 1",
         {"check_termination": 5, "adaptive_rho_interval": 5, "scaling": 1},
     ),
+    (
+        "check_termination 5, adaptive_rho_interval 10, scaling 4",
+        {"check_termination": 5, "adaptive_rho_interval": 10, "scaling": 4},
+    ),
 )
+# counted under callgrind besides the generated settings and the best by iterations: fewer Ruiz
+# passes cost less in every update (158k of the update's 208k instructions at scaling 10, issue 16)
+ALWAYS_COUNTED = ("scaling 4", "check_termination 5, adaptive_rho_interval 10, scaling 4")
 REPS = 5  # native passes per variant for the clocks (iterations and solutions are the same in each)
 
 
@@ -154,7 +161,7 @@ def measure(work: Path, callgrind_variants: set[str], reps: int = REPS, n_best: 
         res["variants"][label] = row
         print(f"osqp_settings: {label} done", file=sys.stderr, flush=True)
     if shutil.which("valgrind"):
-        for label in ["generated", *best(res, n_best), *sorted(callgrind_variants)]:
+        for label in ["generated", *best(res, n_best), *ALWAYS_COUNTED, *sorted(callgrind_variants)]:
             row = res["variants"][label]
             if "instructions_per_qp" in row:
                 continue
