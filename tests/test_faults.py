@@ -72,6 +72,9 @@ QP_FAULTS = {"QP_PRIMAL_INFEASIBLE", "QP_MAX_ITER", "QP_OTHER"}
 # the recovery's status where it gives a command: 1 m in one step is scaled to s = 0 (the hands
 # held still); lambda = 1e3 stays at max_iter in every probe, so the safe command answers
 RECOVERED = {"QP_PRIMAL_INFEASIBLE": STATUS["TASK_SCALED"]}
+# OSQP's own failures: provoked on the OSQP backend by name (DAQP, the default, is the subject of
+# test_daqp_solves_what_osqp_stops_on below)
+OSQP_FAULTS = {"QP_MAX_ITER", "QP_OTHER"}
 
 
 def _assert_safe(r, qd_prev, brake, moving_within_limits):
@@ -85,6 +88,8 @@ def _assert_safe(r, qd_prev, brake, moving_within_limits):
 @pytest.mark.parametrize("fault", sorted(FAULTS))
 def test_each_fault_has_its_status_and_stays_within_the_acceleration_limits(fault, fig7, omms_runtime_lib):
     p = Planner(omms_runtime_lib)
+    if fault in OSQP_FAULTS:
+        p.set_backend("osqp")
     brake = _brake(fig7.cfg)
     ok = p.step(**_args(fig7), brake=brake)
     assert ok.status == STATUS["OK"]
@@ -106,6 +111,23 @@ def test_each_fault_has_its_status_and_stays_within_the_acceleration_limits(faul
     if fault not in RECOVERED:
         assert r.status == STATUS[fault]
         assert np.all(r.qd == 0.0) if fault not in QP_FAULTS else np.all(np.abs(r.qd) <= 1e-8)
+
+
+def test_daqp_solves_what_osqp_stops_on(fig7, omms_runtime_lib):
+    """lambda = 1e3 (OSQP: max_iter in every probe, then the safe command) is an ordinary QP for the
+    active set: solved, task met, u <= 0; the overflowing gravity that breaks OSQP's data update is
+    primal infeasible for DAQP, and the step answers with the safe command (u <= 0)."""
+    p = Planner(omms_runtime_lib)
+    assert p.backend == "daqp"
+    brake = _brake(fig7.cfg)
+    ok = p.step(**_args(fig7), brake=brake)
+    assert ok.status == STATUS["OK"]
+    r = p.step(**FAULTS["QP_MAX_ITER"]({**_args(fig7), "qd_prev": ok.qd}), brake=brake)
+    assert r.status == STATUS["OK"] and r.task_scale == 1.0 and r.u.max() <= 0.0, r.status_str
+    assert 0 < r.qp_iter <= 50, r.qp_iter
+    r = p.step(**FAULTS["QP_OTHER"]({**_args(fig7), "qd_prev": ok.qd}), brake=brake)
+    assert r.status == STATUS["QP_PRIMAL_INFEASIBLE"], r.status_str
+    _assert_safe(r, ok.qd, brake, True)
 
 
 def test_fallback_from_nonfinite_rates_uses_the_last_solved_command(fig7, omms_runtime_lib):

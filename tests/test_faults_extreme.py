@@ -45,16 +45,31 @@ def test_overflow_inside_the_generated_code_is_eval(start, omms_runtime_lib):
     r = p.step(**{**a, "qd_prev": qd_prev, "load": np.full(len(cfg.loads), 1e308)}, brake=brake)
     assert r.status == STATUS["EVAL"], r.status_str
     assert _finite(r) and np.all(np.abs(r.qd) < np.abs(qd_prev))  # braking fallback
-    # the same load at 1e300 is still finite in the generated code: OSQP sees it and refuses
-    r = p.step(**{**a, "load": np.full(len(cfg.loads), 1e300)}, lam=1.0, tpc_on=False, brake=brake)
+    # the same load at 1e300 is still finite in the generated code: OSQP sees it and refuses its
+    # data update; DAQP (the default) forms the problem and finds no rate meeting its rows
+    load = np.full(len(cfg.loads), 1e300)
+    r = p.step(**{**a, "load": load}, lam=1.0, tpc_on=False, brake=brake)
+    assert r.status == STATUS["QP_PRIMAL_INFEASIBLE"] and _finite(r), r.status_str
+    p.set_backend("osqp")
+    r = p.step(**{**a, "load": load}, lam=1.0, tpc_on=False, brake=brake)
     assert r.status == STATUS["QP_OTHER"] and _finite(r), r.status_str
 
 
-def test_extreme_finite_inputs_never_give_a_nonfinite_or_dual_infeasible_qp(start, omms_runtime_lib):
+# What the scan reaches on each backend: OSQP also stops at its iteration limit and refuses data
+# updates that overflow its scaling; DAQP's active set ends optimal or infeasible there.
+SCAN_OUTCOMES = {
+    "osqp": {"OK", "EVAL", "QP_PRIMAL_INFEASIBLE", "QP_OTHER", "QP_MAX_ITER"},
+    "daqp": {"OK", "EVAL", "QP_PRIMAL_INFEASIBLE"},
+}
+
+
+@pytest.mark.parametrize("backend", sorted(SCAN_OUTCOMES))
+def test_extreme_finite_inputs_never_give_a_nonfinite_or_dual_infeasible_qp(backend, start, omms_runtime_lib):
     """Seeded scan: 1-3 input arrays with entries up to 1e306, lambda up to 1e300, TPC on/off.
     (A 60 s run of the same scan, 337,642 steps, is recorded in docs/reliability.md.)"""
     cfg, a = start
     p = Planner(omms_runtime_lib)
+    p.set_backend(backend)
     brake = cfg.brake
     rng = np.random.default_rng(2026)
     keys = ["q", "qd_prev", "g_C", "load", "csp", "ee_ref_p"]
@@ -71,7 +86,8 @@ def test_extreme_finite_inputs_never_give_a_nonfinite_or_dual_infeasible_qp(star
         assert r.status not in (STATUS["QP_NONFINITE"], STATUS["QP_DUAL_INFEASIBLE"]), (r.status_str, lam)
         assert _finite(r)
     # the scan reaches every other outcome, so it does exercise the solver on extreme data
-    assert {"OK", "EVAL", "QP_PRIMAL_INFEASIBLE", "QP_OTHER", "QP_MAX_ITER"} <= set(seen), seen
+    print(backend, dict(seen))
+    assert SCAN_OUTCOMES[backend] <= set(seen), seen
 
 
 def test_negative_lambda_is_refused_never_dual_infeasible(start, omms_runtime_lib):

@@ -29,16 +29,19 @@ def _run(tmp_path, name, *extra):
 def test_backend_flag_reaches_both_planners_and_the_summary(tmp_path):
     runs = {
         "default": _run(tmp_path, "default"),
-        "daqp": _run(tmp_path, "daqp", "--backend", "daqp"),
+        "osqp": _run(tmp_path, "osqp", "--backend", "osqp"),
+        "ref_osqp": _run(tmp_path, "ref_osqp", "--backend", "osqp", "--planner", "reference"),
         "ref_daqp": _run(tmp_path, "ref_daqp", "--backend", "daqp", "--planner", "reference"),
     }
     for name, (stdout, summary, _, _) in runs.items():
-        want = "osqp" if name == "default" else "daqp"  # scenarios/omms/planner.toml names no backend
+        want = "osqp" if "osqp" in name else "daqp"  # scenarios/omms/planner.toml names daqp
         assert summary["backend"] == want and f"backend: {want}\n" in stdout, (name, stdout)
         assert summary["status"] == "ok" and summary["steps"] == 30
     it = {k: v[2][:, v[3].index("qp_iter")] for k, v in runs.items()}
-    # warm-started DAQP: one active-set iteration per step after the first; OSQP: 25 at least
-    assert np.all(it["daqp"][1:] == 1) and np.all(it["default"] >= 25)
+    # warm-started DAQP: one active-set iteration per step after the first; OSQP: 25 at least, on
+    # both planners (the flag reaches the reference too)
+    assert np.all(it["default"][1:] == 1) and np.all(it["osqp"] >= 25) and np.all(it["ref_osqp"] >= 25)
+    runs["daqp"] = runs["default"]
     # compiled and reference on DAQP agree
     log_c, cols = runs["daqp"][2], runs["daqp"][3]
     log_r = runs["ref_daqp"][2]

@@ -32,8 +32,8 @@ class RefQP:
 class _Recorder(ReferencePlanner):
     """The reference planner, keeping each step's main QP (the one its own solve() gets)."""
 
-    def __init__(self, *args):
-        super().__init__(*args)
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
         self.qps: list[RefQP] = []
         self._raw: tuple[np.ndarray, np.ndarray] | None = None
 
@@ -55,8 +55,9 @@ class _Recorder(ReferencePlanner):
 
 
 def reference_qps(sc, sym, osqp_settings: dict) -> tuple[list[RefQP], int]:
-    """Runs the reference planner over the scenario; (the QP of every step it solved, its status)."""
-    rec = _Recorder(sym.functions, sc.cfg, osqp_settings)
+    """Runs the reference planner on OSQP over the scenario; (the QP of every step it solved, its status).
+    OSQP by name whatever planner.toml says: the dumps are the OSQP side of every DAQP comparison."""
+    rec = _Recorder(sym.functions, sc.cfg, osqp_settings, backend="osqp")
     status, _log, _cols = rec.run(sc)
     return rec.qps, int(status)
 
