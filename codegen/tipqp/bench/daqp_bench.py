@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-SECTION = "## DAQP backend (not wired yet)"
+SECTION = "## DAQP backend alone, on the reference planner's QPs"
 SCENARIOS = ("fig7", "fig9", "binding_static_tpc")
 COMMAND = "python -m tipqp.bench.daqp_bench --docs docs/benchmarks.md"
 OSQP_TOGGLES = ("osqp_update_data_vec", "osqp_update_data_mat", "osqp_solve")
