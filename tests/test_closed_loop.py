@@ -84,18 +84,11 @@ def test_verify_counts_the_active_tpc_rows_of_the_static_binding_scenario(tmp_pa
     out = tmp_path / "verify.json"
     # The model's own groups (5 samples here) are tests/test_verify_omms.py's, on the same generated
     # code with 120 samples; this test runs the scenario's groups: check 6, left invariance, physical.
-    model_groups = [
-        "c-functions",
-        "kinematics",
-        "support-wrench",
-        "adam",
-        "finite-difference",
-        "convergence",
-        "static-zmp",
-        "support-plane",
-        "static-tpc",
-        "tilted-zmp",
-    ]
+    from tipqp.verify.skip import SKIPPABLE
+
+    scenario_groups = ("closed-loop", "left-invariance", "physical")
+    assert set(scenario_groups) <= set(SKIPPABLE)
+    model_groups = [g for g in SKIPPABLE if g not in scenario_groups]
     # exit 1 is verify's verdict "a check does not hold", not a tool failure: which one is asserted below
     proc = subprocess.run(
         [

@@ -23,6 +23,8 @@ from pathlib import Path
 
 import numpy as np
 
+from . import doc_sections
+
 SECTION = "## DAQP backend alone, on the reference planner's QPs"
 SCENARIOS = ("fig7", "fig9", "binding_static_tpc")
 COMMAND = "python -m tipqp.bench.daqp_bench --docs docs/benchmarks.md"
@@ -200,25 +202,12 @@ def markdown(res: dict) -> str:
 
 def replace_section(path: Path, text: str) -> None:
     """SECTION of the Markdown file replaced by text (appended when absent); the rest kept."""
-    old = path.read_text() if path.exists() else ""
-    start = old.find(SECTION + "\n")
-    if start < 0:
-        new = old.rstrip("\n") + "\n\n" + text
-    else:
-        nxt = re.search(r"^## ", old[start + len(SECTION) :], re.M)
-        end = len(old) if nxt is None else start + len(SECTION) + nxt.start()
-        new = old[:start] + text + ("\n" + old[end:] if end < len(old) else "")
-    path.write_text(new)
+    doc_sections.replace_section(path, SECTION, text)
 
 
 def kept_section(path: Path) -> str:
     """The file's SECTION as it is ('' when absent): `tipqp bench --docs` rewrites the rest."""
-    old = path.read_text() if path.exists() else ""
-    start = old.find(SECTION + "\n")
-    if start < 0:
-        return ""
-    nxt = re.search(r"^## ", old[start + len(SECTION) :], re.M)
-    return old[start:] if nxt is None else old[start : start + len(SECTION) + nxt.start()]
+    return doc_sections.kept_section(path, SECTION)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -18,6 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
+from . import doc_sections
+
 SECTION = "## OSQP settings (measured, not applied)"
 COMMAND = "python -m tipqp.bench.osqp_settings --docs docs/benchmarks.md"
 SCENARIOS = ("fig7", "fig9", "binding_static_tpc")
@@ -270,29 +272,13 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def replace_section(path: Path, text: str) -> None:
-    """Writes text as SECTION of path: in place of the old one, else at the end."""
-    import re
-
-    old = path.read_text() if path.exists() else ""
-    start = old.find(SECTION + "\n")
-    if start < 0:
-        path.write_text(old.rstrip("\n") + "\n\n" + text)
-        return
-    nxt = re.search(r"^## ", old[start + len(SECTION) :], re.M)
-    end = len(old) if nxt is None else start + len(SECTION) + nxt.start()
-    path.write_text(old[:start] + text + ("\n" + old[end:] if end < len(old) else ""))
+    """SECTION of the Markdown file replaced by text (appended when absent); the rest kept."""
+    doc_sections.replace_section(path, SECTION, text)
 
 
 def kept_section(path: Path) -> str:
     """The file's SECTION as it is ('' when absent): `tipqp bench --docs` rewrites the rest."""
-    import re
-
-    old = path.read_text() if path.exists() else ""
-    start = old.find(SECTION + "\n")
-    if start < 0:
-        return ""
-    nxt = re.search(r"^## ", old[start + len(SECTION) :], re.M)
-    return old[start:] if nxt is None else old[start : start + len(SECTION) + nxt.start()]
+    return doc_sections.kept_section(path, SECTION)
 
 
 if __name__ == "__main__":
