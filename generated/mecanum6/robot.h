@@ -3,7 +3,7 @@
 #define TIPQP_MECANUM6_ROBOT_H
 
 #define TIPQP_ROBOT_NAME "mecanum6"
-#define TIPQP_MANIFEST_HASH "a3f01fa8cc1e238d43ca16d5d347bd70b62b7b0cda47d9ad4453deb8850731ed"
+#define TIPQP_MANIFEST_HASH "d76b51d8c71ed2af9185a804dd046dc84aba933d6422dea02eee3c028de14507"
 #define TIPQP_API(name) tipqp_mecanum6_##name
 #define TIPQP_NQ 10
 #define TIPQP_NWHEEL 4
@@ -11,10 +11,10 @@
 #define TIPQP_NEE 1
 #define TIPQP_NTASK 6
 #define TIPQP_NLOAD 1
-#define TIPQP_QP_N 10
-#define TIPQP_QP_M 20
-#define TIPQP_P_NNZ 55
-#define TIPQP_A_NNZ 92
+#define TIPQP_QP_N 14
+#define TIPQP_QP_M 24
+#define TIPQP_P_NNZ 59
+#define TIPQP_A_NNZ 100
 #define TIPQP_DT 0.025
 #define TIPQP_EE_TASK_DIM {6}
 #define TIPQP_FN_QP tipqp_mecanum6_fn_qp

@@ -3,7 +3,7 @@
 #define TIPQP_OMMS_ROBOT_H
 
 #define TIPQP_ROBOT_NAME "omms"
-#define TIPQP_MANIFEST_HASH "721a59a937d596518175e9ec1cda324a19abbc758c34f9accde415d0757ec1f8"
+#define TIPQP_MANIFEST_HASH "5a7b87cf85f879ee3c9b0b65a57f8b5ddabbff3305be6e28adb0856250a06cb5"
 #define TIPQP_API(name) tipqp_omms_##name
 #define TIPQP_NQ 17
 #define TIPQP_NWHEEL 3
@@ -11,10 +11,10 @@
 #define TIPQP_NEE 2
 #define TIPQP_NTASK 12
 #define TIPQP_NLOAD 2
-#define TIPQP_QP_N 17
-#define TIPQP_QP_M 32
-#define TIPQP_P_NNZ 153
-#define TIPQP_A_NNZ 156
+#define TIPQP_QP_N 20
+#define TIPQP_QP_M 35
+#define TIPQP_P_NNZ 107
+#define TIPQP_A_NNZ 162
 #define TIPQP_DT 0.025
 #define TIPQP_EE_TASK_DIM {6, 6}
 #define TIPQP_FN_QP tipqp_omms_fn_qp

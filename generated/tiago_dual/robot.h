@@ -3,7 +3,7 @@
 #define TIPQP_TIAGO_DUAL_ROBOT_H
 
 #define TIPQP_ROBOT_NAME "tiago_dual"
-#define TIPQP_MANIFEST_HASH "c1e84eb4e6465b6d9de1becb53f0b94ec04e5da802228503cf6431af27c9c7cb"
+#define TIPQP_MANIFEST_HASH "64aa6d710738d0cd01943ee711c2a2414f3353335d71a417cfff1552eb1f292e"
 #define TIPQP_API(name) tipqp_tiago_dual_##name
 #define TIPQP_NQ 16
 #define TIPQP_NWHEEL 2
@@ -11,10 +11,10 @@
 #define TIPQP_NEE 2
 #define TIPQP_NTASK 12
 #define TIPQP_NLOAD 2
-#define TIPQP_QP_N 16
-#define TIPQP_QP_M 34
-#define TIPQP_P_NNZ 136
-#define TIPQP_A_NNZ 205
+#define TIPQP_QP_N 22
+#define TIPQP_QP_M 40
+#define TIPQP_P_NNZ 93
+#define TIPQP_A_NNZ 217
 #define TIPQP_DT 0.025
 #define TIPQP_EE_TASK_DIM {6, 6}
 #define TIPQP_FN_QP tipqp_tiago_dual_fn_qp

@@ -257,13 +257,20 @@ def limit_weights(cfg: PlannerConfig, q, qd_prev):
 
 
 def qp_data(rb: RigidBody, s: Symbols):
-    """Eqs. 39-41 in OSQP's form with u eliminated: min qd'W qd + lambda |A_T qd - B_T|^2
-    + mu sum_j c_j (q_j + dt qd_j - posture_j)^2 + k sum_j W_j w_j qd_j^2 s.t. J qd = task_vel,
-    A_T qd <= B_T (when tpc_on), joint rate bounds.
+    """Eqs. 39-41 in the paper's own form, with the tip-over indicators as variables.
 
-    Substituting u = A_T qd - B_T is the same problem as (39)-(41), but the solver's
-    tolerance then applies to A_T qd - B_T itself, so the safety rows hold to eps, not to
-    eps plus an equality residual.
+    x = [qd; s] with s = A_T qd - B_T (the u of eq. 40):
+        min qd'(W + mu dt^2 C + k W_lim) qd + 2 dt mu (q - posture)'C qd + lambda s's
+        s.t. J qd = task_vel, A_T qd - s = B_T, rate bounds on qd, s <= 0 (when tpc_on).
+    Every cost term is diagonal, so P is diagonal: a solver's work no longer grows with the
+    dense A_T'A_T that eliminating s gives (issue 16). The TPC is a simple bound on s, and the
+    coupling rows are equalities; the safety margin covers both tolerances (docs/model.md M15).
+
+    Rows: [task (ntask); coupling (ns); rate bounds, identity on qd (nq); s bounds, identity on
+    s (ns)]: from ntask + ns on, A is the identity of all variables (DAQP takes those as simple
+    bounds). P's pattern also holds the upper triangle of J'J's structure on the qd block, as
+    structural zeros: room for the relaxed task's penalty 2w J'J (step.c relax_task) without a
+    second pattern for OSQP; DAQP finds P diagonal by its values.
 
     Neither the posture term (mu = posture_weight, c_j = posture_scales, docs/model.md M13)
     nor the limit weighting (k = limit_weight, w_j = limit_weights, M14) is in the paper; with
@@ -272,20 +279,32 @@ def qp_data(rb: RigidBody, s: Symbols):
     equality loses its solutions; both terms keep the null-space motion off the limits.
     """
     cfg = rb.cfg
+    nq, ns, nt = cfg.nq, cfg.ns, cfg.ntask
     A_T, B_T, _, _ = tpc_matrices(rb, s)
     J = task_jacobian(rb, s.q)
-    Wd = ca.diag(ca.DM(cfg.W))
-    C = ca.diag(ca.DM(posture_scales(cfg)))
     dt = cfg.dt
-    Wlim = ca.diag(ca.DM(cfg.W) * limit_weights(cfg, s.q, s.qd_prev))
-    H = 2 * (Wd + s.lam * ca.mtimes(A_T.T, A_T) + (s.posture_weight * dt * dt) * C + s.limit_weight * Wlim)
-    P = ca.triu(H)
-    qlin = -2 * s.lam * ca.mtimes(A_T.T, B_T) + (2 * dt) * s.posture_weight * ca.mtimes(C, s.q - s.posture)
+    c = ca.DM(posture_scales(cfg))
+    W = ca.DM(cfg.W)
+    h_qd = 2 * (W + (s.posture_weight * dt * dt) * c + s.limit_weight * W * limit_weights(cfg, s.q, s.qd_prev))
+    h_s = 2 * s.lam * ca.DM.ones(ns)
+    J_pattern = ca.DM(ca.sparsify(J).sparsity(), 1)
+    room = ca.diagcat(ca.triu(ca.mtimes(J_pattern.T, J_pattern)), ca.DM(ns, ns)).sparsity()
+    P = ca.diag(ca.vertcat(h_qd, h_s)) + ca.SX.zeros(room)
+    qlin = ca.vertcat((2 * dt) * s.posture_weight * c * (s.q - s.posture), ca.DM.zeros(ns))
     lo_b, hi_b = joint_rate_bounds(cfg, s.q, s.qd_prev)
     # Entries that are symbolically zero (a left-arm joint in the right task) are dropped from
     # the pattern; every other entry stays, whatever its value at a given state.
-    A = ca.sparsify(ca.vertcat(J, A_T, ca.SX.eye(cfg.nq)))
-    tpc_hi = ca.if_else(s.tpc_on > 0.5, B_T, OSQP_INFTY * ca.DM.ones(cfg.ns))
-    l = ca.vertcat(s.task_vel, -OSQP_INFTY * ca.DM.ones(cfg.ns), lo_b)
-    u = ca.vertcat(s.task_vel, tpc_hi, hi_b)
+    A = ca.sparsify(
+        ca.blockcat(
+            [
+                [J, ca.SX(nt, ns)],
+                [A_T, -ca.SX.eye(ns)],
+                [ca.SX.eye(nq), ca.SX(nq, ns)],
+                [ca.SX(ns, nq), ca.SX.eye(ns)],
+            ]
+        )
+    )
+    s_hi = ca.if_else(s.tpc_on > 0.5, ca.DM.zeros(ns), OSQP_INFTY * ca.DM.ones(ns))
+    l = ca.vertcat(s.task_vel, B_T, lo_b, -OSQP_INFTY * ca.DM.ones(ns))
+    u = ca.vertcat(s.task_vel, B_T, hi_b, s_hi)
     return P, qlin, A, l, u
