@@ -32,6 +32,10 @@ BACKEND: dict[str, int] = {name: i for i, name in enumerate(BACKENDS)}
 #: bounds for the DAQP backend, as runtime/src/daqp_glue.c and qp_daqp.c set them (the reference
 #: planner uses the same; tests/test_backend_daqp_step.py holds the C to these numbers).
 DAQP_PRIMAL_TOL = 1e-12
+#: DAQP's stopping test of its semi-proximal path (eta_prox), taken where H is singular: the s block
+#: of the diagonal QP form at lambda = 0. DAQP's default stopped up to 2.4e-6 rad/s from the optimum
+#: on binding_static_tpc; 1e-14 stops within 1.9e-11 (docs: the diagonal form's contract).
+DAQP_ETA_PROX = 1e-14
 DAQP_DUAL_TOL = 1e-12
 DAQP_ITER_LIMIT = 1000
 DAQP_TOL_ABS = 1e-11
