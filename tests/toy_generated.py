@@ -127,7 +127,9 @@ def toy_functions() -> dict[str, ca.Function]:
     # + the runtime's posture term on the arm joints: weight |q + DT qd - posture|^2
     Cp = ca.diag(ca.DM([0.0, 0.0] + [1.0] * (NQ - 2)))
     # and a stand-in for the limit weighting: limit_weight scales W on the arm joints
-    P = ca.triu(
+    # The QP in the runtime's form (docs/architecture.md): x = [qd; s], s = A_T qd - B_T, with
+    # lambda |s|^2 on s; P's qd block holds J'J (the room the relaxed task needs).
+    P_qd = (
         W_TASK * J.T @ J
         + lam * W
         + gv @ gv.T
@@ -135,15 +137,26 @@ def toy_functions() -> dict[str, ca.Function]:
         + 2 * DT * DT * posture_weight * Cp
         + limit_weight * Cp @ W
     )
-    qlin = -W_TASK * J.T @ task_vel - lam * W @ qd_prev + 2 * DT * posture_weight * Cp @ (q - posture)
+    P = ca.triu(ca.diagcat(P_qd, 2 * lam * ca.SX.eye(NS)))
+    qlin = ca.vertcat(
+        -W_TASK * J.T @ task_vel - lam * W @ qd_prev + 2 * DT * posture_weight * Cp @ (q - posture),
+        ca.DM.zeros(NS),
+    )
 
     lo_q = ca.vertcat(-QD_MAX[:2], ca.fmax(-QD_MAX[2:], (Q_MIN - q[2:]) / DT))
     hi_q = ca.vertcat(QD_MAX[:2], ca.fmin(QD_MAX[2:], (Q_MAX - q[2:]) / DT))
-    tpc_u = ca.if_else(tpc_on > 0.5, B_T, ca.inf * ca.DM.ones(NS))
-    A = ca.vertcat(J, A_T, ca.SX.eye(NQ))
+    s_hi = ca.if_else(tpc_on > 0.5, ca.DM.zeros(NS), ca.inf * ca.DM.ones(NS))
+    A = ca.blockcat(
+        [
+            [J, ca.SX(NTASK, NS)],
+            [A_T, -ca.SX.eye(NS)],
+            [ca.SX.eye(NQ), ca.SX(NQ, NS)],
+            [ca.SX(NS, NQ), ca.SX.eye(NS)],
+        ]
+    )
     # task rows: |J qd - v| <= TASK_BAND (a hard band keeps the toy feasible while TPC rows bind)
-    lo = ca.vertcat(task_vel - TASK_BAND, -ca.inf * ca.DM.ones(NS), lo_q)
-    hi = ca.vertcat(task_vel + TASK_BAND, tpc_u, hi_q)
+    lo = ca.vertcat(task_vel - TASK_BAND, B_T, lo_q, -ca.inf * ca.DM.ones(NS))
+    hi = ca.vertcat(task_vel + TASK_BAND, B_T, hi_q, s_hi)
 
     f = F_S
     zmp = ca.vertcat(-f[4] / f[2], f[3] / f[2], 0)
