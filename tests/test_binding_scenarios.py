@@ -117,10 +117,12 @@ def test_dynamic_with_tpc_keeps_the_zmp_inside_to_the_end(runs, claims):
 
 
 def _rebuilt_rows(sym, run, k):
-    """Step k's TPC rows and rate bounds as generated (not tightened), from the log."""
+    """Step k's A_T, B_T (the coupling rows A_T qd - s = B_T) and rate bounds on qd as generated
+    (not tightened), from the log."""
     _, A, l, u = diagnose._step_data(sym, run, k)
-    nt, ns = run.sc.cfg.ntask, run.sc.cfg.ns
-    return A[nt : nt + ns], u[nt : nt + ns], l[nt + ns :], u[nt + ns :]
+    nt, ns, nq = run.sc.cfg.ntask, run.sc.cfg.ns, run.sc.cfg.nq
+    b0 = nt + ns
+    return A[nt:b0, :nq], l[nt:b0], l[b0 : b0 + nq], u[b0 : b0 + nq]
 
 
 def _least_max_u(A_T, B_T, lo, hi):

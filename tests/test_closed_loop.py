@@ -54,8 +54,9 @@ def test_both_planners_fail_at_the_same_step_of_fig9_and_stay_upright(omms_sym, 
 
     k = len(log_c) - 1
     _, _, lo, hi = diagnose._step_data(omms_sym, Run("fig9", sc, int(st_c), log_c, cols), k)
-    b0 = sc.cfg.ntask + sc.cfg.ns
-    assert np.all(qd_c[-1] >= lo[b0:]) and np.all(qd_c[-1] <= hi[b0:])
+    b0 = sc.cfg.ntask + sc.cfg.ns  # the rate rows on qd: [b0, b0 + nq); the s bounds follow
+    rate = slice(b0, b0 + sc.cfg.nq)
+    assert np.all(qd_c[-1] >= lo[rate]) and np.all(qd_c[-1] <= hi[rate])
     assert log_c[k, [c(f"u_{j + 1}") for j in range(sc.cfg.ns)]].max() <= 0.0
 
 
