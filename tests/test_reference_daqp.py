@@ -1,6 +1,8 @@
 """Issue 16: the reference planner's DAQP backend (the pip `daqp` package, scenario/qp_backends.py):
-the QP in the runtime's layout (rate rows as simple bounds, task rows as equalities), warm starts,
-refused data, the runtime's status codes, and whole scenarios against the OSQP backend."""
+the QP in the runtime's layout (the diagonal form x = [qd; s]: rate and s-bound rows as simple
+bounds, task and coupling rows as equalities), warm starts, refused data, lambda = 0 (no cost on s),
+the widened re-solve of dependent task rows, the runtime's status codes, and whole scenarios against
+the OSQP backend."""
 
 import json
 
@@ -13,29 +15,46 @@ from tipqp import interface
 from tipqp.interface import STATUS
 from tipqp.paths import repo_root
 from tipqp.runtime_build import generated_dir
-from tipqp.scenario.qp_backends import DAQP_TO_TIPQP, DaqpBackend, make_backend
+from tipqp.scenario.qp_backends import DAQP_OVERDETERMINED, DAQP_TO_TIPQP, DaqpBackend, make_backend
 from tipqp.scenario.reference_planner import ReferencePlanner
 from tipqp.scenario.scenario import load_scenario
 from tipqp.verify.qp_solutions import signed_multipliers
 
-NT, NS, N = 2, 3, 5  # task rows, TPC rows, variables
-B0 = NT + NS
+NT, NQ, NS = 2, 4, 3  # task rows, joints, CSP edges (s variables)
+N = NQ + NS
+B0 = NT + NS  # the first rate row; from here on A is the identity of all N variables
+SB = B0 + NQ  # the first s-bound row
 
 
-def _qp(seed=3):
-    """A strictly convex QP in the generated layout [task (l == u); TPC (l = -inf); rate bounds (identity)],
-    the TPC rows and the bounds tight enough that some of each are active at the optimum."""
+def _qp(seed=1, lam=0.5, J=None):
+    """A QP in the generated diagonal form (quantities.qp_data): x = [qd; s], P diagonal (2 lam on s),
+    rows [task (l == u); coupling T qd - s = B (l == u); rate bounds (identity on qd); s <= 0],
+    the posture-like linear term and the bounds such that a rate bound and an s bound are active."""
     rng = np.random.default_rng(seed)
-    M = rng.normal(size=(N, N))
-    Pf = M @ M.T + N * np.eye(N)
-    q = rng.normal(size=N) * 10.0
-    J = rng.normal(size=(NT, N))
-    T = rng.normal(size=(NS, N))
-    A = np.vstack([J, T, np.eye(N)])
-    x0 = rng.uniform(-0.2, 0.2, size=N)  # a feasible point, inside the box
-    l = np.concatenate([J @ x0, np.full(NS, -1e30), -0.4 * np.ones(N)])
-    u = np.concatenate([J @ x0, T @ x0 + 0.01, 0.4 * np.ones(N)])
+    Pf = np.diag(np.concatenate([rng.uniform(2.0, 6.0, NQ), np.full(NS, 2.0 * lam)]))
+    q = np.concatenate([rng.normal(size=NQ) * 10.0, np.zeros(NS)])
+    J = rng.normal(size=(NT, NQ)) if J is None else J
+    T = rng.normal(size=(NS, NQ))
+    x0 = rng.uniform(-0.2, 0.2, size=NQ)  # a feasible rate, inside the box, every s = -0.01 there
+    B = T @ x0 + 0.01
+    Z = np.zeros
+    A = np.block([[J, Z((NT, NS))], [T, -np.eye(NS)], [np.eye(NQ), Z((NQ, NS))], [Z((NS, NQ)), np.eye(NS)]])
+    l = np.concatenate([J @ x0, B, -0.4 * np.ones(NQ), np.full(NS, -1e30)])
+    u = np.concatenate([J @ x0, B, 0.4 * np.ones(NQ), np.zeros(NS)])
     return Pf, q, A, l, u
+
+
+def _eliminated(Pf, q, A, l, u):
+    """The same QP with s = T qd - B substituted (the form before the diagonal one): P + 2 lam T'T,
+    q - 2 lam T'B, rows [task; T qd <= B; rate bounds], all in qd."""
+    lam2 = Pf[NQ, NQ]
+    T, B = A[NT:B0, :NQ], l[NT:B0]
+    P = Pf[:NQ, :NQ] + lam2 * T.T @ T
+    qe = q[:NQ] - lam2 * T.T @ B
+    Ae = np.vstack([A[:NT, :NQ], T, np.eye(NQ)])
+    le = np.concatenate([l[:NT], np.full(NS, -1e30), l[B0:SB]])
+    ue = np.concatenate([u[:NT], B + u[SB:], u[B0:SB]])
+    return P, qe, Ae, le, ue
 
 
 def _csc(Pf, A):
@@ -53,18 +72,19 @@ def _osqp_polished(Pf, q, A, l, u):
 
 def test_daqp_backend_solves_the_qp_exactly_on_its_rows():
     Pf, q, A, l, u = _qp()
-    b = DaqpBackend(B0)
+    b = DaqpBackend(B0, NT)
     b.update(*_pair(Pf, q, A, l, u))
     r = b.solve()
     assert r.info.status_val == 1 and b.tipqp_status(r) == STATUS["OK"]
     x = r.x
     Ax = A @ x
-    assert np.max(np.abs(Ax[:NT] - u[:NT])) < 1e-13  # the equalities
-    assert np.all(Ax[NT:B0] <= u[NT:B0] + 1e-13)
-    # an active rate bound is met exactly, not to rounding (qp_daqp.c snaps it too)
-    at_bound = np.isclose(np.abs(x), 0.4, rtol=0, atol=1e-9)
-    assert at_bound.any() and np.all(np.abs(x[at_bound]) == 0.4) and np.all(np.abs(x) <= 0.4)
-    assert np.any(np.isclose(Ax[NT:B0], u[NT:B0], rtol=0, atol=1e-9))  # a TPC row binds
+    assert np.max(np.abs(Ax[:B0] - u[:B0])) < 1e-13  # the equalities: task and coupling rows
+    # an active simple bound, rate or s, is met exactly, not to rounding (qp_daqp.c snaps it too)
+    qd, s = x[:NQ], x[NQ:]
+    at_bound = np.isclose(np.abs(qd), 0.4, rtol=0, atol=1e-9)
+    assert at_bound.any() and np.all(np.abs(qd[at_bound]) == 0.4) and np.all(np.abs(qd) <= 0.4)
+    at_zero = np.abs(s) <= 1e-9
+    assert at_zero.any() and np.all(s[at_zero] == 0.0) and np.all(s <= 0.0)  # an s bound (the TPC) binds
     # an independent voice: OSQP polished to 1e-12, and the KKT conditions with signed multipliers
     assert np.max(np.abs(x - _osqp_polished(Pf, q, A, l, u))) < 1e-8
     kkt, y, _ = signed_multipliers(Pf, q, A, l, u, x)
@@ -79,7 +99,7 @@ def _pair(Pf, q, A, l, u):
 
 def test_warm_start_from_the_last_active_set_and_reset():
     Pf, q, A, l, u = _qp()
-    b = DaqpBackend(B0)
+    b = DaqpBackend(B0, NT)
     b.update(*_pair(Pf, q, A, l, u))
     cold = b.solve()
     # a nearby QP (the next control step): the same active set, found in one iteration
@@ -94,7 +114,7 @@ def test_warm_start_from_the_last_active_set_and_reset():
 
 def test_refused_data_is_infeasible_and_not_answered_with_the_old_qp():
     Pf, q, A, l, u = _qp()
-    b = DaqpBackend(B0)
+    b = DaqpBackend(B0, NT)
     b.update(*_pair(Pf, q, A, l, u))
     good = b.solve()
     lo = l.copy()
@@ -115,20 +135,68 @@ def test_exit_flags_map_to_the_contracts_statuses():
     assert STATUS["QP_OTHER"] == 10
 
 
-def test_the_margin_is_the_runtimes():
+def test_the_tolerance_is_the_runtimes():
     # the reference tightens by the numbers the runtime's DAQP path uses (interface, daqp_glue.c)
     S = 37.5
-    assert DaqpBackend(B0).margin(S) == 2.0 * (interface.DAQP_TOL_ABS + interface.DAQP_TOL_REL * S)
+    assert DaqpBackend(B0, NT).tol(S) == interface.DAQP_TOL_ABS + interface.DAQP_TOL_REL * S
     with pytest.raises(ValueError, match="unknown QP backend 'qpoases'"):
-        make_backend("qpoases", {}, B0)
+        make_backend("qpoases", {}, B0, NT)
 
 
-def test_rate_rows_must_be_the_identity():
+@pytest.mark.parametrize("row", [B0, SB])  # a rate row, an s-bound row
+def test_rows_from_b0_on_must_be_the_identity_of_all_variables(row):
     Pf, q, A, l, u = _qp()
     A = A.copy()
-    A[B0, 0] = 2.0
+    A[row, 0 if row == SB else NQ] = 2.0  # the identity row with an entry off its diagonal
     with pytest.raises(ValueError, match="identity"):
-        DaqpBackend(B0).update(*_pair(Pf, q, A, l, u))
+        DaqpBackend(B0, NT).update(*_pair(Pf, q, A, l, u))
+
+
+@pytest.mark.parametrize("seed", [1, 4])
+def test_lambda_zero_no_cost_on_s(seed):
+    """lambda = 0: H singular on s, DAQP's semi-proximal path at eta_prox = DAQP_ETA_PROX. Its x is
+    the eliminated form's solution (s substituted, DAQP on a strictly convex QP) to rounding, and
+    meets the coupling and s-bound rows exactly. Seed 1 leaves the s-bound active at the optimum,
+    seed 4 has one s at 0 only at lambda = 0 (the s cost no longer pushes it in)."""
+    Pf, q, A, l, u = _qp(seed, lam=0.0)
+    b = DaqpBackend(B0, NT)
+    b.update(*_pair(Pf, q, A, l, u))
+    r = b.solve()
+    assert r.info.status_val == 1
+    P, qe, Ae, le, ue = _eliminated(Pf, q, A, l, u)
+    e = DaqpBackend(NT + NS, NT)
+    e.update(*_pair(P, qe, Ae, le, ue))
+    ref = e.solve()
+    assert ref.info.status_val == 1
+    assert np.max(np.abs(r.x[:NQ] - ref.x)) < 1e-12
+    Ax = A @ r.x
+    # The proximal iterates meet an active s bound to ~1e-12 only (H + eps_prox on s is badly
+    # conditioned); snapping s onto the bound moves that into its coupling row: measured 1.0e-12
+    # (seed 4), where the eliminated form meets its rows to rounding (1.4e-17); qd apart by 6.0e-13.
+    assert np.max(np.abs(Ax[:B0] - u[:B0])) < 2e-12 and np.all(r.x[NQ:] <= 0.0)
+    assert np.any(r.x[NQ:] == 0.0)
+
+
+def test_dependent_task_rows_widened_the_coupling_rows_kept():
+    """DAQP refuses task equalities its others imply only beyond primal_tol (-6, the singular
+    Jacobian of test_backend_daqp_singular): the re-solve widens the task rows alone, by
+    w = row_tol / 2, and the coupling rows stay equalities, met to rounding."""
+    J = np.random.default_rng(9).normal(size=(NT, NQ))
+    J[1] = J[0]  # two copies of one row: the second depends on the first
+    Pf, q, A, l, u = _qp(J=J)
+    l[1] = u[1] = l[0] + 1e-11  # implied by row 0 only to 1e-11, beyond DAQP's primal_tol 1e-12
+    b = DaqpBackend(B0, NT)
+    b.row_tol = 4e-11
+    b.update(*_pair(Pf, q, A, l, u))
+    first = b._solve_rows(*b._daqp_rows())
+    assert first.info.status_val == DAQP_OVERDETERMINED
+    r = b.solve()
+    assert r.info.status_val == 1 and r.info.iter > first.info.iter
+    Ax = A @ r.x
+    w = 0.5 * b.row_tol
+    # measured: 1.0e-11 and 2.0e-11 + 1.6e-17, the second row at its widened bound to rounding
+    assert np.max(np.abs(Ax[:NT] - u[:NT])) <= w + 1e-15
+    assert np.max(np.abs(Ax[NT:B0] - u[NT:B0])) < 1e-15
 
 
 @pytest.fixture(scope="module")
@@ -159,5 +227,7 @@ def test_reference_runs_agree_between_backends(omms_sym, osqp_settings, name):
     # measured: binding_reach_tpc's step 271, s = 1.07421875 vs 1.072265625 (two of the bisection's steps)
     assert np.max(np.abs(log_o[:, scale] - log_d[:, scale])) <= 1.0 / 256.0
     it = c["qp_iter"]
-    # DAQP warm-started: one active-set iteration in most steps; OSQP checks termination every 25
-    assert np.median(log_d[:, it]) == 1 and np.median(log_o[:, it]) >= 25
+    # DAQP warm-started: one active-set iteration in most steps where lambda > 0 (fig9_relaxed); at
+    # lambda = 0 (binding_reach_tpc) its semi-proximal path iterates to eta_prox = 1e-14, measured
+    # median 4. OSQP checks termination every 25.
+    assert np.median(log_d[:, it]) == (1 if name == "fig9_relaxed" else 4) and np.median(log_o[:, it]) >= 25

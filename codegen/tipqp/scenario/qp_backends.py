@@ -1,7 +1,8 @@
 """The reference planner's QP solvers: OSQP's Python interface or the pip `daqp` package (issue 16).
 
 Both take the generated qp function's form, min 1/2 x'Px + q'x s.t. l <= A x <= u (P upper
-triangle and A as CSC), rows [task; TPC; rate bounds], and keep the last data, so that a probe
+triangle and A as CSC), x = [qd; s], rows [task; coupling; rate bounds; s bounds] (qp_layout.py),
+and keep the last data, so that a probe
 can change the bounds only. Use: update(...), reset() for a cold start, solve(). solve() returns
 an object with .x and .info (status_val: the solver's raw status, iter, prim_res, dual_res);
 tipqp_status() maps it to the runtime's code. Neither shares code with the runtime's backends.
@@ -17,6 +18,7 @@ import scipy.sparse as sp
 from ..interface import (
     BACKENDS,
     DAQP_DUAL_TOL,
+    DAQP_ETA_PROX,
     DAQP_ITER_LIMIT,
     DAQP_PRIMAL_TOL,
     DAQP_TASK_BAND_MAX,
@@ -62,9 +64,9 @@ class OsqpBackend:
         self.settings = {k: v for k, v in settings.items() if k != "verbose"}
         self.solver = None
 
-    def margin(self, S: float) -> float:
-        """step.c tighten_rows: twice OSQP's unscaled primal tolerance where |A x| <= S."""
-        return 2.0 * (self.settings["eps_abs"] + self.settings["eps_rel"] * S)
+    def tol(self, S: float) -> float:
+        """step.c tighten_rows: OSQP's unscaled primal tolerance where |A x| <= S."""
+        return self.settings["eps_abs"] + self.settings["eps_rel"] * S
 
     def update(self, P=None, qlin=None, A=None, l=None, u=None):
         """P and A (CSC, the generated pattern) go together; None keeps what the solver holds."""
@@ -115,25 +117,28 @@ class DaqpResult:
 
 class DaqpBackend:
     """The pip `daqp` package (daqp.Model) on the runtime's layout of the QP (runtime/src/qp_daqp.h):
-    the rate-bound rows, the identity in x, are DAQP's simple bounds; the task and TPC rows its
-    general rows, a task row with l == u an equality held in the active set. Warm-started from the
-    last optimal solve's active set; equality elimination off (it returned wrong solutions with
-    warm starts, issue 16) and no presolve, as in the runtime."""
+    the rows from b0 on (rate bounds and s bounds), the identity of all n variables, are DAQP's
+    simple bounds; the task and coupling rows its general rows, each with l == u an equality held
+    in the active set. Warm-started from the last optimal solve's active set; equality elimination
+    off (it returned wrong solutions with warm starts, issue 16) and no presolve, as in the
+    runtime. Where H is singular (lambda = 0: no cost on s) DAQP's semi-proximal iterations solve
+    it, stopped at eta_prox = interface.DAQP_ETA_PROX."""
 
     name = "daqp"
 
-    def __init__(self, b0: int):
-        self.b0 = b0  # first rate-bound row
+    def __init__(self, b0: int, ntask: int):
+        self.b0 = b0  # first simple-bound row (the first rate row)
+        self.ntask = ntask  # the task rows: the first general rows, the only ones a re-solve widens
         self.model = None
         self.warm = False  # the model holds the active set of an optimal solve of the same equalities
         self.eq = None
         self.row_tol = 0.0  # step.c's row_tol of the current QP (ReferencePlanner.tightened sets it)
 
     @staticmethod
-    def margin(S: float) -> float:
-        """step.c tighten_rows on the DAQP path: 2 (tol_abs + tol_rel S), the runtime's numbers
+    def tol(S: float) -> float:
+        """step.c tighten_rows on the DAQP path: tol_abs + tol_rel S, the runtime's numbers
         (interface.DAQP_TOL_ABS, DAQP_TOL_REL; daqp_glue.c)."""
-        return 2.0 * (DAQP_TOL_ABS + DAQP_TOL_REL * S)
+        return DAQP_TOL_ABS + DAQP_TOL_REL * S
 
     def update(self, P=None, qlin=None, A=None, l=None, u=None):
         if P is not None:
@@ -142,7 +147,7 @@ class DaqpBackend:
             Ad = sp.csc_matrix(A).toarray()
             n, b0 = Ad.shape[1], self.b0
             if Ad.shape[0] != b0 + n or not np.array_equal(Ad[b0:], np.eye(n)):
-                raise ValueError("DaqpBackend: the rows from b0 on must be the identity (the rate bounds)")
+                raise ValueError("DaqpBackend: the rows from b0 on must be the identity of all n variables")
             self.A = np.ascontiguousarray(Ad[:b0])
         if qlin is not None:
             self.f = np.asarray(qlin, dtype=float).ravel().copy()
@@ -161,7 +166,7 @@ class DaqpBackend:
         hi = np.minimum(np.concatenate([self.u[b0:], self.u[:b0]]), DAQP_INF)
         eq = np.zeros(len(lo), dtype=bool)
         n = len(lo) - b0
-        # a general row with l == u (the task rows, also scaled) is an equality
+        # a general row with l == u (the task rows, also scaled, and the coupling rows) is an equality
         eq[n:] = (self.l[:b0] == self.u[:b0]) & (np.abs(self.u[:b0]) < DAQP_INF)
         return hi, lo, eq
 
@@ -175,10 +180,15 @@ class DaqpBackend:
     def _solve_widened(self, hi, lo, eq, iters: int) -> DaqpResult:
         """daqp_glue.c solve_widened: DAQP refused dependent equalities (the task rows of a singular
         Jacobian implied only beyond primal_tol); once more, cold, with each task row an inequality
-        [t - w, t + w], w = row_tol / 2 at most DAQP_TASK_BAND_MAX (a row with l == u would stay an equality). The next solve is
-        cold: this active set holds inequality rows where it has equalities."""
+        [t - w, t + w], w = row_tol / 2 at most DAQP_TASK_BAND_MAX (a row with l == u would stay an
+        equality). The coupling rows stay equalities: each has its own -s_j, so they cannot depend on
+        each other or on the task rows. The next solve is cold: this active set holds inequality rows
+        where it has equalities."""
         w = min(0.5 * self.row_tol, DAQP_TASK_BAND_MAX)
-        res = self._solve_rows(np.where(eq, hi + w, hi), np.where(eq, lo - w, lo), np.zeros_like(eq), warm=False)
+        task = np.zeros_like(eq)
+        n = len(eq) - self.b0
+        task[n : n + self.ntask] = eq[n : n + self.ntask]  # DAQP's order: [simple bounds (n); general rows]
+        res = self._solve_rows(np.where(task, hi + w, hi), np.where(task, lo - w, lo), eq & ~task, warm=False)
         self.warm = False
         res.info.iter += iters
         return res
@@ -196,6 +206,7 @@ class DaqpBackend:
                 "iter_limit": iter_limit,
                 "eq_reduction": -1,
                 "presolve": 0,
+                "eta_prox": DAQP_ETA_PROX,
             }
             e, _setup_time = model.setup(self.H, self.f, self.A, hi, lo, cold)
             self.model = model if e >= 0 else None  # a refused setup is tried again on the next data
@@ -226,7 +237,7 @@ class DaqpBackend:
         """daqp_glue.c row_violation: 0 for a non-finite x (the step reports QP_NONFINITE)."""
         if not np.all(np.isfinite(x)):
             return 0.0
-        Ax = np.concatenate([self.A @ x, x])  # the rows in the generated order: A's rate rows are the identity
+        Ax = np.concatenate([self.A @ x, x])  # the rows in the generated order: from b0 on A is the identity
         return float(np.max(np.maximum(np.maximum(self.l - Ax, Ax - self.u), 0.0), initial=0.0))
 
     @staticmethod
@@ -234,9 +245,10 @@ class DaqpBackend:
         return DAQP_TO_TIPQP.get(res.info.status_val, STATUS["QP_OTHER"])
 
 
-def make_backend(name: str, osqp_settings: dict, b0: int):
+def make_backend(name: str, osqp_settings: dict, b0: int, ntask: int):
+    """b0: the first row of the identity block (rate and s bounds); ntask: the task rows."""
     if name == "osqp":
         return OsqpBackend(osqp_settings)
     if name == "daqp":
-        return DaqpBackend(b0)
+        return DaqpBackend(b0, ntask)
     raise ValueError(f"unknown QP backend {name!r} (expected one of {', '.join(BACKENDS)})")

@@ -19,6 +19,7 @@ from ..symbolic.quantities import OSQP_INFTY
 from . import ref_time
 from .frames import rz
 from .qp_backends import OSQP_TO_TIPQP, make_backend
+from .qp_layout import QPLayout
 from .scenario import Scenario
 
 __all__ = ["OSQP_TO_TIPQP", "ReferencePlanner", "log_columns", "qp_at_step", "se2_step"]
@@ -84,7 +85,9 @@ class ReferencePlanner:
         self.cfg = cfg
         self.settings = {k: v for k, v in osqp_settings.items() if k != "verbose"}
         self.backend = backend or cfg.solver.get("backend", "osqp")
-        self.solver = make_backend(self.backend, self.settings, cfg.ntask + cfg.ns)
+        self.layout = QPLayout.of(cfg)
+        self.solver = make_backend(self.backend, self.settings, self.layout.b0, self.layout.nt)
+        self._room_checked = False  # relaxed(): P's pattern holds J'J (checked on the first call)
 
     def ee_world(self, q, pose):
         p_C, R_C = self.f["fk"](q)
@@ -107,11 +110,17 @@ class ReferencePlanner:
         return np.concatenate(out)
 
     def solve(self, P, qlin, A, l, u):
-        """The step's QP, warm-started from the last solve (the result's x and info)."""
+        """The step's QP, warm-started from the last solve (the result's x = [qd; s] and info)."""
         P, A = casadi_to_csc(P), casadi_to_csc(A)
         qlin, l, u = (np.array(x).ravel() for x in (qlin, l, u))
         self.solver.update(P=P, qlin=qlin, A=A, l=l, u=u)
         return self.solver.solve()
+
+    def x_of(self, res) -> np.ndarray:
+        """The result's x = [qd; s] as floats (NaN where the backend returned none)."""
+        if res.x is None:
+            return np.full(self.layout.n, np.nan)
+        return np.array(res.x, dtype=float)
 
     def status_of(self, res) -> int:
         """The runtime's code for the backend's raw status (osqp_glue.c / daqp_glue.c status maps)."""
@@ -132,8 +141,8 @@ class ReferencePlanner:
         self.cold()
         res = self.solver.solve()
         stalled = self.status_of(res) == STATUS["QP_MAX_ITER"]
-        x = None if res.x is None else np.array(res.x, dtype=float)
-        if x is None or not np.all(np.isfinite(x)):
+        x = self.x_of(res)
+        if not np.all(np.isfinite(x)):
             return None, res, stalled
         Ax = A @ x
         ok = bool(np.all(Ax >= l - tol) and np.all(Ax <= u + tol))
@@ -141,13 +150,13 @@ class ReferencePlanner:
 
     def scale_task(self, A, l, u, task, tol):
         """task_scale.c priv_scale_task: the task scale nearest to 1 found, (s, x, result) or None."""
-        nt = self.cfg.ntask
+        rows = self.layout.task
         best = {}
 
         def attempt(s):
             """The verdict: ok, no, or stalled (rejected at the iteration limit: at s = 0, the search ends)."""
             lo, hi = l.copy(), u.copy()
-            lo[:nt] = hi[:nt] = s * task
+            lo[rows] = hi[rows] = s * task
             x, res, stalled = self.probe(A, lo, hi, tol)
             if x is not None:
                 best.update(x=x, res=res)
@@ -177,69 +186,95 @@ class ReferencePlanner:
 
     def safe_command(self, P, A, l, u, b, tol):
         """fallback.c priv_safe_command: min |qd - b|^2 over the TPC and rate rows (b clipped into
-        the rate box), else the least max_j u_j by bisection. (x, kind) with kind "safe" or
+        the rate box), else the least max_j u_j by bisection. (qd, kind) with kind "safe" or
         "least_tip"."""
-        cfg = self.cfg
-        nt, b0 = cfg.ntask, cfg.ntask + cfg.ns
+        L = self.layout
         l, u = l.copy(), u.copy()
-        cmd = np.clip(b, l[b0:], u[b0:])
-        l[:nt], u[:nt] = -OSQP_INFTY, OSQP_INFTY
-        tpc_hi = u[nt:b0].copy()
-        excess = float(np.max(A[nt:b0] @ cmd - tpc_hi)) if cfg.ns else -np.inf
+        cmd = np.clip(b, l[L.rate], u[L.rate])
+        l[L.task], u[L.task] = -OSQP_INFTY, OSQP_INFTY
+        s_hi = u[L.sbound].copy()
+        # the coupling rows fix s = A_T qd - B_T: the clipped brake's own s against the s bounds
+        excess = float(np.max(L.u_of(A, l, cmd) - s_hi)) if L.ns else -np.inf
         if excess <= 0.0:
             return cmd, "safe"
+        # the distance cost on qd alone: s has no cost of its own, the coupling rows fix it
         Pd = P.copy()
         rows = Pd.indices
         cols = np.repeat(np.arange(Pd.shape[1]), np.diff(Pd.indptr))
-        Pd.data = np.where(rows == cols, 2.0, 0.0)
-        x, _, _ = self.probe(A, l, u, tol, P=Pd, qlin=-2.0 * cmd)
+        Pd.data = np.where((rows == cols) & (cols < L.nq), 2.0, 0.0)
+        qlin = np.concatenate([-2.0 * cmd, np.zeros(L.ns)])
+        x, _, _ = self.probe(A, l, u, tol, P=Pd, qlin=qlin)
         if x is not None:
-            return x, "safe"
+            return x[L.qd], "safe"
         lo, hi, best = 0.0, excess, cmd
         for _ in range(TIP_PROBES):
             mid = 0.5 * (lo + hi)
-            u[nt:b0] = tpc_hi + mid
+            u[L.sbound] = s_hi + mid
             x, _, _ = self.probe(A, l, u, tol)
             if x is not None:
-                hi, best = mid, x
+                hi, best = mid, x[L.qd]
             else:
                 lo = mid
         return best, "least_tip"
 
+    def _check_room(self, Pc, Ac):
+        """step.c's pattern check: P's pattern holds every (r, c), r <= c < nq, where J'J is
+        structurally nonzero, so the relaxed task's 2w J'J fits P's values without a new pattern
+        (quantities.qp_data leaves that room as structural zeros)."""
+        nq, nt = self.layout.nq, self.layout.nt
+        Jp = sp.csc_matrix(Ac[:nt, :nq], dtype=float, copy=True)
+        Jp.data[:] = 1.0
+        need = sp.triu(Jp.T @ Jp).tocoo()
+        Pp = sp.csc_matrix(Pc, dtype=float, copy=True)
+        Pp.data[:] = 1.0
+        missing = [(int(r), int(c)) for r, c in zip(need.row, need.col) if Pp[r, c] == 0.0]
+        if missing:
+            raise ValueError(f"relaxed task: P's pattern lacks {len(missing)} entries of J'J, e.g. {missing[0]}")
+        self._room_checked = True
+
     def relaxed(self, P, qlin, A, l, u, task, weight):
-        """The runtime's second chance (step.c relax_task): the task rows as a weighted penalty."""
-        nt = self.cfg.ntask
+        """The runtime's second chance (step.c relax_task): the task rows as a weighted penalty,
+        P += 2w J'J on the qd block, qlin[:nq] -= 2w J' task, the task rows unbounded."""
+        L = self.layout
         Pc, Ac = casadi_to_csc(P), casadi_to_csc(A)
-        J = Ac.toarray()[:nt]
-        Pd = Pc.toarray() + np.triu(2.0 * weight * J.T @ J)
+        if not self._room_checked:
+            self._check_room(Pc, Ac)
+        J = Ac[L.task, L.qd].toarray()
+        JtJ = np.triu(2.0 * weight * J.T @ J)
+        rows = Pc.indices
         cols = np.repeat(np.arange(Pc.shape[1]), np.diff(Pc.indptr))
-        P_new = sp.csc_matrix((Pd[Pc.indices, cols], Pc.indices, Pc.indptr), shape=Pc.shape)
-        q_new = np.array(qlin).ravel() - 2.0 * weight * J.T @ task
+        in_qd = cols < L.nq  # P is upper triangular: rows <= cols < nq
+        P_new = Pc.copy()
+        P_new.data[in_qd] += JtJ[rows[in_qd], cols[in_qd]]
+        q_new = np.array(qlin, dtype=float).ravel()
+        q_new[L.qd] -= 2.0 * weight * J.T @ task
         l_new, u_new = np.array(l).ravel().copy(), np.array(u).ravel().copy()
-        l_new[:nt], u_new[:nt] = -1e30, 1e30
+        l_new[L.task], u_new[L.task] = -OSQP_INFTY, OSQP_INFTY
         self.solver.update(P=P_new, qlin=q_new, A=Ac, l=l_new, u=u_new)
         self.cold()
         return self.solver.solve()
 
     def tightened(self, A, l, u):
-        """step.c's tighten_rows: the tip-over rows and rate bounds moved inwards by twice the
-        backend's stopping tolerance, bounded over the rate box, so a solved step meets them exactly."""
-        cfg = self.cfg
+        """step.c's tighten_rows, tol = the backend's stopping tolerance where |A x| <= S over the
+        rate box: the rate rows moved inwards by 2 tol, the set s bounds by 3 tol (u = s plus the
+        coupling rows' residual: a solution meets both rows within tol, so u <= -tol), so a solved
+        step meets the model's rows exactly. Task and coupling rows stay as they are."""
+        L = self.layout
         Ac = casadi_to_csc(A)
         l, u = np.array(l, dtype=float).ravel().copy(), np.array(u, dtype=float).ravel().copy()
         l, u = np.maximum(l, -OSQP_INFTY), np.minimum(u, OSQP_INFTY)
-        b0 = cfg.ntask + cfg.ns
-        xmax = np.maximum(np.abs(l[b0:]), np.abs(u[b0:]))
-        S = float(np.max(abs(Ac) @ xmax))
-        margin = self.solver.margin(S)
-        self.row_tol = 0.5 * margin  # step.c: a re-solve's x within it meets the original rows
-        self.solver.row_tol = self.row_tol  # DAQP's re-solve of dependent task rows widens them by half of it
-        tpc = slice(cfg.ntask, b0)
-        u[tpc] = np.where(u[tpc] < OSQP_INFTY, u[tpc] - margin, u[tpc])
-        lo, hi = l[b0:] + margin, u[b0:] - margin
+        xmax = np.maximum(np.abs(l[L.rate]), np.abs(u[L.rate]))
+        # the s columns are left out of S: s is bounded by B_T and the qd part of its coupling row
+        S = max(float(np.max(abs(Ac[:, L.qd]) @ xmax)), float(np.max(np.abs(l[L.couple]), initial=0.0)))
+        tol = self.solver.tol(S)
+        self.row_tol = tol  # step.c: a re-solve's x within it meets the original rows
+        self.solver.row_tol = tol  # DAQP's re-solve of dependent task rows widens them by half of it
+        lo, hi = l[L.rate] + 2.0 * tol, u[L.rate] - 2.0 * tol
         narrow = lo > hi
-        mid = 0.5 * (l[b0:] + u[b0:])
-        l[b0:], u[b0:] = np.where(narrow, mid, lo), np.where(narrow, mid, hi)
+        mid = 0.5 * (l[L.rate] + u[L.rate])
+        l[L.rate], u[L.rate] = np.where(narrow, mid, lo), np.where(narrow, mid, hi)
+        s_hi = u[L.sbound]
+        u[L.sbound] = np.where(s_hi < OSQP_INFTY, s_hi - 3.0 * tol, s_hi)
         return l, u
 
     def run(self, sc: Scenario):
@@ -262,9 +297,10 @@ class ReferencePlanner:
                 data = (*data[:3], *self.tightened(data[2], data[3], data[4]))
             res = self.solve(*data)
             status = self.status_of(res)
-            qd = np.array(res.x, dtype=float)
-            if status == STATUS_OK and not np.all(np.isfinite(qd)):
+            x = self.x_of(res)
+            if status == STATUS_OK and not np.all(np.isfinite(x)):
                 status = STATUS["QP_NONFINITE"]
+            qd = x[self.layout.qd]  # the command; s is the solver's copy of u, the monitor's is below
             scale, have_cmd = (1.0 if status == STATUS_OK else 0.0), status == STATUS_OK
             if status in QP_FAILURES and not crossed:
                 have_cmd, status, scale, qd, res = self.recover(data, task, weight, status, qd_prev, res)
@@ -324,12 +360,13 @@ class ReferencePlanner:
         scaled = self.scale_task(Ac, l, u, task, self.row_tol)
         if scaled is not None:
             s, x, r = scaled
-            return True, TIPQP_WARN_TASK_SCALED, s, x, r
+            return True, TIPQP_WARN_TASK_SCALED, s, x[self.layout.qd], r
         if failed == TIPQP_PRIMAL_INFEASIBLE and weight > 0.0:
             r = self.relaxed(*data, task, weight)
-            if self.status_of(r) == STATUS_OK and np.all(np.isfinite(r.x)):
-                return True, TIPQP_WARN_TASK_RELAXED, 0.0, np.array(r.x, dtype=float), r
+            x = self.x_of(r)
+            if self.status_of(r) == STATUS_OK and np.all(np.isfinite(x)):
+                return True, TIPQP_WARN_TASK_RELAXED, 0.0, x[self.layout.qd], r
             res = r
         brake = np.sign(qd_prev) * np.maximum(np.abs(qd_prev) - cfg.brake, 0.0)
-        x, kind = self.safe_command(Pc, Ac, l, u, brake, self.row_tol)
-        return True, (failed if kind == "safe" else TIPQP_TIP_UNAVOIDABLE), 0.0, x, res
+        qd, kind = self.safe_command(Pc, Ac, l, u, brake, self.row_tol)
+        return True, (failed if kind == "safe" else TIPQP_TIP_UNAVOIDABLE), 0.0, qd, res
