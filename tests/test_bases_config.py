@@ -145,7 +145,9 @@ def test_planar_base_rates_are_the_trunk_twist(tmp_path):
     qd = np.concatenate([[0.2, -0.1, 0.3], np.zeros(6)])
     V_C = np.array(sym.functions["monitor"](q, z, qd, [0, 0, -9.81], np.zeros(1), cfg.csp.ravel())[3]).ravel()
     np.testing.assert_allclose(V_C, [0.2, -0.1, 0, 0, 0, 0.3], atol=0)
-    assert sym.functions["qp"].size1_out("A") == 6 + cfg.ns + cfg.nq  # the "none" task adds no rows
+    # x = [qd; s]; rows: task, coupling (ns), rate (nq), s bounds (ns): the "none" task adds no rows
+    qp = sym.functions["qp"]
+    assert (qp.size1_out("A"), qp.size2_out("A")) == (6 + 2 * cfg.ns + cfg.nq, cfg.nq + cfg.ns)
 
 
 def test_fixed_base_has_no_base_rates(tmp_path):
@@ -160,7 +162,8 @@ def test_fixed_base_has_no_base_rates(tmp_path):
     z = np.zeros(6)
     F_S = np.array(sym.functions["monitor"](q, z, z, [0, 0, -9.81], np.zeros(1), cfg.csp.ravel())[1]).ravel()
     assert F_S[2] == pytest.approx(9.81 * 61.05, abs=1e-9)
-    assert sym.functions["qp"].size1_out("A") == 6 + cfg.ns + 6
+    qp = sym.functions["qp"]
+    assert (qp.size1_out("A"), qp.size2_out("A")) == (6 + 2 * cfg.ns + 6, 6 + cfg.ns)  # x = [qd; s]
 
 
 @pytest.mark.parametrize(

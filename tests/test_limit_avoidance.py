@@ -85,7 +85,11 @@ def test_qp_data_add_the_weighted_least_norm_factors(omms_sym):
         for a, b in ((q1, q0), (A1, A0), (l1, l0), (u1, u0)):
             np.testing.assert_array_equal(a, b)  # only P changes
         w = _expected_factors(cfg, q, qd_prev)
-        np.testing.assert_allclose(P1 - P0, np.diag(2 * k * W * w), rtol=1e-12, atol=1e-9)
+        # x = [qd; s]: the factors sit on the qd diagonal; the s block (2 lambda) is untouched
+        dP = P1 - P0
+        assert dP.shape == (cfg.nq + cfg.ns,) * 2
+        np.testing.assert_allclose(dP[: cfg.nq, : cfg.nq], np.diag(2 * k * W * w), rtol=1e-12, atol=1e-9)
+        assert np.all(dP[cfg.nq :, :] == 0.0) and np.all(dP[:, cfg.nq :] == 0.0)
         assert np.all(w[: len(cfg.wheel_joints)] == 0.0)
         seen_cap += int(np.sum(w == LIMIT_GRADIENT_CAP))
         seen_zero += int(np.sum(w[len(cfg.wheel_joints) :] == 0.0))

@@ -59,8 +59,8 @@ def test_scales_are_inverse_squared_half_ranges_and_zero_for_wheels(omms_cfg):
 
 
 def test_qp_data_add_exactly_the_posture_cost(omms_sym):
-    """1/2 x'P x + qlin'x with the term minus without it = mu sum_j c_j (q_j + dt x_j - p_j)^2 minus
-    its value at x = 0, for any x: the generated cost is the documented one."""
+    """1/2 x'P x + qlin'x with the term minus without it = mu sum_j c_j (q_j + dt qd_j - p_j)^2 minus
+    its value at qd = 0, for any x = [qd; s]: the generated cost is the documented one."""
     cfg = omms_sym.cfg
     lo, hi = _ranges(cfg)
     rng = np.random.default_rng(3)
@@ -73,13 +73,18 @@ def test_qp_data_add_exactly_the_posture_cost(omms_sym):
         P0, q0, A0, l0, u0 = _qp(omms_sym, q, qd_prev, lam, posture, 0.0, k)
         for a, b in ((A1, A0), (l1, l0), (u1, u0)):  # constraints untouched
             np.testing.assert_array_equal(a, b)
+        # x = [qd; s]: the term sits on the qd block only; the s block and the cross terms are
+        # left exactly as they were (s's cost is lambda |s|^2 alone)
+        nq, n = cfg.nq, cfg.nq + cfg.ns
         dP, dq = P1 - P0, (q1 - q0).ravel()
-        np.testing.assert_allclose(dP, np.diag(2 * mu * cfg.dt**2 * c), rtol=1e-12, atol=1e-12 * mu)
-        np.testing.assert_allclose(dq, 2 * mu * cfg.dt * c * (q - posture), rtol=1e-12, atol=1e-12 * mu)
+        assert dP.shape == (n, n) and dq.shape == (n,)
+        np.testing.assert_allclose(dP[:nq, :nq], np.diag(2 * mu * cfg.dt**2 * c), rtol=1e-12, atol=1e-12 * mu)
+        assert np.all(dP[nq:, :] == 0.0) and np.all(dP[:, nq:] == 0.0) and np.all(dq[nq:] == 0.0)
+        np.testing.assert_allclose(dq[:nq], 2 * mu * cfg.dt * c * (q - posture), rtol=1e-12, atol=1e-12 * mu)
         for _ in range(5):
-            x = rng.uniform(-1, 1, cfg.nq)
+            x = rng.uniform(-1, 1, n)  # any s: the term's value must not depend on it
             got = 0.5 * x @ dP @ x + dq @ x  # dP is diagonal: triu = full
-            want = mu * np.sum(c * ((q + cfg.dt * x - posture) ** 2 - (q - posture) ** 2))
+            want = mu * np.sum(c * ((q + cfg.dt * x[:nq] - posture) ** 2 - (q - posture) ** 2))
             assert got == pytest.approx(want, rel=1e-10, abs=1e-10 * mu)
 
 
