@@ -10,7 +10,9 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import linprog
 
+from ..symbolic.quantities import OSQP_INFTY
 from . import ref_time
+from .qp_layout import QPLayout
 from .reference_planner import ReferencePlanner, qp_at_step
 
 
@@ -21,8 +23,12 @@ def _feasible(A_eq, b_eq, A_ub, b_ub, lo, hi) -> bool:
 
 
 def _step_data(sym, run, k: int):
-    """Step k's task twist and its QP (A dense, l, u) as the planner formed them, from the log."""
+    """Step k's task twist and its constraints in qd alone, as the planner formed them from the
+    log: (task, J, the task rows' values, the rate box lo, hi, A_T and B_T of the edges whose
+    TPC is set). The QP's s = A_T qd - B_T is substituted (s <= s_hi is A_T qd <= B_T + s_hi),
+    so the LPs below need no s variables."""
     cfg, sc = sym.cfg, run.sc
+    L = QPLayout.of(cfg)
     q = run.cols_of([f"q_{s}" for s in cfg.suffixes])[k]
     qd_prev = run.cols_of([f"qd_{s}" for s in cfg.suffixes])[k - 1] if k > 0 else np.zeros(cfg.nq)
     pose = run.cols_of(["base_x", "base_y", "base_yaw"])[k]
@@ -30,27 +36,27 @@ def _step_data(sym, run, k: int):
     ref_p, ref_R = ref_time.ref_at(sc.ee_ref_p, sc.ee_ref_R, T)
     task = ReferencePlanner(sym.functions, cfg, {}).task_twist(q, pose, ref_p, ref_R, sc.task_gain)
     _, _, A, l, u = qp_at_step(sym.functions["qp"], sc, k, q, qd_prev, task, sc.csp.reshape(-1))
-    return task, np.array(A), np.array(l).ravel(), np.array(u).ravel()
+    A, l, u = np.array(A), np.array(l).ravel(), np.array(u).ravel()
+    s_hi = u[L.sbound]
+    on = s_hi < OSQP_INFTY
+    A_T, B_T = A[L.couple, L.qd][on], (l[L.couple] + s_hi)[on]
+    return task, A[L.task, L.qd], u[L.task], l[L.rate], u[L.rate], A_T, B_T
 
 
 def path_motion_exists(sym, run, k: int) -> bool:
     """Whether some rate within step k's bounds keeps the TPC rows and moves the end-effectors
     along their task at some speed s >= 0 (J qd = s xdot): an LP over (qd, s), no solver tolerance."""
     cfg = sym.cfg
-    task, A, l, u = _step_data(sym, run, k)
-    nt, ns = cfg.ntask, cfg.ns
-    lo, hi = l[nt + ns :], u[nt + ns :]
+    task, J, _task_b, lo, hi, A_T, B_T = _step_data(sym, run, k)
     if np.any(lo > hi):
         return False
-    A_T, B_T = A[nt : nt + ns], u[nt : nt + ns]
-    rows = np.isfinite(B_T) & (B_T < 1e29)
-    n = A.shape[1]
+    rows = len(B_T) > 0
     res = linprog(
-        np.zeros(n + 1),
-        A_ub=np.c_[A_T[rows], np.zeros(int(rows.sum()))] if rows.any() else None,
-        b_ub=B_T[rows] if rows.any() else None,
-        A_eq=np.c_[A[:nt], -task],
-        b_eq=np.zeros(nt),
+        np.zeros(cfg.nq + 1),
+        A_ub=np.c_[A_T, np.zeros(len(B_T))] if rows else None,
+        b_ub=B_T if rows else None,
+        A_eq=np.c_[J, -task],
+        b_eq=np.zeros(cfg.ntask),
         bounds=list(zip(lo, hi)) + [(0.0, None)],
         method="highs",
     )
@@ -60,19 +66,16 @@ def path_motion_exists(sym, run, k: int) -> bool:
 def infeasibility_reason(sym, run, k: int) -> str:
     """A sentence on the constraints of step k of `run` (a log_view.Run whose step k failed)."""
     cfg = sym.cfg
-    task, A, l, u = _step_data(sym, run, k)
-    nt, ns, nq = cfg.ntask, cfg.ns, cfg.nq
-    lo, hi = l[nt + ns :], u[nt + ns :]
+    _task, J, task_b, lo, hi, A_T, B_T = _step_data(sym, run, k)
+    nq = cfg.nq
     crossed = [cfg.suffixes[j] for j in range(nq) if lo[j] > hi[j] + 1e-12]
     if crossed:
         return "the joint-rate bounds contradict each other for " + ", ".join(crossed)
-    J, task_b = A[:nt], u[:nt]
-    A_T, B_T = A[nt : nt + ns], u[nt : nt + ns]
-    tpc_rows = np.isfinite(B_T) & (B_T < 1e29)
+    tpc_rows = len(B_T) > 0
     pinned = [cfg.suffixes[j] for j in range(nq) if hi[j] - lo[j] < 1e-9]
     with_task = _feasible(J, task_b, None, None, lo, hi)
-    with_tpc = _feasible(None, None, A_T[tpc_rows], B_T[tpc_rows], lo, hi) if tpc_rows.any() else True
-    everything = _feasible(J, task_b, A_T[tpc_rows], B_T[tpc_rows], lo, hi) if tpc_rows.any() else with_task
+    with_tpc = _feasible(None, None, A_T, B_T, lo, hi) if tpc_rows else True
+    everything = _feasible(J, task_b, A_T, B_T, lo, hi) if tpc_rows else with_task
     pinned_txt = f" (joints held at a range limit: {', '.join(pinned)})" if pinned else ""
     if everything:
         return (

@@ -1,15 +1,18 @@
 """Check 6b: every QP solution of a closed-loop run checked without the solver.
 
 The QP data of each step are recomputed from the CasADi functions in Python (the logged q,
-qd_prev and base pose give the task twist as the reference planner forms it); then the logged
-rates x are tested against l <= A x <= u (task, TPC and joint-bound rows separately) and the
-KKT stationarity P x + q + A' y = 0 with multipliers y fitted on the active rows.
+qd_prev and base pose give the task twist as the reference planner forms it). The log holds the
+command qd; the QP's x = [qd; s] is completed with s = A_T qd - B_T from the coupling rows
+(qp_layout.QPLayout.x_of), the u_j of the command itself, whatever s the solver held: so the
+coupling rows hold exactly and the s-bound rows are the tip-over rows u_j <= 0 of the command.
+Then x is tested against l <= A x <= u (task, TPC and joint-bound rows separately) and the KKT
+stationarity P x + q + A' y = 0 with multipliers y fitted on the active rows.
 
 Every solved step is checked (OK, MARGIN_LOW, TASK_RELAXED, TASK_SCALED: the statuses
 interface.is_solved accepts); a TASK_RELAXED step against the QP the runtime solved there, the task
 as a penalty (reference_planner.relaxed), a TASK_SCALED one against its task rows scaled by the
 logged task_scale, at the reference time the step asked for (ref_t). The active tip-over rows are counted, and their multipliers are
-fitted a second time with every sign imposed (y >= 0 on a row active at its upper bound): the
+fitted a second time with every sign imposed (y >= 0 on an s bound active at its upper bound): the
 stationarity of that fit is the KKT check of the TPC at the edge of stability, since an
 unconstrained least-squares fit can hide a wrong sign behind a non-unique y.
 """
@@ -23,6 +26,7 @@ from scipy.optimize import lsq_linear
 from ..generate.osqp_code import casadi_to_csc
 from ..interface import STATUS, is_solved
 from ..scenario import ref_time
+from ..scenario.qp_layout import QPLayout
 from ..scenario.reference_planner import ReferencePlanner, qp_at_step
 from .checks import CheckResult
 
@@ -76,7 +80,8 @@ def signed_multipliers(Pf, qlin, A, l, u, x):
 
 def relaxed_data(cfg, P, qlin, A, l, u, task, weight):
     """The QP a TASK_RELAXED step solved (step.c relax_task, reference_planner.relaxed): P + 2 w J'J
-    (upper triangle), q - 2 w J' task, the task rows unbounded. Dense, full (symmetric) P."""
+    (upper triangle), q - 2 w J' task, the task rows unbounded. Dense, full (symmetric) P. J is the
+    task rows' full width: its s columns are zero, so the penalty sits on the qd block."""
     nt = cfg.ntask
     J = A[:nt]
     Pf = P + 2.0 * weight * J.T @ J
@@ -95,7 +100,7 @@ def check_qp_solutions(sc, sym, osqp_settings, log, cols, tol=1e-6, label: str |
     q_i = [c[f"q_{s}"] for s in cfg.suffixes]
     qd_i = [c[f"qd_{s}"] for s in cfg.suffixes]
     pose_i = [c["base_x"], c["base_y"], c["base_yaw"]]
-    ntask, ns = cfg.ntask, cfg.ns
+    L = QPLayout.of(cfg)
     csp = np.asarray(sc.csp).reshape(-1)
     e = dict(
         task=0.0,
@@ -127,7 +132,7 @@ def check_qp_solutions(sc, sym, osqp_settings, log, cols, tol=1e-6, label: str |
     scales = log[:, c["task_scale"]] if "task_scale" in c else np.ones(n)
     for k in range(n):
         row = log[k]
-        q, x, pose = row[q_i], row[qd_i], row[pose_i]
+        q, qd, pose = row[q_i], row[qd_i], row[pose_i]
         ref_p, ref_R = ref_time.ref_at(sc.ee_ref_p, sc.ee_ref_R, float(targets[k]))
         task = ref.task_twist(q, pose, ref_p, ref_R, sc.task_gain)
         if status[k] == STATUS["TASK_SCALED"]:
@@ -137,6 +142,7 @@ def check_qp_solutions(sc, sym, osqp_settings, log, cols, tol=1e-6, label: str |
         Pf = (Pu + sp.triu(Pu, 1).T).toarray()
         A = casadi_to_csc(A).toarray()
         qlin, l, u = (np.array(v).ravel() for v in (qlin, l, u))
+        x = L.x_of(A, l, qd)
         Ax = A @ x
         viol = np.maximum(0.0, np.maximum(Ax - u, l - Ax))
         if status[k] == STATUS["TASK_RELAXED"]:
@@ -144,19 +150,20 @@ def check_qp_solutions(sc, sym, osqp_settings, log, cols, tol=1e-6, label: str |
             e["relaxed"] += 1
             Pf, qlin, l, u = relaxed_data(cfg, Pf, qlin, A, l, u, task, weight)
         else:
-            e["task"] = max(e["task"], float(np.max(viol[:ntask], initial=0.0)))
-        e["tpc"] = max(e["tpc"], float(np.max(viol[ntask : ntask + ns], initial=0.0)))
-        e["bounds"] = max(e["bounds"], float(np.max(viol[ntask + ns :], initial=0.0)))
+            e["task"] = max(e["task"], float(np.max(viol[L.task], initial=0.0)))
+        # u_j of the command against its bound (0 with the TPC on): the s-bound rows at x = [qd; u]
+        e["tpc"] = max(e["tpc"], float(np.max(L.tpc_excess(A, l, u, qd), initial=0.0)))
+        e["bounds"] = max(e["bounds"], float(np.max(viol[L.rate], initial=0.0)))
         kkt, wrong = _kkt_residual(Pf, qlin, A, l, u, x)
         e["kkt"] = max(e["kkt"], kkt)
         e["sign"] += wrong
-        if ns and sc.tpc_on:
+        if L.ns and sc.tpc_on:
             res, y, act = signed_multipliers(Pf, qlin, A, l, u, x)
-            tpc_act = act[ntask : ntask + ns]
+            tpc_act = act[L.sbound]
             if tpc_act.any():
                 e["tpc_active"] += 1
                 e["tpc_rows"] += int(tpc_act.sum())
-                y_t = y[ntask : ntask + ns][tpc_act]
+                y_t = y[L.sbound][tpc_act]
                 e["tpc_y_min"] = min(e["tpc_y_min"], float(y_t.min()))
                 e["tpc_y_max"] = max(e["tpc_y_max"], float(y_t.max()))
                 e["tpc_y_pos"] += int(np.sum(y_t > 0.0))
@@ -164,7 +171,7 @@ def check_qp_solutions(sc, sym, osqp_settings, log, cols, tol=1e-6, label: str |
         if "prim_res" in c:
             e["prim"] = max(e["prim"], float(row[c["prim_res"]]))
             e["dual"] = max(e["dual"], float(row[c["dual_res"]]))
-        qd_prev = x
+        qd_prev = qd
     name = label or sc.name
     seen = ", ".join(f"{v} {k}" for k, v in by_status.items() if v)
     out = [
