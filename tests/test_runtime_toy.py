@@ -227,7 +227,7 @@ def test_step_matches_python_osqp_and_casadi(planner):
         ref = python_qp(q, qd_prev, base, load, ref_p, ref_R, lam, tpc, gain)
         assert ref.info.status == "solved", ref.info.status
         assert r.status == 0, r.status_str
-        np.testing.assert_allclose(r.qd, ref.x, atol=1e-7, rtol=0)
+        np.testing.assert_allclose(r.qd, ref.x[: toy.NQ], atol=1e-7, rtol=0)  # x = [qd; s]: the command is qd
         assert r.max_viol <= 1e-9
         u, F_S, zmp, V_C = monitor(q, qd_prev, r.qd, load)
         for got, want in ((r.u, u), (r.F_S, F_S), (r.zmp, zmp), (r.V_C, V_C)):
@@ -250,7 +250,7 @@ def test_rotation_task_near_pi(planner):
         r = planner.step(q, qd_prev, base, G, load, CSP, ref_p, ref_R, 1.0, 0, 0.01)
         ref = python_qp(q, qd_prev, base, load, ref_p, ref_R, 1.0, 0, 0.01)
         assert r.status == 0 and ref.info.status == "solved"
-        np.testing.assert_allclose(r.qd, ref.x, atol=1e-7, rtol=0)
+        np.testing.assert_allclose(r.qd, ref.x[: toy.NQ], atol=1e-7, rtol=0)  # x = [qd; s]: the command is qd
 
 
 # ---------- step: statuses ----------
@@ -286,10 +286,13 @@ def test_infeasible_qp_then_recovery(planner):
     r = planner.step(q, qd_prev, base, G, load, CSP, far, ref_R, 1.0, 1, 1.0)
     assert r.status == STATUS["TASK_SCALED"] and r.task_scale == 0.0 and _finite_outputs(r)
     _, _, A, lo, hi = FNS["qp"](q, qd_prev, G, load, np.zeros(toy.NTASK), 1.0, 1, CSP, q, 0.0, 0.0)
-    Ax = casadi_to_csc(A) @ r.qd
+    # x = [qd; s], s = A_T qd - B_T the tip-over indicators: the monitor's u (to rounding)
+    Ax = casadi_to_csc(A) @ np.concatenate([r.qd, r.u])
     lo, hi = np.array(lo).ravel(), np.array(hi).ravel()
-    assert np.abs(Ax[: toy.NTASK]).max() <= 1e-9  # J qd = 0: the end-effectors held
-    assert np.all(Ax[toy.NTASK :] <= hi[toy.NTASK :]) and np.all(Ax[toy.NTASK :] >= lo[toy.NTASK :])
+    t, b0 = toy.NTASK, toy.NTASK + toy.NS  # coupling rows [t, b0); from b0 on: the bounds of qd and s
+    assert np.abs(Ax[:t]).max() <= 1e-9  # J qd = 0: the end-effectors held
+    assert np.abs(Ax[t:b0] - lo[t:b0]).max() <= 1e-9  # the coupling equalities
+    assert np.all(Ax[b0:] <= hi[b0:]) and np.all(Ax[b0:] >= lo[b0:])  # rate bounds and u <= 0, exactly
     np.testing.assert_allclose(r.u, monitor(q, qd_prev, r.qd, load)[0], rtol=1e-12, atol=1e-12)
     r = planner.step(q, qd_prev, base, G, load, CSP, ref_p, ref_R, 1.0, 1, 0.5)
     assert r.status == 0

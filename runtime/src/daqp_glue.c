@@ -1,23 +1,28 @@
-/* The planner's QP in DAQP's dense form (qp_daqp.h). CasADi's rows are [task; TPC; rate bounds]
- * with A's rate rows the identity; DAQP's are [rate bounds as simple bounds; task; TPC], so CasADi
- * row r < TIPQP_ROW_RATE is DAQP's general row r and CasADi row TIPQP_ROW_RATE + j is the simple
- * bound of x_j. H is P's upper triangle mirrored, row-major. The task rows (lo == hi) are DAQP
- * equalities, kept in the active set; a relaxed task (bounds +-1e30) is absent. */
+/* The planner's QP in DAQP's dense form (qp_daqp.h). CasADi's rows are [task; coupling; rate
+ * bounds; s bounds] with A the identity of all QP_N variables from TIPQP_ROW_RATE on; DAQP's are
+ * [those as simple bounds; task; coupling], so CasADi row r < TIPQP_ROW_RATE is DAQP's general
+ * row r and CasADi row TIPQP_ROW_RATE + j is the simple bound of x_j (a rate bound for qd, the
+ * TPC for s). H is P's upper triangle mirrored, row-major: diagonal unless the task is relaxed,
+ * and singular on s at lambda = 0, where DAQP takes its semi-proximal path (qp_daqp.c). The task
+ * and coupling rows (lo == hi) are DAQP equalities, kept in the active set; a relaxed task (bounds
+ * +-1e30) is absent. */
 #include <math.h>
 #include <string.h>
 
 #include "internal.h"
 
 #define NV TIPQP_QP_N
-#define NG (TIPQP_QP_M - TIPQP_QP_N) /* DAQP's general rows: the task and TPC rows */
+#define NG (TIPQP_QP_M - TIPQP_QP_N) /* DAQP's general rows: the task and coupling rows */
 
 /* primal_tol: qp_daqp.c's default (1e-12) on DAQP's normalised rows. tol_abs and tol_rel set the
- * tightening 2 (tol_abs + tol_rel S) of the TPC rows and rate bounds (step.c), and so row_tol, the
- * half of it a re-solve may use: an active row is met to rounding and an inactive one within
- * primal_tol on its normalised row. Measured, the largest excess of a solved step over its
- * tightened rows (prim_res) is 1.1e-16 (fig7), 4.8e-16 (fig9_posture), 1.3e-15 (binding_reach_tpc),
- * 4.0e-15 (binding_static_tpc), 2500x below row_tol; the margin (2e-11) moves the optimum by
- * less than OSQP's own tolerance (eps 1e-10). tipqp.interface holds the same numbers. */
+ * tolerance tol = tol_abs + tol_rel S of step.c's tightening (2 tol on the rate bounds, 3 tol on the
+ * s bounds) and row_tol = tol, what a re-solve may use: an active row is met to rounding and an inactive one within
+ * primal_tol on its normalised row. Measured in the diagonal form (qp_daqp.c refines the short
+ * proximal solves of lambda = 0), the largest excess of a step over its tightened rows (prim_res)
+ * is 7.1e-15 (fig7), 1.4e-14 (fig9_posture), 1.1e-14 (binding_reach_tpc), 7.1e-15
+ * (binding_static_tpc), 800x below row_tol (1.1e-11); the tightening (2.2e-11 on the rate
+ * bounds, 3.4e-11 on the s bounds) moves the optimum by less than OSQP's own tolerance (eps
+ * 1e-10). tipqp.interface holds the same numbers. */
 #define DAQP_PRIMAL_TOL 1e-12
 #define DAQP_TOL_ABS 1e-11
 #define DAQP_TOL_REL 1e-13
@@ -37,12 +42,12 @@ static casadi_int row_of(const casadi_int *sp, casadi_int k) {
 
 int TIPQP_API(priv_daqp_pattern_ok)(const casadi_int *spA) {
   casadi_int k, r, c, seen[NV];
-  if (TIPQP_QP_M - TIPQP_ROW_RATE != NV || spA[1] != NV) return 0;
+  if (TIPQP_QP_M - TIPQP_ROW_RATE != NV || spA[1] != NV) return 0; /* rate and s bounds: one per variable */
   memset(seen, 0, sizeof seen);
   for (c = 0; c < NV; c++)
     for (k = col_begin(spA, c); k < col_begin(spA, c + 1); k++) {
       if ((r = row_of(spA, k)) < TIPQP_ROW_RATE) continue;
-      if (r - TIPQP_ROW_RATE != c) return 0; /* a rate row must be the identity row of its variable */
+      if (r - TIPQP_ROW_RATE != c) return 0; /* a bound row must be the identity row of its variable */
       seen[c]++;
     }
   for (c = 0; c < NV; c++)
@@ -84,7 +89,7 @@ int TIPQP_API(priv_daqp_update_bounds)(tipqp_planner *p) {
   return 0;
 }
 
-/* 1 if A's rate rows are not the identity's values (DAQP takes them as simple bounds). */
+/* 1 if A's rows from TIPQP_ROW_RATE on are not the identity's values (DAQP takes them as simple bounds). */
 int TIPQP_API(priv_daqp_update)(tipqp_planner *p) {
   const casadi_int *spP = p->qp.fn->sparsity_out(TIPQP_QP_OUT_P), *spA = p->qp.fn->sparsity_out(TIPQP_QP_OUT_A);
   tipqp_daqp_data d = tipqp_daqp_arrays(p->daqp);
@@ -133,13 +138,14 @@ static double row_violation(tipqp_planner *p) {
  * meets it within w where it is active, within w and primal_tol where not (5.0e-12 and 5.6e-12
  * of row_tol 1.0e-11 measured): inside the row_tol every probe is accepted by. Cold, as a probe;
  * the next solve is cold too (this active set has inequality rows where the next has equalities).
- * Returns DAQP's status. */
+ * Only the task rows are widened: each coupling row has its own -s_j, so they are independent of
+ * each other and of the task rows whatever J is. Returns DAQP's status. */
 static tipqp_daqp_status solve_widened(tipqp_planner *p, tipqp_daqp_info *info) {
   tipqp_daqp_data d = tipqp_daqp_arrays(p->daqp);
   double w = fmin(0.5 * p->row_tol, DAQP_TASK_BAND_MAX);
   tipqp_daqp_status st;
   int i;
-  for (i = NV; i < TIPQP_QP_M; i++)
+  for (i = NV; i < NV + TIPQP_NTASK; i++)
     if (d.eq[i]) d.lo[i] -= w, d.hi[i] += w, d.eq[i] = 0;
   st = tipqp_daqp_solve(p->daqp, 0, p->x, NULL, info);
   TIPQP_API(priv_daqp_update_bounds)(p);

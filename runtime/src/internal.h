@@ -79,11 +79,11 @@ struct tipqp_planner {
   double *ee_p_C;    /* [3*NEE] fk outputs in C */
   double *ee_R_C;    /* [9*NEE] */
   double *last_safe; /* [NQ] last command that came from a solved QP (for the fallback) */
-  double *Jd;        /* [NTASK*QP_N] task rows of A, dense row-major (the relaxed re-solve) */
+  double *Jd;        /* [NTASK*NQ] task rows of A on the qd columns, dense row-major (the relaxed re-solve) */
   double *xbest;     /* [QP_N] best accepted solution of a bisection (task_scale.c, fallback.c) */
-  double *cmd;       /* [QP_N] the braking command clipped into the rate box (fallback.c) */
-  double *tpc_hi;    /* [NS] the step's tightened TPC upper bounds (the least-tip bisection shifts them) */
-  double row_tol;    /* a re-solve's x is accepted when it meets every row within this (half the margin) */
+  double *cmd;       /* [QP_N] [braking command clipped into the rate box; its s] (fallback.c) */
+  double *tpc_hi;    /* [NS] the step's tightened s-bound upper bounds, the TPC (least tip shifts them) */
+  double row_tol;    /* a re-solve's x is accepted when it meets every row within this (step.c tighten_rows) */
   int have_last_safe;
   tipqp_backend backend; /* the QP solver of every solve (qp_backend.c) */
   tipqp_daqp *daqp;      /* DAQP's workspace, inside the planner's block (daqp_glue.c) */
@@ -91,10 +91,15 @@ struct tipqp_planner {
   size_t daqp_bytes;
 };
 
-/* Rows of the QP: task [0, NTASK), TPC [NTASK, NTASK+NS), rate bounds (A's rows there are the
- * identity, one per variable) [NTASK+NS, QP_M). */
-#define TIPQP_ROW_TPC TIPQP_NTASK
+/* The QP's variables x = [qd (NQ); s (NS)], s = A_T qd - B_T the tip-over indicators u (eq. 40);
+ * the command is qd. Rows (quantities.py qp_data): task [0, NTASK) on qd; coupling
+ * A_T qd - s = B_T [NTASK, NTASK+NS), equalities; rate bounds on qd [NTASK+NS, +NQ); s bounds
+ * [.., QP_M), s <= 0 when the TPC is on: the TPC. From TIPQP_ROW_RATE on A is the identity of all
+ * QP_N variables (DAQP's simple bounds). */
+#define TIPQP_ROW_COUPLE TIPQP_NTASK
 #define TIPQP_ROW_RATE (TIPQP_NTASK + TIPQP_NS)
+#define TIPQP_ROW_SBOUND (TIPQP_ROW_RATE + TIPQP_NQ)
+#define TIPQP_COL_S TIPQP_NQ /* first s column */
 
 /* Re-solves in one step's bisections: each halves the interval (1/128 of the task speed, 1/256 of
  * the least-tip interval), so a failing step costs a bounded number of solves. */
@@ -125,7 +130,7 @@ typedef struct tipqp_qp_result {
  * the QP data from p (Px, Ax, qlin, qp_lo, qp_hi) and write the solution to p->x. */
 int TIPQP_API(priv_qp_pattern_ok)(const casadi_int *spP, const casadi_int *spA);
 double TIPQP_API(priv_qp_infty)(void); /* +-this bound means "absent" for both backends */
-/* The tightening of the safety rows is 2 (tol_abs + tol_rel S) (step.c tighten_rows). */
+/* The tolerance tol_abs + tol_rel S the safety rows are tightened by (step.c tighten_rows). */
 void TIPQP_API(priv_qp_tolerance)(const tipqp_planner *p, double *tol_abs, double *tol_rel);
 int TIPQP_API(priv_qp_update)(tipqp_planner *p);        /* all of P, A, q, l, u; 0 or an error */
 int TIPQP_API(priv_qp_update_bounds)(tipqp_planner *p); /* only l and u changed since the last update */
@@ -143,8 +148,8 @@ int TIPQP_API(priv_osqp_update_bounds)(const double *l, const double *u); /* no 
 void TIPQP_API(priv_osqp_solve)(double *x, tipqp_qp_result *r);
 tipqp_status TIPQP_API(priv_osqp_status_map)(const tipqp_qp_result *r);
 
-/* daqp_glue.c: the QP data in DAQP's dense form (qp_daqp.h), rows [rate bounds; task; TPC] */
-int TIPQP_API(priv_daqp_pattern_ok)(const casadi_int *spA); /* rate rows of A: the identity pattern */
+/* daqp_glue.c: the QP data in DAQP's dense form (qp_daqp.h), rows [simple bounds; task; coupling] */
+int TIPQP_API(priv_daqp_pattern_ok)(const casadi_int *spA); /* A from TIPQP_ROW_RATE on: the identity pattern */
 size_t TIPQP_API(priv_daqp_bytes)(void);
 int TIPQP_API(priv_daqp_assign)(tipqp_planner *p); /* 0 if the block or the dimensions are refused */
 void TIPQP_API(priv_daqp_unassign)(tipqp_planner *p);

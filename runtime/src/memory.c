@@ -45,7 +45,7 @@ static void carve(cursor *c, const tipqp_layout *L, tipqp_planner *p) {
       take(c, TIPQP_QP_M * sizeof(double)),    take(c, TIPQP_NTASK * sizeof(double)),
       take(c, TIPQP_QP_N * sizeof(double)),    take(c, TIPQP_QP_M * sizeof(double)),
       take(c, 3 * TIPQP_NEE * sizeof(double)), take(c, 9 * TIPQP_NEE * sizeof(double)),
-      take(c, TIPQP_NQ * sizeof(double)),      take(c, TIPQP_NTASK * TIPQP_QP_N * sizeof(double)),
+      take(c, TIPQP_NQ * sizeof(double)),      take(c, TIPQP_NTASK * TIPQP_NQ * sizeof(double)),
       take(c, TIPQP_QP_N * sizeof(double)),    take(c, TIPQP_QP_N * sizeof(double)),
       take(c, TIPQP_NS * sizeof(double)),
   };
@@ -111,7 +111,45 @@ static int task_dims_ok(void) {
     if (dims[i] != 0 && dims[i] != 3 && dims[i] != 6) return 0; /* task "none", "position", "pose" */
     sum += dims[i];
   }
-  return sum == TIPQP_NTASK && TIPQP_QP_N == TIPQP_NQ;
+  return sum == TIPQP_NTASK && TIPQP_QP_N == TIPQP_NQ + TIPQP_NS && TIPQP_QP_M == TIPQP_NTASK + 2 * TIPQP_NS + TIPQP_NQ;
+}
+
+/* CasADi's pattern column by column ([nrow, ncol, 1] is the short dense form): column c's entries
+ * are [col_begin(c), col_begin(c + 1)). */
+static casadi_int col_begin(const casadi_int *sp, casadi_int c) {
+  return sp[2] == 1 ? c * sp[0] : sp[2 + c];
+}
+
+static casadi_int row_of(const casadi_int *sp, casadi_int k) {
+  return sp[2] == 1 ? k % sp[0] : sp[3 + sp[1] + k];
+}
+
+static int has_entry(const casadi_int *sp, casadi_int r, casadi_int c) {
+  casadi_int k;
+  for (k = col_begin(sp, c); k < col_begin(sp, c + 1); k++)
+    if (row_of(sp, k) == r) return 1;
+  return 0;
+}
+
+/* The diagonal form's structure that the step relies on beyond the sizes (quantities.py qp_data):
+ * the task rows have no s column (relax_task forms J'J on qd only), a coupling row's s entry is
+ * its own s_j (fallback.c reads s from the coupling rows), and P's pattern holds triu(J'J)'s
+ * structure on the qd block, the room relax_task adds 2w J'J into. */
+static int diag_form_ok(const casadi_int *spP, const casadi_int *spA) {
+  casadi_int c, c2, k, k2, r;
+  for (c = TIPQP_COL_S; c < TIPQP_QP_N; c++)
+    for (k = col_begin(spA, c); k < col_begin(spA, c + 1); k++) {
+      r = row_of(spA, k);
+      if (r < TIPQP_ROW_COUPLE) return 0;
+      if (r < TIPQP_ROW_RATE && r - TIPQP_ROW_COUPLE != c - TIPQP_COL_S) return 0;
+    }
+  /* (J'J)_{c,c2} is structurally nonzero when some task row has entries in both columns */
+  for (c = 0; c < TIPQP_NQ; c++)
+    for (k = col_begin(spA, c); k < col_begin(spA, c + 1) && (r = row_of(spA, k)) < TIPQP_NTASK; k++)
+      for (c2 = c; c2 < TIPQP_NQ; c2++)
+        for (k2 = col_begin(spA, c2); k2 < col_begin(spA, c2 + 1); k2++)
+          if (row_of(spA, k2) == r && !has_entry(spP, c, c2)) return 0;
+  return 1;
 }
 
 static int patterns_ok(void) {
@@ -142,6 +180,7 @@ static int patterns_ok(void) {
   if (!ports_ok(&TIPQP_FN_FK, TIPQP_FK_N_IN, fk_in, TIPQP_FK_N_OUT, fk_out, none)) return 0;
   if (!matrix_ok(qp->sparsity_out(TIPQP_QP_OUT_P), TIPQP_QP_N, TIPQP_QP_N, TIPQP_P_NNZ, 1)) return 0;
   if (!matrix_ok(qp->sparsity_out(TIPQP_QP_OUT_A), TIPQP_QP_M, TIPQP_QP_N, TIPQP_A_NNZ, 0)) return 0;
+  if (!diag_form_ok(qp->sparsity_out(TIPQP_QP_OUT_P), qp->sparsity_out(TIPQP_QP_OUT_A))) return 0;
   return TIPQP_API(priv_qp_pattern_ok)(qp->sparsity_out(TIPQP_QP_OUT_P), qp->sparsity_out(TIPQP_QP_OUT_A));
 }
 

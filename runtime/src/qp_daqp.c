@@ -8,9 +8,16 @@
 #include <string.h>
 
 #include "api.h"
+#include "auxiliary.h"
 #include "utils.h"
 
 #define TIPQP_DAQP_MAGIC 0x64617170u /* "daqp": marks a workspace made by tipqp_daqp_assign */
+/* DAQP's stopping test of its (semi-)proximal outer loop, taken when H is singular (the planner's
+ * diagonal QP at lambda = 0: H is 0 on s): it stops once no entry of x moves more than eta / eps
+ * between outer iterations. DAQP's default (automatic, 1e-6 at most) stopped up to 2.4e-6 rad/s
+ * from the optimum on binding_static_tpc; 1e-14 stops within 1.9e-11 at a median of 4 iterations
+ * instead of 1 (the pip wheel, the same sources). interface.DAQP_ETA_PROX holds the same number. */
+#define TIPQP_DAQP_ETA_PROX 1e-14
 #define ALIGN ((size_t)16)
 
 /* Under AddressSanitizer every carved array is followed by poisoned bytes, so that an access of
@@ -79,7 +86,11 @@ static int dims_ok(int n, int m, int ms) {
 }
 
 /* The sizes of allocate_daqp_workspace (no soft constraints: n + 1 working-set slots) and of
- * allocate_daqp_ldp (Rinv and v always: H and f are always given), plus the problem's data. */
+ * allocate_daqp_ldp (Rinv and v always: H and f are always given), plus the problem's data.
+ * The semi-proximal path of a singular H (daqp_prox.c, utils.c daqp_update_R) needs nothing more:
+ * prox_mask (n), xold (n, swapped with x by pointer), v, xldl and zldl as scratch, and RinvD, the
+ * factor of a diagonal H, which DAQP keeps in Rinv's array (n <= n(n+1)/2). It allocates only for
+ * hierarchies, branch and bound, presolve and equality elimination, all off here. */
 static void counts(int n, int m, int ms, size_t nd[N_DOUBLE_ARRAYS], size_t ni[N_INT_ARRAYS]) {
   size_t un = (size_t)n, um = (size_t)m, ug = (size_t)(m - ms);
   nd[ND_H] = un * un;
@@ -170,6 +181,7 @@ tipqp_daqp *tipqp_daqp_assign(void *mem, size_t size, int n, int m, int ms, cons
   d->settings.primal_tol = s->primal_tol;
   d->settings.dual_tol = s->dual_tol;
   d->settings.iter_limit = s->iter_limit;
+  d->settings.eta_prox = TIPQP_DAQP_ETA_PROX;
   d->settings.eq_reduction = DAQP_EQ_REDUCTION_OFF;
   d->settings.presolve = 0;
   d->settings.time_limit = 0;
@@ -253,6 +265,20 @@ static void prepare_sense(tipqp_daqp *d, int warm) {
   reset_daqp_workspace(&d->work);
 }
 
+/* DAQP refines x on its active rows (daqp_refine_primal: one Newton step on their residuals) after
+ * every solve on a positive definite H, but on its proximal path only after more than
+ * DAQP_REFINE_MIN_ITER (5) iterations. Shorter proximal solves left active rows off by up to
+ * 4.4e-11 (an active s bound of binding_reach_tpc at lambda = 0; snap_active_bounds then moved s
+ * off its coupling row by as much, and u_j reached +1.5e-11 against a tightening of 3.4e-11);
+ * refined, they are met within 1.1e-14. Called on an optimal solve: WS and lam_star are its
+ * active set. */
+static void refine_short_prox(tipqp_daqp *d, const DAQPResult *res, double *x) {
+  int i;
+  if (res->exitflag != DAQP_EXIT_OPTIMAL || d->work.n_prox == 0 || res->iter > DAQP_REFINE_MIN_ITER) return;
+  daqp_refine_primal(&d->work);
+  for (i = 0; i < d->n; i++) x[i] = d->work.x[i];
+}
+
 /* An active simple bound holds exactly at the solution; DAQP's x (formed through R^-1) meets it
  * only to rounding, a few 1e-17 over it, which the runtime's exact bound check would count. */
 static void snap_active_bounds(const tipqp_daqp *d, double *x) {
@@ -311,7 +337,10 @@ tipqp_daqp_status tipqp_daqp_solve(tipqp_daqp *d, int warm, double *x, double *l
     info->warm = warm;
   }
   d->have_ws = res.exitflag == DAQP_EXIT_OPTIMAL;
-  if (d->have_ws) snap_active_bounds(d, x);
+  if (d->have_ws) {
+    refine_short_prox(d, &res, x);
+    snap_active_bounds(d, x);
+  }
   return map_exit(res.exitflag);
 }
 

@@ -119,36 +119,46 @@ static tipqp_status qp_data(tipqp_planner *p, const tipqp_step_input *in) {
 }
 
 /* OSQP stops once every row is within eps_abs + eps_rel * max(|A x|, |z|) of [l, u] (its unscaled
- * primal test), so its solution may leave a tip-over row or a rate bound by that much: u_j = +3e-10
- * was seen with the TPC binding. The tip-over rows and the rate bounds are therefore tightened by
- * twice that tolerance, bounded before the solve over the rate box (|A x| <= S = max_r sum_c |A_rc|
- * max(|lo_c|, |hi_c|)): a solved step then meets the original rows exactly (docs/model.md M15).
+ * primal test), so its solution may leave a tip-over bound or a rate bound by that much: u_j = +3e-10
+ * was seen with the TPC binding. The rows are therefore tightened by multiples of tol = tol_abs +
+ * tol_rel S, S a bound before the solve on |A x| and |z|: S = max(max_r sum over the qd columns c of
+ * |A_rc| max(|lo_c|, |hi_c|) of rate row c, max_j |B_T_j|). The s columns are left out: s is what
+ * the coupling rows make it, A_T qd - B_T, bounded by the same two terms. A solved step then meets
+ * the original rows exactly (docs/model.md M15):
+ *  - rate rows by 2 tol on each side (a range narrower than that: its midpoint);
+ *  - s-bound rows (the TPC) by 3 tol from above: u = A_T qd - B_T = s + (coupling residual), and a
+ *    solution or an accepted probe meets both the s bound and the coupling row within tol, so
+ *    u <= -3 tol + tol + tol = -tol, the slack the old form's 2 tol on A_T qd <= B_T left;
+ *  - task and coupling rows (equalities): not at all.
+ * row_tol = tol: a re-solve's x within it of every row meets the original rows.
  * DAQP meets its active rows to rounding and the others within its primal_tol on normalised rows;
- * its (tol_abs, tol_rel) cover both (daqp_glue.c). The task equalities are not tightened. Ax_qd
- * serves as scratch; max_violation overwrites it. */
+ * its (tol_abs, tol_rel) cover both (daqp_glue.c). Ax_qd serves as scratch; max_violation
+ * overwrites it. */
 static void tighten_rows(tipqp_planner *p) {
   const casadi_int *spA = p->qp.fn->sparsity_out(TIPQP_QP_OUT_A);
-  const int b0 = TIPQP_NTASK + TIPQP_NS; /* first rate-bound row: A's rows there are the identity */
-  double eps_abs, eps_rel, S = 0.0, margin, inf = TIPQP_API(priv_qp_infty)();
+  const int b0 = TIPQP_ROW_RATE; /* rate row of qd column c: b0 + c */
+  double tol_abs, tol_rel, S = 0.0, tol, inf = TIPQP_API(priv_qp_infty)();
   casadi_int k, r, c;
   int i;
-  TIPQP_API(priv_qp_tolerance)(p, &eps_abs, &eps_rel);
+  TIPQP_API(priv_qp_tolerance)(p, &tol_abs, &tol_rel);
   for (i = 0; i < TIPQP_QP_M; i++) p->Ax_qd[i] = 0.0;
   for (k = 0; k < TIPQP_A_NNZ; k++) {
     TIPQP_API(priv_sp_entry)(spA, k, &r, &c);
-    p->Ax_qd[r] += fabs(p->Ax[k]) * fmax(fabs(p->qp_lo[b0 + c]), fabs(p->qp_hi[b0 + c]));
+    if (c < TIPQP_COL_S) p->Ax_qd[r] += fabs(p->Ax[k]) * fmax(fabs(p->qp_lo[b0 + c]), fabs(p->qp_hi[b0 + c]));
   }
   for (i = 0; i < TIPQP_QP_M; i++)
     if (p->Ax_qd[i] > S) S = p->Ax_qd[i];
-  margin = 2.0 * (eps_abs + eps_rel * S);
-  p->row_tol = 0.5 * margin; /* what the solver's own test allows: a re-solve's x within it meets the original rows */
-  for (i = TIPQP_NTASK; i < b0; i++)
-    if (p->qp_hi[i] < inf) p->qp_hi[i] -= margin;
-  for (i = b0; i < TIPQP_QP_M; i++) {
-    double lo = p->qp_lo[i] + margin, hi = p->qp_hi[i] - margin;
+  for (i = TIPQP_ROW_COUPLE; i < TIPQP_ROW_COUPLE + TIPQP_NS; i++)
+    if (fabs(p->qp_lo[i]) > S) S = fabs(p->qp_lo[i]); /* B_T (l = u) */
+  tol = tol_abs + tol_rel * S;
+  p->row_tol = tol; /* what the solver's own test allows: a re-solve's x within it meets the original rows */
+  for (i = b0; i < TIPQP_ROW_SBOUND; i++) {
+    double lo = p->qp_lo[i] + 2.0 * tol, hi = p->qp_hi[i] - 2.0 * tol;
     if (lo > hi) lo = hi = 0.5 * (p->qp_lo[i] + p->qp_hi[i]); /* a range narrower than the margin */
     p->qp_lo[i] = lo, p->qp_hi[i] = hi;
   }
+  for (i = TIPQP_ROW_SBOUND; i < TIPQP_QP_M; i++)
+    if (p->qp_hi[i] < inf) p->qp_hi[i] -= 3.0 * tol;
 }
 
 static double max_violation(const tipqp_planner *p) {
@@ -162,32 +172,31 @@ static double max_violation(const tipqp_planner *p) {
   return v;
 }
 
-/* The task rows as a penalty: P += 2w J'J, q -= 2w J' task, task rows unbounded. Needs every
- * upper-triangle entry of P in its pattern (true when the TPC rows couple all rates, as the
- * mass-matrix rows do); returns 0 when the pattern cannot hold J'J. */
-static int relax_task(tipqp_planner *p, double w) {
+/* The task rows as a penalty: P += 2w J'J on the qd block, q[:NQ] -= 2w J' task, task rows
+ * unbounded. P's pattern holds every entry of triu(J'J)'s structure (init checks it:
+ * memory.c relax_room_ok), so the sum over P's entries below adds all of J'J. */
+static void relax_task(tipqp_planner *p, double w) {
   const casadi_int *spA = p->qp.fn->sparsity_out(TIPQP_QP_OUT_A), *spP = p->qp.fn->sparsity_out(TIPQP_QP_OUT_P);
   double inf = TIPQP_API(priv_qp_infty)();
   casadi_int k, r, c, i;
-  if (TIPQP_P_NNZ != TIPQP_QP_N * (TIPQP_QP_N + 1) / 2) return 0;
-  memset(p->Jd, 0, TIPQP_NTASK * TIPQP_QP_N * sizeof(double));
+  memset(p->Jd, 0, TIPQP_NTASK * TIPQP_NQ * sizeof(double));
   for (k = 0; k < TIPQP_A_NNZ; k++) {
     TIPQP_API(priv_sp_entry)(spA, k, &r, &c);
-    if (r < TIPQP_NTASK) p->Jd[r * TIPQP_QP_N + c] = p->Ax[k];
+    if (r < TIPQP_NTASK && c < TIPQP_NQ) p->Jd[r * TIPQP_NQ + c] = p->Ax[k];
   }
   for (k = 0; k < TIPQP_P_NNZ; k++) {
     double s = 0.0;
     TIPQP_API(priv_sp_entry)(spP, k, &r, &c);
-    for (i = 0; i < TIPQP_NTASK; i++) s += p->Jd[i * TIPQP_QP_N + r] * p->Jd[i * TIPQP_QP_N + c];
+    if (c >= TIPQP_NQ) continue; /* the s block: J has no s columns */
+    for (i = 0; i < TIPQP_NTASK; i++) s += p->Jd[i * TIPQP_NQ + r] * p->Jd[i * TIPQP_NQ + c];
     p->Px[k] += 2.0 * w * s;
   }
-  for (c = 0; c < TIPQP_QP_N; c++) {
+  for (c = 0; c < TIPQP_NQ; c++) {
     double s = 0.0;
-    for (i = 0; i < TIPQP_NTASK; i++) s += p->Jd[i * TIPQP_QP_N + c] * p->task_vel[i];
+    for (i = 0; i < TIPQP_NTASK; i++) s += p->Jd[i * TIPQP_NQ + c] * p->task_vel[i];
     p->qlin[c] -= 2.0 * w * s;
   }
   for (i = 0; i < TIPQP_NTASK; i++) p->qp_lo[i] = -inf, p->qp_hi[i] = inf;
-  return 1;
 }
 
 static tipqp_status solve(tipqp_planner *p, tipqp_step_output *out) {
@@ -230,7 +239,8 @@ static tipqp_status plan(tipqp_planner *p, const tipqp_step_input *in, tipqp_ste
     st = TIPQP_WARN_TASK_SCALED;
     goto command;
   }
-  if (failed == TIPQP_ERR_QP_PRIMAL_INFEASIBLE && in->task_relax_weight > 0.0 && relax_task(p, in->task_relax_weight)) {
+  if (failed == TIPQP_ERR_QP_PRIMAL_INFEASIBLE && in->task_relax_weight > 0.0) {
+    relax_task(p, in->task_relax_weight);
     /* From a cold start: the failed iterate is no guide. */
     TIPQP_API(priv_qp_reset)(p);
     if (solve(p, out) == TIPQP_OK) {

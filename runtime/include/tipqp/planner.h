@@ -84,7 +84,7 @@ typedef struct tipqp_dims {
   int nee;                   /* TIPQP_NEE end-effectors */
   int ntask;                 /* TIPQP_NTASK task rows */
   int nload;                 /* TIPQP_NLOAD load parameters */
-  int qp_n;                  /* TIPQP_QP_N QP variables */
+  int qp_n;                  /* TIPQP_QP_N QP variables: x = [qd (nq); s (ns)], s the tip-over indicators */
   int qp_m;                  /* TIPQP_QP_M QP constraint rows */
   int p_nnz;                 /* TIPQP_P_NNZ nonzeros of P */
   int a_nnz;                 /* TIPQP_A_NNZ nonzeros of A */
@@ -145,7 +145,7 @@ typedef struct tipqp_step_output {
   int osqp_status;   /* the backend's raw status: OSQP's status_val or DAQP's exit flag (0 if no QP was solved) */
   double prim_res;   /* OSQP's primal residual (unscaled); DAQP: the max row violation of its solution */
   double dual_res;   /* OSQP's dual residual (unscaled); DAQP: 0 */
-  double max_viol;   /* max over rows of violation of l <= A qd <= u, on the CasADi data */
+  double max_viol;   /* max over rows of violation of l <= A x <= u (x = [qd; s]), on the CasADi data */
   double margin;     /* -max_j u_j for the output command (> 0: ZMP strictly inside the CSP); 0 when unknown */
   double task_scale; /* s with J qd = s xdot met: 1 (task met), in [0, 1) (TIPQP_WARN_TASK_SCALED), 0 when no
                         command held the task rows (relaxed, fallback) */
