@@ -36,6 +36,7 @@ def dump(work: Path) -> dict:
     from ..model.planner_config import load_planner_config
     from ..paths import repo_root
     from ..runtime_build import generated_dir
+    from ..scenario.qp_layout import QPLayout
     from ..scenario.scenario import load_scenario
     from ..symbolic.model import load_symbolic_model
     from .daqp_lib import write_qps
@@ -49,14 +50,15 @@ def dump(work: Path) -> dict:
     for name in SCENARIOS:
         sc = load_scenario(repo_root() / "scenarios" / f"{name}.toml", fk=sym.fk)
         qps, status = reference_qps(sc, sym, settings)
-        d = [daqp_form(q, cfg.ntask) for q in qps]
+        L = QPLayout.of(cfg)
+        d = [daqp_form(q, L) for q in qps]
         write_qps(work / f"{name}.bin", d)
         np.savez(
             work / f"{name}.npz",
             **{key: np.array([getattr(q, key) for q in qps]) for key in ("P", "q", "A", "l", "u", "x_ref")},
         )
-        tpc = slice(cfg.ntask, cfg.ntask + cfg.ns)
-        active = sum(bool(np.any(np.abs(q.A[tpc] @ q.x_ref - q.u[tpc]) <= 1e-7)) for q in qps)
+        # a tip-over row active: the command's own u_j within 1e-7 of its (tightened) s bound
+        active = sum(bool(np.any(np.abs(L.tpc_excess(q.A, q.l, q.u, q.x_ref[L.qd])) <= 1e-7)) for q in qps)
         out["scenarios"][name] = {"qps": len(qps), "status": status, "tpc_active_steps": active}
     return out
 

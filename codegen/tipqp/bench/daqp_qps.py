@@ -1,6 +1,7 @@
 """The QPs of a scenario as the Python reference planner solves them (its OSQP solution beside
-each), and the same QP in the form the DAQP backend takes: the joint-bound rows as DAQP's simple
-bounds, the task rows as equalities, the tip-over rows as general rows."""
+each), and the same QP in the form the DAQP backend takes (runtime/src/qp_daqp.h): the rows from
+b0 on (rate and s bounds, the identity of all n variables) as DAQP's simple bounds, the task and
+coupling rows as its general rows, equalities where l == u."""
 
 from __future__ import annotations
 
@@ -10,12 +11,14 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..generate.osqp_code import casadi_to_csc
+from ..scenario.qp_backends import DAQP_INF
+from ..scenario.qp_layout import QPLayout
 from ..scenario.reference_planner import ReferencePlanner
 
 
 @dataclass
 class RefQP:
-    """min 1/2 x'Px + q'x s.t. l <= A x <= u (dense P, both triangles), the reference's x."""
+    """min 1/2 x'Px + q'x s.t. l <= A x <= u (dense P, both triangles), the reference's x = [qd; s]."""
 
     P: np.ndarray
     q: np.ndarray
@@ -77,36 +80,15 @@ class DaqpQP:
     general_rows: np.ndarray  # row of the reference QP for each general row
 
 
-def daqp_form(qp: RefQP, ntask: int) -> DaqpQP:
-    """Rows of A that are unit rows of distinct variables become simple bounds (the joint bounds);
-    the task rows (the first ntask, l == u) are the equalities."""
-    unit = [i for i in range(qp.A.shape[0]) if np.count_nonzero(qp.A[i]) == 1 and np.max(qp.A[i]) == 1.0]
-    var: dict[int, int] = {}
-    for i in unit:
-        j = int(np.flatnonzero(qp.A[i])[0])
-        var.setdefault(j, i)
-    bound_rows = np.array(sorted(var.values(), key=lambda i: int(np.flatnonzero(qp.A[i])[0])), dtype=int)
-    # DAQP's simple bounds are x_0..x_(ms-1): only a leading run of bounded variables qualifies
-    cols = [int(np.flatnonzero(qp.A[i])[0]) for i in bound_rows]
-    ms = 0
-    while ms < len(cols) and cols[ms] == ms:
-        ms += 1
-    bound_rows = bound_rows[:ms]
-    general_rows = np.array([i for i in range(qp.A.shape[0]) if i not in set(bound_rows.tolist())], dtype=int)
+def daqp_form(qp: RefQP, layout: QPLayout) -> DaqpQP:
+    """The simple bounds are the rows from b0 on (their A must be the identity of all n variables,
+    as DaqpBackend and qp_daqp.c require); the general rows, the task and coupling rows, are
+    equalities where l == u (in a main solve's QP, all of them)."""
+    L = layout
+    if qp.A.shape != (L.m, L.n) or not np.array_equal(qp.A[L.b0 :], np.eye(L.n)):
+        raise ValueError(f"daqp_form: A is not in the layout {L} (the rows from b0 on the identity of all n)")
+    bound_rows, general_rows = np.arange(L.b0, L.m), np.arange(L.b0)
     order = np.concatenate([bound_rows, general_rows])
     eq = np.zeros(len(order), dtype=np.uint8)
-    eq[ms:] = [1 if (i < ntask and qp.l[i] == qp.u[i]) else 0 for i in general_rows]
-    return DaqpQP(qp.P, qp.q, qp.A[general_rows], qp.l[order], qp.u[order], eq, ms, bound_rows, general_rows)
-
-
-def violations(qp: RefQP, x: np.ndarray, ntask: int, ns: int) -> dict:
-    """Task equality residual, the largest excess over a tip-over row's bound and over a joint
-    bound (0 when met exactly: no tolerance)."""
-    ax = qp.A @ x
-    over = np.maximum(np.maximum(qp.l - ax, ax - qp.u), 0.0)
-    b0 = ntask + ns
-    return {
-        "task_eq": float(np.max(np.abs(ax[:ntask] - qp.u[:ntask]))) if ntask else 0.0,
-        "tpc": float(np.max(over[ntask:b0])) if ns else 0.0,
-        "bounds": float(np.max(over[b0:])),
-    }
+    eq[L.n :] = (qp.l[general_rows] == qp.u[general_rows]) & (np.abs(qp.u[general_rows]) < DAQP_INF)
+    return DaqpQP(qp.P, qp.q, qp.A[general_rows], qp.l[order], qp.u[order], eq, L.n, bound_rows, general_rows)

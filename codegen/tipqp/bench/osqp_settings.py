@@ -104,6 +104,7 @@ def dump(work: Path) -> dict:
     out = {
         "settings": settings,
         "input_hash": man.get("input_hash", "")[:16],
+        "nq": cfg.nq,
         "ntask": cfg.ntask,
         "ns": cfg.ns,
         "scenarios": {},
@@ -117,23 +118,21 @@ def dump(work: Path) -> dict:
     return out
 
 
-def _violations(z, x: np.ndarray, ntask: int, ns: int) -> dict:
-    """Over all QPs: the task equality residual, the excess over a TPC row's and a joint bound's
-    untightened bound (0: met exactly)."""
-    ax = np.einsum("kij,kj->ki", z["A"], x)
-    over = np.maximum(np.maximum(z["l_raw"] - ax, ax - z["u_raw"]), 0.0)
-    b0 = ntask + ns
-    return {
-        "task_eq": float(np.nanmax(np.abs(ax[:, :ntask] - z["u_raw"][:, :ntask]))),
-        "tpc": float(np.nanmax(over[:, ntask:b0])),
-        "bounds": float(np.nanmax(over[:, b0:])),
-    }
+def _violations(z, x: np.ndarray, layout) -> dict:
+    """Over all QPs, against the untightened rows (QPLayout.violations; 0: met exactly): the task
+    equality residual, the coupling rows' residual, the excess of s or of the command's own u over
+    the TPC's bound, and of qd over a joint bound."""
+    per = [layout.violations(A, l, u, xk) for A, l, u, xk in zip(z["A"], z["l_raw"], z["u_raw"], x, strict=True)]
+    keys = ("task_eq", "coupling", "tpc", "bounds")
+    return {k: float(max((v[k] for v in per), default=0.0)) for k in keys}
 
 
 def measure(work: Path, callgrind_variants: set[str], reps: int = REPS, n_best: int = 3) -> dict:
+    from ..scenario.qp_layout import QPLayout
     from .daqp_bench import OSQP_TOGGLES, callgrind
 
     res = dump(work)
+    layout = QPLayout(nq=res["nq"], ns=res["ns"], nt=res["ntask"])
     base = res["settings"]
     solved = 1  # OSQP's status_val for "solved"
     x0 = {}
@@ -155,9 +154,7 @@ def measure(work: Path, callgrind_variants: set[str], reps: int = REPS, n_best: 
                 "iter_median": float(np.median(r["iter"])),
                 "iter_max": int(r["iter"].max()),
                 "us_median": float(np.median(np.concatenate([q["us"] for q in runs]))),
-                "violation": _violations(
-                    {k: z[k][ok] for k in ("A", "l_raw", "u_raw")}, r["x"][ok], res["ntask"], res["ns"]
-                ),
+                "violation": _violations({k: z[k][ok] for k in ("A", "l_raw", "u_raw")}, r["x"][ok], layout),
                 "dx_vs_generated": float(np.nanmax(np.abs(r["x"][ok] - x0[name][ok]))) if ok.any() else None,
             }
         res["variants"][label] = row
@@ -217,8 +214,9 @@ def markdown(res: dict, recommendation: str = "") -> str:
         f"{s['adaptive_rho_interval']} iterations, scaling {s['scaling']}, eps_abs = eps_rel = {s['eps_abs']}, "
         f"rho {s['rho']}, alpha {s['alpha']}, max_iter {s['max_iter']}; each variant changes only what its "
         "label says. Violations are maxima over the solved QPs against the rows as the model states them "
-        "(before the tightening by the tolerance margin): task equality residual, excess over a TPC row and "
-        "over a joint bound (0 = met exactly). `dx` = max |x - x(generated settings)|. Instructions "
+        "(before the tightening by the tolerance margin): task equality residual, excess over the TPC "
+        "(of s over its bound or of the command's own u = A_T qd - B_T) and over a joint bound (0 = met "
+        "exactly). `dx` = max |x - x(generated settings)|. Instructions "
         "(callgrind, osqp_update_data_* + osqp_solve, per QP over all three scenarios) for the variants "
         "that have them; times are OSQP's own update + solve clocks, median, on the shared machine.",
         "",

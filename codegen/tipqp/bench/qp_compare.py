@@ -9,6 +9,8 @@ import importlib.util
 import numpy as np
 import scipy.sparse as sp
 
+from ..interface import DAQP_ETA_PROX
+from ..scenario.qp_layout import QPLayout
 from .stats import summary
 
 
@@ -21,14 +23,10 @@ def qp_matrices(meta: dict, qps: dict, k: int):
 
 
 def accuracy(x, A, l, u, ntask: int, ns: int) -> dict:
-    """Violations of the task equality rows, the TPC rows and the joint bound rows at x."""
-    ax = A @ x
-    viol = np.maximum(np.maximum(l - ax, ax - u), 0.0)
-    return {
-        "task_eq": float(np.abs(ax[:ntask] - u[:ntask]).max()) if ntask else 0.0,
-        "tpc": float(viol[ntask : ntask + ns].max()) if ns else 0.0,
-        "bounds": float(viol[ntask + ns :].max()),
-    }
+    """Violations at x = [qd; s] (QPLayout.violations): the task equality rows, the coupling rows,
+    the TPC (s over its bound, or the command's own u = A_T qd - B_T) and the joint bound rows."""
+    layout = QPLayout(nq=A.shape[1] - ns, ns=ns, nt=ntask)
+    return layout.violations(A, l, u, x)
 
 
 def _osqp(P, q, A, l, u, settings: dict, polish: bool):
@@ -50,7 +48,9 @@ def _daqp(P, q, A, l, u):
     big = 1e20
     bu, bl = np.minimum(u, big), np.maximum(l, -big)
     sense = np.where(np.abs(u - l) <= 0.0, 5, 0).astype(np.int32)
-    x, _f, flag, info = daqp.solve(H, np.asarray(q, float), Ad, bu, bl, sense)
+    # H is singular where lambda = 0 (no cost on s): DAQP's proximal path at the runtime's stopping
+    # test, else it stops microradians per second from the optimum the others are measured against
+    x, _f, flag, info = daqp.solve(H, np.asarray(q, float), Ad, bu, bl, sense, eta_prox=DAQP_ETA_PROX)
     return np.asarray(x), (info["setup_time"] + info["solve_time"]) * 1e6, flag == 1, int(info["iterations"])
 
 
@@ -96,8 +96,9 @@ def compare(meta: dict, qps: dict, osqp_settings: dict, ntask: int, ns: int, ks,
         "proxqp_dense": lambda *a: _proxqp(*a, float(osqp_settings.get("eps_abs", 1e-9))),
     }
     names = available_solvers()
-    res = {n: {"t": [], "fail": 0, "iter": [], "task_eq": 0.0, "tpc": 0.0, "bounds": 0.0, "dx": 0.0} for n in names}
-    res["embedded"] = {"task_eq": 0.0, "tpc": 0.0, "bounds": 0.0}
+    rows = ("task_eq", "coupling", "tpc", "bounds")
+    res = {n: {"t": [], "fail": 0, "iter": [], **dict.fromkeys(rows, 0.0), "dx": 0.0} for n in names}
+    res["embedded"] = dict.fromkeys(rows, 0.0)
     for k in ks:
         P, q, A, l, u = qp_matrices(meta, qps, k)
         xs = {}
@@ -133,7 +134,7 @@ def compare(meta: dict, qps: dict, osqp_settings: dict, ntask: int, ns: int, ks,
             "time": summary(r["t"]),
             "failures": r["fail"],
             "iter_median": float(np.median(r["iter"])),
-            "max_violation": {"task_eq": r["task_eq"], "tpc": r["tpc"], "bounds": r["bounds"]},
+            "max_violation": {k: r[k] for k in rows},
             "max_abs_dx_vs_active_set": r["dx"],
         }
     return out

@@ -87,3 +87,23 @@ class QPLayout:
         hi = np.asarray(u, dtype=float).ravel()[self.sbound]
         on = hi < OSQP_INFTY
         return (self.u_of(A, l, qd) - hi)[on]
+
+    def violations(self, A, l, u, x) -> dict:
+        """How far x = [qd; s] is off the rows l <= A x <= u (0: met exactly, no tolerance):
+        task_eq the task rows' |J qd - t|, coupling |A_T qd - s - B_T|, tpc the largest excess of
+        s over its bound or of the command's own u = A_T qd - B_T over it (a solver's s can meet
+        its bound while the coupling rows' residual puts u beyond it), bounds the rate rows'.
+        A: dense or scipy sparse."""
+        l, u, x = (np.asarray(v, dtype=float).ravel() for v in (l, u, x))
+        ax = A @ x
+        over = np.maximum(np.maximum(l - ax, ax - u), 0.0)
+        tpc = max(
+            float(np.max(over[self.sbound], initial=0.0)),
+            float(np.max(self.tpc_excess(A, l, u, x[self.qd]), initial=0.0)),
+        )
+        return {
+            "task_eq": float(np.max(np.abs(ax[self.task] - u[self.task]), initial=0.0)),
+            "coupling": float(np.max(np.abs(ax[self.couple] - l[self.couple]), initial=0.0)),
+            "tpc": tpc,
+            "bounds": float(np.max(over[self.rate], initial=0.0)),
+        }
