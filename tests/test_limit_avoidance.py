@@ -281,23 +281,38 @@ def test_round_off_in_the_rate_does_not_switch_the_weighting(omms_sym):
     assert diag[3] == pytest.approx(0.5 * full, rel=1e-12) and diag[4] == diag[5] == pytest.approx(full, rel=1e-12)
 
 
-def test_planners_agree_with_joints_resting_on_a_limit(omms_sym, omms_runtime_lib):
-    """scenarios/binding_static_tpc_limits.toml: joints 2 rest on their 0 deg limit with round-off
-    rates of both signs while the TPC binds; compiled and reference planner agree to 1e-6."""
+@pytest.mark.parametrize("backend", ["daqp", "osqp"])
+def test_planners_agree_with_joints_resting_on_a_limit(backend, omms_sym, omms_runtime_lib):
+    """scenarios/binding_static_tpc_limits.toml: joints 2 rest on their 0 deg limit while the TPC
+    binds; compiled and reference planner agree to 1e-6 on either backend. The rates they rest
+    with differ by backend since the QP's form x = [qd; s]: DAQP holds the (tightened) rate bound
+    active, a rate of the sign that leaves the limit, where OSQP's are round-off of either sign,
+    the case the ramp exists for (issue 14 item 6; the eliminated form gave both signs on DAQP too:
+    this test's premise up to 3326041)."""
     sc = load_scenario(SCEN / "binding_static_tpc_limits.toml", fk=omms_sym.fk)
     assert sc.limit_weight == 1.0 and sc.tpc_on
     man = read_manifest(generated_dir(sc.cfg) / "manifest.json")
-    st_c, log_c, cols = Planner(omms_runtime_lib).run_scenario(sc, no_timing=True)
-    st_r, log_r, cols_r = ReferencePlanner(omms_sym.functions, sc.cfg, man["qp"]["osqp"]["settings"]).run(sc)
-    assert st_c == st_r == 0 and len(log_c) == len(log_r) == sc.n_steps
+    with Planner(omms_runtime_lib) as p:
+        p.set_backend(backend)
+        st_c, log_c, cols = p.run_scenario(sc, no_timing=True)
+    ref = ReferencePlanner(omms_sym.functions, sc.cfg, man["qp"]["osqp"]["settings"], backend=backend)
+    st_r, log_r, cols_r = ref.run(sc)
+    assert st_c == st_r and cols[: len(cols_r)] == cols_r and len(log_c) == len(log_r) == sc.n_steps
+    assert st_c == 0 or backend == "osqp"  # measured: OSQP scales the task on 67 steps (lambda = 0 here)
     c = {n: i for i, n in enumerate(cols)}
-    for s in ("l2", "r2"):
+    for s, leaving in (("l2", 1.0), ("r2", -1.0)):  # l2 on its lower limit, r2 on its upper
         j = sc.cfg.suffixes.index(s)
         q, qd = log_c[:, c[f"q_{s}"]], log_c[:, c[f"qd_{s}"]]
         on = (np.abs(q - (sc.cfg.q_lo[j] if s == "l2" else sc.cfg.q_hi[j])) < 1e-6) & (np.abs(qd) < 1e-9)
-        assert on.sum() >= 50 and np.any(qd[on] > 0) and np.any(qd[on] < 0), s  # measured 89 steps, 10+ each sign
+        if backend == "daqp":
+            # measured: 89 steps, |qd| 2.2e-14 ... 2.1e-11 rad/s, every one leaving the limit
+            assert on.sum() >= 50 and np.all(leaving * qd[on] > 0.0), s
+        else:
+            # measured: 24 steps (the rest run on scaled tasks), 17 and 7 of either sign
+            assert on.sum() >= 20 and np.sum(qd[on] > 0) >= 5 and np.sum(qd[on] < 0) >= 5, s
     for prefix in ("qd_", "u_", "zmp_"):
         idx = [i for i, n in enumerate(cols) if n.startswith(prefix)]
-        assert np.max(np.abs(log_c[:, idx] - log_r[:, idx])) < 1e-6, prefix  # measured 2.5e-10 rad/s for qd
+        # measured: qd 2.5e-10 rad/s on DAQP, 9.4e-8 on OSQP
+        assert np.max(np.abs(log_c[:, idx] - log_r[:, idx])) < 1e-6, prefix
     u = log_c[:, [c[f"u_{i + 1}"] for i in range(sc.cfg.ns)]]
     assert np.sum(u.max(axis=1) >= -1e-6) >= 200  # the TPC binds here too (264)
