@@ -156,24 +156,23 @@ def test_rows_from_b0_on_must_be_the_identity_of_all_variables(row):
 def test_lambda_zero_no_cost_on_s(seed):
     """lambda = 0: H singular on s, DAQP's semi-proximal path at eta_prox = DAQP_ETA_PROX. Its x is
     the eliminated form's solution (s substituted, DAQP on a strictly convex QP) to rounding, and
-    meets the coupling and s-bound rows exactly. Seed 1 leaves the s-bound active at the optimum,
-    seed 4 has one s at 0 only at lambda = 0 (the s cost no longer pushes it in)."""
+    meets the coupling and s-bound rows to rounding: a short proximal solve (here 6 and 4
+    iterations) is refined on its active rows as qp_daqp.c does; unrefined, seed 4's s bound was
+    off by 1.0e-12, which snapping s onto it moved into its coupling row. Seed 1 leaves an s bound
+    active at lambda > 0 too, seed 4 has one s at 0 only at lambda = 0."""
     Pf, q, A, l, u = _qp(seed, lam=0.0)
     b = DaqpBackend(B0, NT)
     b.update(*_pair(Pf, q, A, l, u))
     r = b.solve()
-    assert r.info.status_val == 1
+    assert r.info.status_val == 1 and b.proximal and r.info.iter <= 6
     P, qe, Ae, le, ue = _eliminated(Pf, q, A, l, u)
     e = DaqpBackend(NT + NS, NT)
     e.update(*_pair(P, qe, Ae, le, ue))
     ref = e.solve()
-    assert ref.info.status_val == 1
-    assert np.max(np.abs(r.x[:NQ] - ref.x)) < 1e-12
+    assert ref.info.status_val == 1 and not e.proximal
+    assert np.max(np.abs(r.x[:NQ] - ref.x)) < 1e-14  # measured 1.4e-17, 8.3e-17
     Ax = A @ r.x
-    # The proximal iterates meet an active s bound to ~1e-12 only (H + eps_prox on s is badly
-    # conditioned); snapping s onto the bound moves that into its coupling row: measured 1.0e-12
-    # (seed 4), where the eliminated form meets its rows to rounding (1.4e-17); qd apart by 6.0e-13.
-    assert np.max(np.abs(Ax[:B0] - u[:B0])) < 2e-12 and np.all(r.x[NQ:] <= 0.0)
+    assert np.max(np.abs(Ax[:B0] - u[:B0])) < 1e-15 and np.all(r.x[NQ:] <= 0.0)  # measured 1.8e-16, 6.2e-17
     assert np.any(r.x[NQ:] == 0.0)
 
 

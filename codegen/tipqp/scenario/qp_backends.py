@@ -53,6 +53,13 @@ DAQP_OPTIMAL = 1
 DAQP_OVERDETERMINED = -6  # DAQP_EXIT_OVERDETERMINED_INITIAL: equalities implied only beyond primal_tol
 DAQP_EQUALITY = 5  # DAQP's sense bits ACTIVE | IMMUTABLE: a row that stays in the active set
 DAQP_INF = 1e30  # DAQP_INF and OSQP_INFTY: a bound at or beyond it is absent
+# DAQP's constants.h: its proximal path refines x on the active rows only after more iterations
+# than this (DAQP_REFINE_MIN_ITER); qp_daqp.c refine_short_prox refines the shorter solves too
+DAQP_REFINE_MIN_ITER = 5
+# DAQP's defaults (constants.h): the proximal weight |eps_prox| and zero_tol, which sets its floor
+# sqrt(zero_tol) max H_ii and which diagonal entries count as zero (zero_tol max H_ii)
+DAQP_EPS_PROX = 1e-6
+DAQP_ZERO_TOL = 1e-11
 
 
 class OsqpBackend:
@@ -122,7 +129,8 @@ class DaqpBackend:
     in the active set. Warm-started from the last optimal solve's active set; equality elimination
     off (it returned wrong solutions with warm starts, issue 16) and no presolve, as in the
     runtime. Where H is singular (lambda = 0: no cost on s) DAQP's semi-proximal iterations solve
-    it, stopped at eta_prox = interface.DAQP_ETA_PROX."""
+    it, stopped at eta_prox = interface.DAQP_ETA_PROX, and a short one is refined on its active
+    rows as qp_daqp.c does (_refine_short_prox)."""
 
     name = "daqp"
 
@@ -144,6 +152,7 @@ class DaqpBackend:
         if P is not None:
             Pu = sp.csc_matrix(P)
             self.H = np.ascontiguousarray((Pu + sp.triu(Pu, 1).T).toarray())
+            self.proximal = self._proximal()
             Ad = sp.csc_matrix(A).toarray()
             n, b0 = Ad.shape[1], self.b0
             if Ad.shape[0] != b0 + n or not np.array_equal(Ad[b0:], np.eye(n)):
@@ -227,11 +236,51 @@ class DaqpBackend:
         x = np.array(x, dtype=float)
         self.warm = flag == DAQP_OPTIMAL
         if self.warm:
+            lam_all = np.asarray(info["lam"], dtype=float)
+            if int(info["iterations"]) <= DAQP_REFINE_MIN_ITER and self.proximal:
+                x = self._refine(x, lam_all, hi, lo, eq)
             # an active simple bound holds exactly (qp_daqp.c snap_active_bounds): DAQP's x meets it
             # only to rounding, which an exact bound check would count
-            lam = np.asarray(info["lam"], dtype=float)[:n]
+            lam = lam_all[:n]
             x = np.where(lam > 0.0, hi[:n], np.where(lam < 0.0, lo[:n], x))
         return DaqpResult(x, DaqpInfo(int(flag), int(info["iterations"]), self._violation(x), 0.0))
+
+    def _proximal(self) -> bool:
+        """Whether DAQP takes its proximal path on H (daqp_update_R): a diagonal H with an entry
+        within zero_tol max H_ii of 0 (lambda = 0: no cost on s), or a dense one that is not
+        positive definite (the relaxed task's J'J beside a zero s block)."""
+        H = self.H
+        d = np.diag(H)
+        hmax = float(np.max(np.abs(d), initial=0.0))
+        if np.count_nonzero(H - np.diag(d)) == 0:
+            return bool(np.any(d <= DAQP_ZERO_TOL * hmax))
+        try:
+            np.linalg.cholesky(H)
+        except np.linalg.LinAlgError:
+            return True
+        return False
+
+    def _refine(self, x, lam, hi, lo, eq) -> np.ndarray:
+        """qp_daqp.c refine_short_prox, i.e. DAQP's daqp_refine_primal, which its proximal path
+        skips after a short solve: one Newton step putting x back on its active rows (the
+        equalities and the rows with a multiplier), in the metric of the proximally regularised H,
+        H + eps on the zero diagonal entries (all entries for a dense H) with DAQP's eps. Without
+        it a warm-started solve at lambda = 0 left an active s bound off by 2.6e-11 and the
+        coupling rows by 1.5e-11 (binding_reach_tpc step 254: u_j = +7.7e-12)."""
+        n = len(x)
+        rows = np.vstack([np.eye(n), self.A])  # DAQP's order: [simple bounds; general rows]
+        act = np.flatnonzero(eq | (lam != 0.0))
+        if act.size == 0:
+            return x
+        b = np.where(lam[act] < 0.0, lo[act], hi[act])  # an equality has lo == hi
+        r = rows[act] @ x - b
+        d = np.diag(self.H)
+        hmax = float(np.max(np.abs(d), initial=0.0))
+        eps = max(DAQP_EPS_PROX, np.sqrt(DAQP_ZERO_TOL) * hmax)
+        diagonal = np.count_nonzero(self.H - np.diag(d)) == 0
+        Hr = self.H + np.diag(np.where(d <= DAQP_ZERO_TOL * hmax, eps, 0.0) if diagonal else np.full(n, eps))
+        Wt = np.linalg.solve(Hr, rows[act].T)  # Hr^-1 A_W'
+        return x - Wt @ np.linalg.solve(rows[act] @ Wt, r)
 
     def _violation(self, x) -> float:
         """daqp_glue.c row_violation: 0 for a non-finite x (the step reports QP_NONFINITE)."""
