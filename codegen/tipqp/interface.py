@@ -28,9 +28,10 @@ ABI_VERSION = 3
 BACKENDS: tuple[str, ...] = ("osqp", "daqp")
 BACKEND: dict[str, int] = {name: i for i, name in enumerate(BACKENDS)}
 
-#: DAQP's settings and the tightening 2 (DAQP_TOL_ABS + DAQP_TOL_REL S) of the TPC rows and rate
-#: bounds for the DAQP backend, as runtime/src/daqp_glue.c and qp_daqp.c set them (the reference
-#: planner uses the same; tests/test_backend_daqp_step.py holds the C to these numbers).
+#: DAQP's settings and the tolerance tol = DAQP_TOL_ABS + DAQP_TOL_REL S of the DAQP backend's
+#: tightening (2 tol on the rate bounds, 3 tol on the s bounds; row_tol = tol), as
+#: runtime/src/daqp_glue.c and qp_daqp.c set them (the reference planner uses the same;
+#: tests/test_backend_daqp_step.py holds the C to these numbers).
 DAQP_PRIMAL_TOL = 1e-12
 #: DAQP's stopping test of its semi-proximal path (eta_prox), taken where H is singular: the s block
 #: of the diagonal QP form at lambda = 0. DAQP's default stopped up to 2.4e-6 rad/s from the optimum
