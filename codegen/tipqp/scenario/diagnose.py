@@ -23,12 +23,8 @@ def _feasible(A_eq, b_eq, A_ub, b_ub, lo, hi) -> bool:
 
 
 def _step_data(sym, run, k: int):
-    """Step k's task twist and its constraints in qd alone, as the planner formed them from the
-    log: (task, J, the task rows' values, the rate box lo, hi, A_T and B_T of the edges whose
-    TPC is set). The QP's s = A_T qd - B_T is substituted (s <= s_hi is A_T qd <= B_T + s_hi),
-    so the LPs below need no s variables."""
+    """Step k's task twist and its QP (A dense, l, u) as the planner formed them, from the log."""
     cfg, sc = sym.cfg, run.sc
-    L = QPLayout.of(cfg)
     q = run.cols_of([f"q_{s}" for s in cfg.suffixes])[k]
     qd_prev = run.cols_of([f"qd_{s}" for s in cfg.suffixes])[k - 1] if k > 0 else np.zeros(cfg.nq)
     pose = run.cols_of(["base_x", "base_y", "base_yaw"])[k]
@@ -36,7 +32,15 @@ def _step_data(sym, run, k: int):
     ref_p, ref_R = ref_time.ref_at(sc.ee_ref_p, sc.ee_ref_R, T)
     task = ReferencePlanner(sym.functions, cfg, {}).task_twist(q, pose, ref_p, ref_R, sc.task_gain)
     _, _, A, l, u = qp_at_step(sym.functions["qp"], sc, k, q, qd_prev, task, sc.csp.reshape(-1))
-    A, l, u = np.array(A), np.array(l).ravel(), np.array(u).ravel()
+    return task, np.array(A), np.array(l).ravel(), np.array(u).ravel()
+
+
+def _qd_rows(sym, run, k: int):
+    """Step k's constraints in qd alone: (task, J, the task rows' values, the rate box lo, hi,
+    A_T and B_T of the edges whose TPC is set). The QP's s = A_T qd - B_T is substituted (its
+    bound s <= s_hi is A_T qd <= B_T + s_hi), so the LPs below need no s variables."""
+    L = QPLayout.of(sym.cfg)
+    task, A, l, u = _step_data(sym, run, k)
     s_hi = u[L.sbound]
     on = s_hi < OSQP_INFTY
     A_T, B_T = A[L.couple, L.qd][on], (l[L.couple] + s_hi)[on]
@@ -47,7 +51,7 @@ def path_motion_exists(sym, run, k: int) -> bool:
     """Whether some rate within step k's bounds keeps the TPC rows and moves the end-effectors
     along their task at some speed s >= 0 (J qd = s xdot): an LP over (qd, s), no solver tolerance."""
     cfg = sym.cfg
-    task, J, _task_b, lo, hi, A_T, B_T = _step_data(sym, run, k)
+    task, J, _task_b, lo, hi, A_T, B_T = _qd_rows(sym, run, k)
     if np.any(lo > hi):
         return False
     rows = len(B_T) > 0
@@ -66,7 +70,7 @@ def path_motion_exists(sym, run, k: int) -> bool:
 def infeasibility_reason(sym, run, k: int) -> str:
     """A sentence on the constraints of step k of `run` (a log_view.Run whose step k failed)."""
     cfg = sym.cfg
-    _task, J, task_b, lo, hi, A_T, B_T = _step_data(sym, run, k)
+    _task, J, task_b, lo, hi, A_T, B_T = _qd_rows(sym, run, k)
     nq = cfg.nq
     crossed = [cfg.suffixes[j] for j in range(nq) if lo[j] > hi[j] + 1e-12]
     if crossed:

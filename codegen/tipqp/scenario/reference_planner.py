@@ -221,8 +221,8 @@ class ReferencePlanner:
         """step.c's pattern check: P's pattern holds every (r, c), r <= c < nq, where J'J is
         structurally nonzero, so the relaxed task's 2w J'J fits P's values without a new pattern
         (quantities.qp_data leaves that room as structural zeros)."""
-        nq, nt = self.layout.nq, self.layout.nt
-        Jp = sp.csc_matrix(Ac[:nt, :nq], dtype=float, copy=True)
+        L = self.layout
+        Jp = sp.csc_matrix(Ac[L.task, L.qd], dtype=float, copy=True)  # structural zeros kept: the pattern counts
         Jp.data[:] = 1.0
         need = sp.triu(Jp.T @ Jp).tocoo()
         Pp = sp.csc_matrix(Pc, dtype=float, copy=True)
