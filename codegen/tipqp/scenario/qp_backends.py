@@ -2,10 +2,9 @@
 
 Both take the generated qp function's form, min 1/2 x'Px + q'x s.t. l <= A x <= u (P upper
 triangle and A as CSC), x = [qd; s], rows [task; coupling; rate bounds; s bounds] (qp_layout.py),
-and keep the last data, so that a probe
-can change the bounds only. Use: update(...), reset() for a cold start, solve(). solve() returns
-an object with .x and .info (status_val: the solver's raw status, iter, prim_res, dual_res);
-tipqp_status() maps it to the runtime's code. Neither shares code with the runtime's backends.
+and keep the last data, so that a probe can change the bounds only. Use: update(...), reset() for
+a cold start, solve(). solve() returns an object with .x and .info (status_val: the solver's raw
+status, iter, prim_res, dual_res); tipqp_status() maps it to the runtime's code. Neither shares code with the runtime's backends.
 """
 
 from __future__ import annotations
@@ -130,7 +129,7 @@ class DaqpBackend:
     off (it returned wrong solutions with warm starts, issue 16) and no presolve, as in the
     runtime. Where H is singular (lambda = 0: no cost on s) DAQP's semi-proximal iterations solve
     it, stopped at eta_prox = interface.DAQP_ETA_PROX, and a short one is refined on its active
-    rows as qp_daqp.c does (_refine_short_prox)."""
+    rows as qp_daqp.c refine_short_prox does (_refine)."""
 
     name = "daqp"
 
