@@ -65,7 +65,7 @@ def cases(omms_sym, manifest_settings):
     base = dataclasses.replace(fig7, n_steps=1, q0=q, lam=fig7.lam[:1], load=fig7.load[:1], posture=None)
     ref = ReferencePlanner(omms_sym.functions, fig7.cfg, manifest_settings, backend="daqp")
     data = qp_at_step(omms_sym.functions["qp"], base, 0, q, np.zeros(17), np.zeros(12), base.csp.reshape(-1))
-    J = casadi_to_csc(data[2]).toarray()[:12]
+    J = casadi_to_csc(data[2]).toarray()[:12, :17]  # the task rows on the qd columns (x = [qd; s])
     U, s, _ = np.linalg.svd(J)
     assert s[-1] < 1e-14 < 1e-2 < s[-2]  # rank 11, the twelfth direction lost to rounding
     y = U[:, -1]
@@ -118,13 +118,13 @@ def test_daqp_alone_refuses_the_dependent_task_rows(eps, cases, omms_sym, manife
     assert widened.info.status_val == 1
     # w = row_tol / 2 where a widened row is active, w and DAQP's primal_tol where it is not: 5.0e-12
     # and 5.6e-12 of row_tol 1.0e-11 measured
-    assert 0.5 * ref.row_tol * (1 - 1e-6) <= np.abs(J @ widened.x - task).max() <= ref.row_tol
+    assert 0.5 * ref.row_tol * (1 - 1e-6) <= np.abs(J @ widened.x[:17] - task).max() <= ref.row_tol
 
 
 @pytest.mark.parametrize("eps", (0.0, *EPS))
 def test_singular_task_solved_on_daqp_as_on_osqp(eps, cases, compiled, omms_sym, manifest_settings):
     """Both backends solve the step (TIPQP_OK, task scale 1); DAQP meets the task rows within
-    row_tol (5.0e-12, 5.6e-12 measured of 1.0e-11; the consistent twist to 6e-16 in one iteration,
+    row_tol (5.0e-12, 5.6e-12 measured of 1.0e-11; the consistent twist in 4 iterations,
     no re-solve), the TPC rows and rate bounds of the rebuilt QP with zero violation; qd of the two
     backends agree to OSQP's tolerance (the singular direction leaves the cost's optimum alone)."""
     J, _, out = cases
@@ -136,7 +136,9 @@ def test_singular_task_solved_on_daqp_as_on_osqp(eps, cases, compiled, omms_sym,
     st, row, c = compiled[eps]["daqp"]
     qd = _qd(row, c)
     assert np.abs(J @ qd - task).max() <= 1.0e-11
-    assert (row[c["qp_iter"]] == 1) == (eps == 0.0)  # the re-solve ran exactly when eps > 0
+    # the re-solve ran exactly when eps > 0: the consistent twist takes 4 iterations (fig7's lambda = 0
+    # at its first step: DAQP's proximal path), the refused ones 17 and 15 (the -6 exit, then cold)
+    assert (row[c["qp_iter"]] <= 4) == (eps == 0.0), row[c["qp_iter"]]
     rows = check_qp_solutions(sc, omms_sym, manifest_settings, row[None, :], list(c))
     by = {r.name.split(": ", 1)[1]: r.max_error for r in rows}
     assert next(v for k, v in by.items() if k.startswith("TPC rows")) == 0.0

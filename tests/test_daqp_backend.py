@@ -1,8 +1,10 @@
-"""The DAQP backend (runtime/src/qp_daqp.c, not wired into step() yet) on the QPs the Python
-reference planner solves in experiment 2 (fig7), experiment 4 (fig9, posture; its QP at 8.8 s
-has no solution) and the binding scenario where a tip-over row is active: the same solutions, the
-rows met exactly, the same infeasible QP, warm starts from the previous active set, no heap call
-after assign, and DAQP's exit codes mapped to the backend's statuses."""
+"""The DAQP backend (runtime/src/qp_daqp.c) on the QPs the Python reference planner solves on OSQP
+in experiment 2 (fig7), experiment 4 (fig9, posture; its QP at 8.8 s has no solution) and the
+binding scenario where a tip-over bound is active (lambda = 0: H is singular on s, DAQP's
+semi-proximal path): the same solutions where OSQP solved, the rows met exactly, the same
+infeasible QP, warm starts from the previous active set, no heap call after assign, and DAQP's
+exit codes mapped to the backend's statuses. The QPs are in the diagonal form (quantities.py
+qp_data): x = [qd; s], rows [task; coupling; rate bounds; s bounds]."""
 
 import ctypes
 import json
@@ -23,10 +25,11 @@ from tipqp.bench.daqp_lib import (
 from tipqp.bench.daqp_qps import daqp_form, reference_qps
 from tipqp.paths import repo_root
 from tipqp.runtime_build import generated_dir
+from tipqp.scenario.qp_layout import QPLayout
 from tipqp.scenario.scenario import load_scenario
 
 SCENARIOS = ("fig7", "fig9", "binding_static_tpc")
-OSQP_SOLVED, OSQP_PRIMAL_INFEASIBLE = 1, 3
+OSQP_SOLVED, OSQP_SOLVED_INACCURATE, OSQP_PRIMAL_INFEASIBLE, OSQP_MAX_ITER = 1, 2, 3, 7
 
 
 @pytest.fixture(scope="module")
@@ -36,15 +39,17 @@ def lib(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def ref(omms_sym):
-    """Each scenario's QPs as the reference planner solved them (all 400 steps)."""
+    """Each scenario's QPs as the reference planner met them (all 400 steps). On
+    binding_static_tpc OSQP stops at max_iter in some (lambda = 0: no curvature on s); the
+    reference planner then scales the task, and the main QPs are recorded all the same."""
     man = json.loads((generated_dir(omms_sym.cfg) / "manifest.json").read_text())
     out = {}
     for name in SCENARIOS:
         sc = load_scenario(repo_root() / "scenarios" / f"{name}.toml", fk=omms_sym.fk)
         qps, status = reference_qps(sc, omms_sym, man["qp"]["osqp"]["settings"])
-        # fig9 stops at its infeasible QP (or recovers from it); the others solve every step
-        assert name == "fig9" or (status == 0 and len(qps) == sc.n_steps), (name, status, len(qps))
-        out[name] = [(qp, daqp_form(qp, omms_sym.cfg.ntask)) for qp in qps]
+        # fig9 stops at its infeasible QP (or recovers from it); the others reach every step
+        assert name == "fig9" or len(qps) == sc.n_steps, (name, status, len(qps))
+        out[name] = [(qp, daqp_form(qp, QPLayout.of(omms_sym.cfg))) for qp in qps]
     return out
 
 
@@ -63,29 +68,34 @@ def _chain(lib, pairs, warm):
 
 @pytest.mark.parametrize("name", SCENARIOS)
 def test_warm_started_solutions_match_the_reference_and_meet_the_rows_exactly(lib, ref, omms_cfg, name):
-    nt, ns = omms_cfg.ntask, omms_cfg.ns
+    L = QPLayout.of(omms_cfg)
+    nt, ns, nq, b0, sb = L.nt, L.ns, L.nq, L.b0, L.sb
     pairs = ref[name]
     d0 = pairs[0][1]
-    # the joint-bound rows are DAQP's simple bounds, the task rows its equalities
-    assert d0.ms == omms_cfg.nq and int(d0.eq.sum()) == nt
+    # the rate and s bounds are DAQP's simple bounds (all n variables), the task and coupling rows
+    # its equalities
+    assert d0.ms == nq + ns and int(d0.eq.sum()) == nt + ns
     sols = _chain(lib, pairs, warm=True)
-    tpc_active_steps = infeasible = 0
+    tpc_active_steps = infeasible = osqp_stopped = 0
     for k, ((qp, d), s) in enumerate(zip(pairs, sols, strict=True)):
         if qp.osqp_status == OSQP_PRIMAL_INFEASIBLE:
             assert s.status == STATUS["INFEASIBLE"], (k, STATUS_NAMES[s.status])
             infeasible += 1
             continue
-        assert qp.osqp_status == OSQP_SOLVED and s.status == STATUS["OPTIMAL"], (k, STATUS_NAMES[s.status])
+        assert qp.osqp_status in (OSQP_SOLVED, OSQP_SOLVED_INACCURATE, OSQP_MAX_ITER), (k, qp.osqp_status)
+        assert s.status == STATUS["OPTIMAL"], (k, STATUS_NAMES[s.status])
         x = s.x
         ax = qp.A @ x
-        assert np.max(np.abs(ax[:nt] - qp.u[:nt])) <= 1e-9, k
-        # u_j = A_T x - B_T <= 0 exactly, against the rows before any tightening
-        assert np.all(ax[nt : nt + ns] <= qp.u_raw[nt : nt + ns]), k
-        # the rate bounds the QP holds, exactly (no tolerance)
-        b = slice(nt + ns, None)
-        assert np.all(x >= qp.l[b]) and np.all(x <= qp.u[b]), k
-        # OSQP at eps 1e-10 is within ~3e-9 of the active-set solution
-        assert np.max(np.abs(x - qp.x_ref)) <= 1e-7, k
+        assert np.max(np.abs(ax[: nt + ns] - qp.u[: nt + ns])) <= 1e-9, k  # task and coupling rows
+        # u_j = A_T qd - B_T <= 0 exactly (the command's own indicators, not s)
+        assert np.all(qp.A[nt : nt + ns, :nq] @ x[:nq] - qp.u_raw[nt : nt + ns] <= qp.u_raw[sb:]), k
+        # the rate and s bounds the QP holds, exactly (no tolerance)
+        assert np.all(x >= qp.l[b0:]) and np.all(x <= qp.u[b0:]), k
+        # OSQP at eps 1e-10 is within ~3e-9 of the active-set solution where it solved
+        if qp.osqp_status == OSQP_SOLVED:
+            assert np.max(np.abs(x - qp.x_ref)) <= 1e-7, k
+        else:
+            osqp_stopped += 1
         # KKT: H x + f + [I; A]' lam = 0, multipliers >= 0 at an upper bound, <= 0 at a lower one
         lam = np.zeros(len(qp.l))
         lam[np.concatenate([d.bound_rows, d.general_rows])] = s.lam
@@ -94,10 +104,12 @@ def test_warm_started_solutions_match_the_reference_and_meet_the_rows_exactly(li
         at_hi, at_lo = np.isclose(ax, qp.u, rtol=0, atol=1e-12), np.isclose(ax, qp.l, rtol=0, atol=1e-12)
         assert np.all(lam[~at_hi & ~at_lo] == 0.0), k
         assert np.all(lam[at_hi & ~at_lo] >= 0.0) and np.all(lam[at_lo & ~at_hi] <= 0.0), k
-        tpc_active_steps += bool(np.any(lam[nt : nt + ns] > 0.0))
+        tpc_active_steps += bool(np.any(lam[sb:] > 0.0))
     if name == "binding_static_tpc":
         assert tpc_active_steps >= 200, tpc_active_steps  # the tip-over row binds (README: 260 of 400)
-    elif name == "fig7":
+    else:
+        assert osqp_stopped == 0 or name == "fig9", osqp_stopped
+    if name == "fig7":
         assert tpc_active_steps == 0
     assert infeasible == (name == "fig9"), infeasible  # experiment 4's QP at 8.8 s (README)
 
@@ -108,12 +120,16 @@ def test_warm_start_from_the_previous_active_set_saves_iterations(lib, ref):
     it_w, it_c = np.array([s.iter for s in warm]), np.array([s.iter for s in cold])
     assert [s.warm for s in warm] == [False] + [True] * (len(warm) - 1)
     assert not any(s.warm for s in cold)
-    assert np.median(it_w) == 1 and it_w.max() <= 5, np.bincount(it_w)
-    assert np.median(it_c) >= 5 and it_c.sum() > 2 * it_w.sum(), (np.bincount(it_c), np.bincount(it_w))
+    # lambda = 0: every solve is DAQP's proximal path (eta 1e-14), measured warm median 4, max 9
+    # (sum 1321), cold median 9 (sum 3677); the old form's positive definite H took 1 warm
+    assert np.median(it_w) <= 4 and it_w.max() <= 10, np.bincount(it_w)
+    assert np.median(it_c) >= 6 and it_c.sum() > 2 * it_w.sum(), (np.bincount(it_c), np.bincount(it_w))
     for w, c in zip(warm, cold, strict=True):
-        assert np.max(np.abs(w.x - c.x)) <= 1e-12
-    # fig7 never leaves the task equalities' solution: one iteration per QP either way
-    assert all(s.iter == 1 for s in _chain(lib, ref["fig7"], warm=True))
+        assert np.max(np.abs(w.x - c.x)) <= 1e-12  # 1.6e-13 measured
+    # fig7 never leaves the task equalities' solution: one iteration per QP, but for its first (cold,
+    # at lambda = 0: the proximal path, 4 iterations)
+    its = [s.iter for s in _chain(lib, ref["fig7"], warm=True)]
+    assert its[0] <= 4 and all(i == 1 for i in its[1:]), np.bincount(its)
 
 
 def test_no_heap_call_after_assign_and_the_driver_agrees(lib, ref, tmp_path):
@@ -141,7 +157,9 @@ def test_the_backend_and_daqp_are_clean_under_asan_and_ubsan(ref, tmp_path):
     for mode in ("warm", "cold"):
         r = run_driver(exe, f, mode, 1)
         assert r.allocs == 0 and np.all(r.status == 0), mode
-        assert np.max(np.abs(r.x - np.array([qp.x_ref for qp, _d in pairs]))) <= 1e-7
+        solved = np.array([qp.osqp_status == OSQP_SOLVED for qp, _d in pairs])  # OSQP stops at max_iter in some
+        assert solved.sum() >= 250, solved.sum()
+        assert np.max(np.abs(r.x - np.array([qp.x_ref for qp, _d in pairs]))[solved]) <= 1e-7
 
 
 def test_equality_rows_released_and_restored_between_solves(lib, ref, omms_cfg):

@@ -250,9 +250,15 @@ void tipqp_daqp_reset(tipqp_daqp *d) {
 /* work.sense as the next solve starts: the equality rows active and immutable; the other rows
  * keep their ACTIVE/LOWER bits (warm) or lose them (cold), and a row that was an equality of
  * the last solve and is free now (the relaxed task: bounds at +-1e30) leaves the active set.
- * Bound equalities that DAQP detects itself (AUTO_EQUALITY) stay DAQP's to update. */
+ * Bound equalities that DAQP detects itself (AUTO_EQUALITY) stay DAQP's to update.
+ * A cold solve also starts DAQP's proximal path (a singular H) from x = 0 rather than from the
+ * last solve's x, its first centre: otherwise a reset would leave the next solution dependent on
+ * the history (measured: a chain of binding_static_tpc's QPs after a reset differed from a fresh
+ * workspace's), and a probe's outcome is to depend on its data only (task_scale.c). */
 static void prepare_sense(tipqp_daqp *d, int warm) {
   int i, *sense = d->work.sense;
+  if (!warm)
+    for (i = 0; i < d->n; i++) d->work.x[i] = 0.0;
   for (i = 0; i < d->m; i++) {
     int s = DAQP_ZERO_ROW_SENSE(sense[i]);
     if (d->data.eq[i]) {

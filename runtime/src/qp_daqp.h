@@ -16,7 +16,7 @@
  * returned wrong (feasible, not optimal) solutions in the issue's prototype.
  *
  * A singular H (zero on some variables) is solved by DAQP's semi-proximal method, its stopping test
- * eta_prox = 1e-14 (qp_daqp.c); its centre is the previous solve's x, also after a reset. Its x
+ * eta_prox = 1e-14 (qp_daqp.c); its first centre is the previous solve's x when warm, else 0. Its x
  * is refined on the active rows also after short solves (qp_daqp.c refine_short_prox); lam is
  * that of the solve, before the refinement.
  *
