@@ -59,7 +59,10 @@ FAULTS = {
     "NONFINITE_INPUT": lambda a: {**a, "g_C": [0.0, np.nan, -9.81]},
     "QP_PRIMAL_INFEASIBLE": lambda a: {**a, "ee_ref_p": a["ee_ref_p"] + 1.0},  # 1 m in one step
     "QP_MAX_ITER": lambda a: {**a, "lam": 1e3},  # badly conditioned: OSQP stops at max_iter = 4000
-    "QP_OTHER": lambda a: {**a, "g_C": [0.0, 0.0, -1e200]},  # OSQP's data update overflows
+    # P's s block 2 lambda overflows OSQP's scaling: it finds P non-convex (status_val 9). (The old
+    # fault, g = -1e200, now gives coupling rows l = u = B_T beyond the solvers' 1e30: l > u after
+    # clipping, QP_PRIMAL_INFEASIBLE before any solver runs, test_faults_extreme.)
+    "QP_OTHER": lambda a: {**a, "lam": 1e50},
     "INPUT_RANGE": lambda a: {**a, "margin_threshold": -1.0},
 }
 
@@ -115,8 +118,8 @@ def test_each_fault_has_its_status_and_stays_within_the_acceleration_limits(faul
 
 def test_daqp_solves_what_osqp_stops_on(fig7, omms_runtime_lib):
     """lambda = 1e3 (OSQP: max_iter in every probe, then the safe command) is an ordinary QP for the
-    active set: solved, task met, u <= 0; the overflowing gravity that breaks OSQP's data update is
-    primal infeasible for DAQP, and the step answers with the safe command (u <= 0)."""
+    active set: solved, task met, u <= 0; lambda = 1e50, which OSQP finds non-convex, DAQP's data
+    update refuses as infeasible (no iteration), and the step answers with the safe command (u <= 0)."""
     p = Planner(omms_runtime_lib)
     assert p.backend == "daqp"
     brake = _brake(fig7.cfg)

@@ -45,14 +45,14 @@ def test_overflow_inside_the_generated_code_is_eval(start, omms_runtime_lib):
     r = p.step(**{**a, "qd_prev": qd_prev, "load": np.full(len(cfg.loads), 1e308)}, brake=brake)
     assert r.status == STATUS["EVAL"], r.status_str
     assert _finite(r) and np.all(np.abs(r.qd) < np.abs(qd_prev))  # braking fallback
-    # the same load at 1e300 is still finite in the generated code: OSQP sees it and refuses its
-    # data update; DAQP (the default) forms the problem and finds no rate meeting its rows
+    # the same load at 1e300 is still finite in the generated code, but the coupling rows' B_T
+    # (l = u) lies beyond the solvers' infinity 1e30: clipped, l > u, which step() reports as primal
+    # infeasible before either backend sees the data (no iteration)
     load = np.full(len(cfg.loads), 1e300)
-    r = p.step(**{**a, "load": load}, lam=1.0, tpc_on=False, brake=brake)
-    assert r.status == STATUS["QP_PRIMAL_INFEASIBLE"] and _finite(r), r.status_str
-    p.set_backend("osqp")
-    r = p.step(**{**a, "load": load}, lam=1.0, tpc_on=False, brake=brake)
-    assert r.status == STATUS["QP_OTHER"] and _finite(r), r.status_str
+    for backend in ("daqp", "osqp"):
+        p.set_backend(backend)
+        r = p.step(**{**a, "load": load}, lam=1.0, tpc_on=False, brake=brake)
+        assert r.status == STATUS["QP_PRIMAL_INFEASIBLE"] and r.qp_iter == 0 and _finite(r), (backend, r.status_str)
 
 
 # What the scan reaches on each backend: OSQP also stops at its iteration limit and refuses data
