@@ -206,7 +206,14 @@ class DaqpBackend:
 
         primal_tol, dual_tol, iter_limit = DAQP_PRIMAL_TOL, DAQP_DUAL_TOL, DAQP_ITER_LIMIT
         cold = np.where(eq, DAQP_EQUALITY, 0).astype(np.int32)
-        if self.model is None:
+        if self.model is not None and warm and self.warm and np.array_equal(eq, self.eq):
+            # no sense given: DAQP starts from the last solve's active set
+            e = self.model.update(H=self.H, f=self.f, A=self.A, bupper=hi, blower=lo)
+        else:
+            # Cold: a fresh workspace, whose iterate DAQP zeroes. qp_daqp.c prepare_sense zeroes x
+            # on a cold solve: the first centre of the proximal path (H singular on s at lambda = 0),
+            # which an update with a sense would keep from the last solve, so that a probe's or a
+            # reset's solution depends on its data alone.
             model = daqp.Model()
             model.settings = {
                 "primal_tol": primal_tol,
@@ -218,11 +225,6 @@ class DaqpBackend:
             }
             e, _setup_time = model.setup(self.H, self.f, self.A, hi, lo, cold)
             self.model = model if e >= 0 else None  # a refused setup is tried again on the next data
-        elif warm and self.warm and np.array_equal(eq, self.eq):
-            # no sense given: DAQP starts from the last solve's active set
-            e = self.model.update(H=self.H, f=self.f, A=self.A, bupper=hi, blower=lo)
-        else:
-            e = self.model.update(H=self.H, f=self.f, A=self.A, bupper=hi, blower=lo, sense=cold)
         self.eq = eq
         n = self.H.shape[0]
         if e < 0:
