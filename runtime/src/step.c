@@ -112,7 +112,9 @@ static tipqp_status qp_data(tipqp_planner *p, const tipqp_step_input *in) {
       return TIPQP_ERR_EVAL;
     if (p->qp_lo[i] < -inf) p->qp_lo[i] = -inf;
     if (p->qp_hi[i] > inf) p->qp_hi[i] = inf;
-    if (p->qp_lo[i] > p->qp_hi[i]) return TIPQP_ERR_QP_PRIMAL_INFEASIBLE; /* OSQP would reject the update */
+    /* OSQP would reject the update; a coupling row whose B_T (l = u) lies beyond the solvers' infinity
+     * ends here too, clipped to l > u: the equality cannot be posed to solvers whose bounds end there */
+    if (p->qp_lo[i] > p->qp_hi[i]) return TIPQP_ERR_QP_PRIMAL_INFEASIBLE;
   }
   tighten_rows(p);
   return TIPQP_OK;
