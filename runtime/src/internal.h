@@ -31,6 +31,19 @@ typedef struct tipqp_layout {
   size_t bytes;                                       /* total, without the alignment slack */
 } tipqp_layout;
 
+/* OSQP solves the QP with s = A_T qd - B_T substituted (osqp_glue.c): n = NQ, rows
+ * [task; A_T qd within B_T + the s bounds (the TPC); rates], TIPQP_OSQP_M of them. Its sizes:
+ * OSQP's P and A hold at most the upper triangle of NQ x NQ and A's entries in those rows. */
+#define TIPQP_OSQP_M (TIPQP_NTASK + TIPQP_NS + TIPQP_NQ)
+#define TIPQP_OSQP_P_MAX (TIPQP_NQ * (TIPQP_NQ + 1) / 2)
+typedef struct tipqp_osqp_el {
+  double *W;         /* [NQ*NQ] P_el dense (upper triangle, row-major), gathered into Px */
+  double *Px, *Ax;   /* [OSQP_P_MAX], [A_NNZ]: OSQP's CSC values (its own nnz are smaller) */
+  double *q, *l, *u; /* [NQ], [OSQP_M], [OSQP_M] */
+  double *AT;        /* [NS*NQ] the coupling rows' qd part A_T, dense row-major */
+  double *BT, *D;    /* [NS] the coupling rows' l = u, P's s diagonal */
+} tipqp_osqp_el;
+
 #define TIPQP_MAGIC 0x74697071u /* "tipq": marks an initialised planner */
 
 /* Argument positions of the generated functions (manifest.json "functions"; the names and order
@@ -84,6 +97,7 @@ struct tipqp_planner {
   double *cmd;       /* [QP_N] [braking command clipped into the rate box; its s] (fallback.c) */
   double *tpc_hi;    /* [NS] the step's tightened s-bound upper bounds, the TPC (least tip shifts them) */
   double row_tol;    /* a re-solve's x is accepted when it meets every row within this (step.c tighten_rows) */
+  tipqp_osqp_el el;  /* OSQP's QP with s eliminated, rebuilt by every update (osqp_glue.c) */
   int have_last_safe;
   tipqp_backend backend; /* the QP solver of every solve (qp_backend.c) */
   tipqp_daqp *daqp;      /* DAQP's workspace, inside the planner's block (daqp_glue.c) */
@@ -143,9 +157,9 @@ int TIPQP_API(priv_osqp_pattern_ok)(const casadi_int *spP, const casadi_int *spA
 void TIPQP_API(priv_osqp_reset)(void);
 double TIPQP_API(priv_osqp_infty)(void);
 void TIPQP_API(priv_osqp_eps)(double *eps_abs, double *eps_rel); /* the solver's stopping tolerances */
-int TIPQP_API(priv_osqp_update)(const double *Px, const double *Ax, const double *q, const double *l, const double *u);
-int TIPQP_API(priv_osqp_update_bounds)(const double *l, const double *u); /* no refactorisation */
-void TIPQP_API(priv_osqp_solve)(double *x, tipqp_qp_result *r);
+int TIPQP_API(priv_osqp_update)(tipqp_planner *p);
+int TIPQP_API(priv_osqp_update_bounds)(tipqp_planner *p);              /* no refactorisation */
+void TIPQP_API(priv_osqp_solve)(tipqp_planner *p, tipqp_qp_result *r); /* p->x = [qd; A_T qd - B_T] */
 tipqp_status TIPQP_API(priv_osqp_status_map)(const tipqp_qp_result *r);
 
 /* daqp_glue.c: the QP data in DAQP's dense form (qp_daqp.h), rows [simple bounds; task; coupling] */

@@ -1,6 +1,22 @@
 /* The only runtime file that includes OSQP's headers: pattern check, reset, update, solve.
  * It reads OSQP's private workspace types (types.h) to compare the generated CSC patterns with
- * CasADi's; the OSQP include folders are SYSTEM includes so -Werror applies to this file only. */
+ * CasADi's; the OSQP include folders are SYSTEM includes so -Werror applies to this file only.
+ *
+ * OSQP solves the diagonal form with s eliminated. In x = [qd; s] P's s block is 2 lambda, 0 at
+ * lambda = 0, and there OSQP's ADMM stalls (binding_static_tpc: max_iter 4000 in 96-98 of 400
+ * QPs, where the old form solved all 400). With s = A_T qd - B_T substituted the QP is the old
+ * form's, in qd only (A_T = A[coupling rows, qd columns], B_T their l = u, D = P's s diagonal,
+ * q_s = qlin[s]):
+ *   P_el = P[qd, qd] + A_T' diag(D) A_T,    q_el = qlin[qd] + A_T' (q_s - D B_T),
+ *   rows [task; A_T qd within B_T + the s bounds (the TPC); rates], A_el = A[rows < ROW_SBOUND, qd],
+ * and p->x = [qd; A_T qd - B_T] from OSQP's qd: the coupling rows hold to rounding, the s bounds
+ * within OSQP's tolerance on the TPC rows. The rest of the runtime sees only the diagonal form.
+ * P_el's pattern is triu(struct P[qd, qd] + struct(A_T)' struct(A_T)), A_el's the CasADi entries of
+ * those rows and columns in their order; generate writes OSQP's workspace with them
+ * (generate/osqp_form.py) and init checks them here. */
+#include <math.h>
+#include <string.h>
+
 #include "tipqp_osqp_config.h"
 
 #include "osqp.h"
@@ -11,22 +27,72 @@
 #include "internal.h"
 
 #define S (TIPQP_OSQP_SOLVER)
+#define NQ TIPQP_NQ
+#define NS TIPQP_NS
+#define NT TIPQP_NTASK
 
-/* 1 if the CasADi pattern sp equals the CSC matrix M entry for entry (same order). */
-static int same_pattern(const casadi_int *sp, const OSQPCscMatrix *M) {
-  casadi_int nnz = TIPQP_API(priv_sp_nnz)(sp), k, r, c;
-  if (M->m != sp[0] || M->n != sp[1] || M->p[M->n] != nnz) return 0;
-  for (k = 0; k < nnz; k++) {
-    TIPQP_API(priv_sp_entry)(sp, k, &r, &c);
-    if (M->i[k] != r || k < M->p[c] || k >= M->p[c + 1]) return 0;
-  }
+/* CasADi's pattern column by column, also in the short dense form [nrow, ncol, 1]. */
+static casadi_int col_begin(const casadi_int *sp, casadi_int c) {
+  return sp[2] == 1 ? c * sp[0] : sp[2 + c];
+}
+
+static casadi_int row_of(const casadi_int *sp, casadi_int k) {
+  return sp[2] == 1 ? k % sp[0] : sp[3 + sp[1] + k];
+}
+
+static int has_entry(const casadi_int *sp, casadi_int r, casadi_int c) {
+  casadi_int k;
+  for (k = col_begin(sp, c); k < col_begin(sp, c + 1); k++)
+    if (row_of(sp, k) == r) return 1;
+  return 0;
+}
+
+/* 1 if (r, c), r <= c < NQ, is in P_el's pattern: P's own qd entry or a coupling row in both columns. */
+static int el_has(const casadi_int *spP, const casadi_int *spA, casadi_int r, casadi_int c) {
+  int j;
+  if (has_entry(spP, r, c)) return 1;
+  for (j = 0; j < NS; j++)
+    if (has_entry(spA, NT + j, r) && has_entry(spA, NT + j, c)) return 1;
+  return 0;
+}
+
+/* What the substitution relies on beyond memory.c's checks: s enters the cost through P's diagonal
+ * only (no qd-s or s-s cross term to carry over) and every coupling row holds its own -s_j. */
+static int s_structure_ok(const casadi_int *spP, const casadi_int *spA) {
+  casadi_int c, k;
+  int j;
+  for (c = TIPQP_COL_S; c < TIPQP_QP_N; c++)
+    for (k = col_begin(spP, c); k < col_begin(spP, c + 1); k++)
+      if (row_of(spP, k) != c) return 0;
+  for (j = 0; j < NS; j++)
+    if (!has_entry(spA, TIPQP_ROW_COUPLE + j, TIPQP_COL_S + j)) return 0;
   return 1;
 }
 
+/* OSQP's workspace holds exactly P_el's and A_el's patterns, computed from CasADi's spP and spA. */
 int TIPQP_API(priv_osqp_pattern_ok)(const casadi_int *spP, const casadi_int *spA) {
   const OSQPData *d = S.work->data;
-  if (d->n != TIPQP_QP_N || d->m != TIPQP_QP_M) return 0;
-  return same_pattern(spP, d->P->csc) && same_pattern(spA, d->A->csc);
+  const OSQPCscMatrix *P = d->P->csc, *A = d->A->csc;
+  casadi_int r, c, k, ka;
+  if (d->n != NQ || d->m != TIPQP_OSQP_M || P->m != NQ || P->n != NQ || A->m != TIPQP_OSQP_M || A->n != NQ) return 0;
+  if (spP[0] != TIPQP_QP_N || spP[1] != TIPQP_QP_N || spA[0] != TIPQP_QP_M || spA[1] != TIPQP_QP_N) return 0;
+  if (!s_structure_ok(spP, spA) || P->p[0] != 0 || A->p[0] != 0) return 0;
+  for (c = 0; c < NQ; c++) {
+    k = P->p[c];
+    for (r = 0; r <= c; r++) {
+      if (!el_has(spP, spA, r, c)) continue;
+      if (k >= P->p[c + 1] || P->i[k] != r) return 0;
+      k++;
+    }
+    if (k != P->p[c + 1]) return 0;
+    k = A->p[c];
+    for (ka = col_begin(spA, c); ka < col_begin(spA, c + 1) && row_of(spA, ka) < TIPQP_OSQP_M; ka++) {
+      if (k >= A->p[c + 1] || A->i[k] != row_of(spA, ka)) return 0;
+      k++;
+    }
+    if (k != A->p[c + 1]) return 0;
+  }
+  return 1;
 }
 
 /* Zero iterates and the generated rho, so every init starts from the same solver state. */
@@ -44,30 +110,99 @@ void TIPQP_API(priv_osqp_eps)(double *eps_abs, double *eps_rel) {
   *eps_rel = S.settings->eps_rel;
 }
 
+/* B_T + an s bound v, the bound of A_T qd, clipped to OSQP's infinity; an s bound at or beyond
+ * infinity (either sign) leaves the TPC row's bound on that side absent (absent = -inf for a
+ * lower bound and +inf for an upper one, the contract of generate/osqp_form.py bounds). */
+static double shifted(double b, double v, double absent) {
+  if (fabs(v) >= OSQP_INFTY) return absent;
+  v += b;
+  return v > OSQP_INFTY ? OSQP_INFTY : (v < -OSQP_INFTY ? -OSQP_INFTY : v);
+}
+
+/* l_el, u_el from p's bounds and the B_T of the last full update (a bounds-only change moves task
+ * rows or s bounds, never the coupling rows). */
+static void el_bounds(tipqp_planner *p) {
+  tipqp_osqp_el *e = &p->el;
+  int i;
+  for (i = 0; i < NT; i++) e->l[i] = p->qp_lo[i], e->u[i] = p->qp_hi[i];
+  for (i = 0; i < NS; i++) {
+    e->l[NT + i] = shifted(e->BT[i], p->qp_lo[TIPQP_ROW_SBOUND + i], -OSQP_INFTY);
+    e->u[NT + i] = shifted(e->BT[i], p->qp_hi[TIPQP_ROW_SBOUND + i], OSQP_INFTY);
+  }
+  for (i = TIPQP_ROW_RATE; i < TIPQP_OSQP_M; i++) e->l[i] = p->qp_lo[i], e->u[i] = p->qp_hi[i];
+}
+
+/* P_el, q_el, A_el and the bounds from p's diagonal form; A_T, B_T, D kept for the solve. */
+static void eliminate(tipqp_planner *p) {
+  const casadi_int *spP = p->qp.fn->sparsity_out(TIPQP_QP_OUT_P), *spA = p->qp.fn->sparsity_out(TIPQP_QP_OUT_A);
+  const OSQPCscMatrix *Pel = S.work->data->P->csc;
+  tipqp_osqp_el *e = &p->el;
+  casadi_int r, c, k, n = 0;
+  int j;
+  memset(e->AT, 0, NS * NQ * sizeof(double));
+  memset(e->W, 0, NQ * NQ * sizeof(double));
+  for (c = 0; c < NQ; c++) {
+    for (k = col_begin(spA, c); k < col_begin(spA, c + 1) && (r = row_of(spA, k)) < TIPQP_OSQP_M; k++) {
+      e->Ax[n++] = p->Ax[k]; /* A_el: the same entries in the same order (pattern checked at init) */
+      if (r >= TIPQP_ROW_COUPLE && r < TIPQP_ROW_RATE) e->AT[(r - TIPQP_ROW_COUPLE) * NQ + c] = p->Ax[k];
+    }
+    for (k = col_begin(spP, c); k < col_begin(spP, c + 1); k++) e->W[row_of(spP, k) * NQ + c] = p->Px[k];
+  }
+  for (j = 0; j < NS; j++) {
+    e->BT[j] = p->qp_lo[TIPQP_ROW_COUPLE + j];
+    e->D[j] = 0.0;
+    for (k = col_begin(spP, TIPQP_COL_S + j); k < col_begin(spP, TIPQP_COL_S + j + 1); k++)
+      e->D[j] += p->Px[k]; /* the diagonal entry alone (init: s_structure_ok) */
+  }
+  for (c = 0; c < NQ; c++) {
+    double qc = p->qlin[c];
+    for (j = 0; j < NS; j++) qc += e->AT[j * NQ + c] * (p->qlin[TIPQP_COL_S + j] - e->D[j] * e->BT[j]);
+    e->q[c] = qc;
+    for (r = 0; r <= c; r++) {
+      double w = 0.0;
+      for (j = 0; j < NS; j++) w += e->D[j] * e->AT[j * NQ + r] * e->AT[j * NQ + c];
+      e->W[r * NQ + c] += w;
+    }
+  }
+  for (c = 0; c < NQ; c++)
+    for (k = Pel->p[c]; k < Pel->p[c + 1]; k++) e->Px[k] = e->W[Pel->i[k] * NQ + c];
+  el_bounds(p);
+}
+
 /* All values of P and A (unscale, replace, rescale, refactor), then q, l, u; OSQP's error code.
  * OSQP's Ruiz scaling also looks at the stored q (cost scaling), which at that point is the
  * previous step's q passed through the old scaling: the solver state would then depend on the
  * history in its last bits. Zeroing q first makes every update a function of this step's data. */
-int TIPQP_API(priv_osqp_update)(const double *Px, const double *Ax, const double *q, const double *l, const double *u) {
-  static const OSQPFloat zeros[TIPQP_QP_N] = {0.0};
-  OSQPInt e = osqp_update_data_vec(&S, zeros, OSQP_NULL, OSQP_NULL);
-  if (!e) e = osqp_update_data_mat(&S, Px, OSQP_NULL, TIPQP_P_NNZ, Ax, OSQP_NULL, TIPQP_A_NNZ);
-  if (!e) e = osqp_update_data_vec(&S, q, l, u);
+int TIPQP_API(priv_osqp_update)(tipqp_planner *p) {
+  static const OSQPFloat zeros[NQ] = {0.0};
+  const OSQPData *d = S.work->data;
+  OSQPInt e;
+  eliminate(p);
+  e = osqp_update_data_vec(&S, zeros, OSQP_NULL, OSQP_NULL);
+  if (!e) e = osqp_update_data_mat(&S, p->el.Px, OSQP_NULL, d->P->csc->p[NQ], p->el.Ax, OSQP_NULL, d->A->csc->p[NQ]);
+  if (!e) e = osqp_update_data_vec(&S, p->el.q, p->el.l, p->el.u);
   return (int)e;
 }
 
-int TIPQP_API(priv_osqp_update_bounds)(const double *l, const double *u) {
-  return (int)osqp_update_data_vec(&S, OSQP_NULL, l, u);
+int TIPQP_API(priv_osqp_update_bounds)(tipqp_planner *p) {
+  el_bounds(p);
+  return (int)osqp_update_data_vec(&S, OSQP_NULL, p->el.l, p->el.u);
 }
 
-void TIPQP_API(priv_osqp_solve)(double *x, tipqp_qp_result *r) {
-  int i;
+void TIPQP_API(priv_osqp_solve)(tipqp_planner *p, tipqp_qp_result *r) {
+  const tipqp_osqp_el *e = &p->el;
+  int i, j;
   r->solve_flag = (int)osqp_solve(&S);
   r->status_val = (int)S.info->status_val;
   r->iter = (int)S.info->iter;
   r->prim_res = S.info->prim_res;
   r->dual_res = S.info->dual_res;
-  for (i = 0; i < TIPQP_QP_N; i++) x[i] = S.solution->x[i];
+  for (i = 0; i < NQ; i++) p->x[i] = S.solution->x[i];
+  for (j = 0; j < NS; j++) {
+    double s = -e->BT[j];
+    for (i = 0; i < NQ; i++) s += e->AT[j * NQ + i] * p->x[i];
+    p->x[TIPQP_COL_S + j] = s;
+  }
 }
 
 /* Only OSQP_SOLVED is accepted: "solved inaccurate" meets only 10x the tolerances. */

@@ -1,7 +1,8 @@
 /* The QP solver behind every solve of the step (the main solve, the task-scaling probes, the
  * relaxed re-solve, the safe command and the least-tip bisection): the planner's backend,
- * OSQP (osqp_glue.c, its generated static workspace) or DAQP (daqp_glue.c, a workspace in the
- * planner's block). Both get the same data from p and leave their solution in p->x. */
+ * OSQP (osqp_glue.c, its generated static workspace, on the QP with s eliminated) or DAQP
+ * (daqp_glue.c, a workspace in the planner's block). Both get the same data from p (the diagonal
+ * form) and leave their solution x = [qd; s] in p->x. */
 #include "internal.h"
 
 int TIPQP_API(priv_qp_pattern_ok)(const casadi_int *spP, const casadi_int *spA) {
@@ -22,12 +23,12 @@ void TIPQP_API(priv_qp_tolerance)(const tipqp_planner *p, double *tol_abs, doubl
 
 int TIPQP_API(priv_qp_update)(tipqp_planner *p) {
   if (p->backend == TIPQP_BACKEND_DAQP) return TIPQP_API(priv_daqp_update)(p);
-  return TIPQP_API(priv_osqp_update)(p->Px, p->Ax, p->qlin, p->qp_lo, p->qp_hi);
+  return TIPQP_API(priv_osqp_update)(p);
 }
 
 int TIPQP_API(priv_qp_update_bounds)(tipqp_planner *p) {
   if (p->backend == TIPQP_BACKEND_DAQP) return TIPQP_API(priv_daqp_update_bounds)(p);
-  return TIPQP_API(priv_osqp_update_bounds)(p->qp_lo, p->qp_hi);
+  return TIPQP_API(priv_osqp_update_bounds)(p);
 }
 
 void TIPQP_API(priv_qp_reset)(tipqp_planner *p) {
@@ -41,7 +42,7 @@ void TIPQP_API(priv_qp_solve)(tipqp_planner *p, tipqp_qp_result *r) {
   if (p->backend == TIPQP_BACKEND_DAQP)
     TIPQP_API(priv_daqp_solve)(p, r);
   else
-    TIPQP_API(priv_osqp_solve)(p->x, r);
+    TIPQP_API(priv_osqp_solve)(p, r);
 }
 
 tipqp_status TIPQP_API(priv_qp_status_map)(const tipqp_planner *p, const tipqp_qp_result *r) {
