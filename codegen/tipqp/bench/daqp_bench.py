@@ -55,6 +55,7 @@ def dump(work: Path) -> dict:
         write_qps(work / f"{name}.bin", d)
         np.savez(
             work / f"{name}.npz",
+            layout=np.array([L.nq, L.ns, L.nt]),  # osqp_replay eliminates s (osqp_form.py)
             **{key: np.array([getattr(q, key) for q in qps]) for key in ("P", "q", "A", "l", "u", "x_ref")},
         )
         # a tip-over row active: the command's own u_j within 1e-7 of its (tightened) s bound
@@ -64,33 +65,13 @@ def dump(work: Path) -> dict:
 
 
 def osqp_replay(npz: Path, settings: dict) -> list[tuple[float, int, int]]:
-    """The QPs in order through one OSQP object (update + warm-started solve, as the reference
-    planner does); per QP (OSQP's update + solve time in us, iterations, status)."""
-    import osqp
-    import scipy.sparse as sp
+    """The QPs in order through one OSQP object (update + warm-started solve, s eliminated, as the
+    reference planner does: osqp_settings.replay); per QP (OSQP's update + solve time in us,
+    iterations, status)."""
+    from .osqp_settings import replay
 
-    z = np.load(npz)
-    P, A = z["P"], z["A"]
-    # the structural pattern: every entry that is nonzero in some step (the upper triangle of P)
-    pmask = np.triu(np.any(P != 0.0, axis=0))
-    amask = np.any(A != 0.0, axis=0)
-    Pp, Ap = sp.csc_matrix(pmask.astype(float)), sp.csc_matrix(amask.astype(float))
-    pr, pc = Pp.indices, np.repeat(np.arange(Pp.shape[1]), np.diff(Pp.indptr))
-    ar, ac = Ap.indices, np.repeat(np.arange(Ap.shape[1]), np.diff(Ap.indptr))
-    st = {k: v for k, v in settings.items() if k != "verbose"}
-    s = osqp.OSQP()
-    out = []
-    for k in range(len(P)):
-        px, ax = P[k][pr, pc], A[k][ar, ac]
-        if k == 0:
-            P0 = sp.csc_matrix((np.where(px == 0.0, 1e-30, px), Pp.indices, Pp.indptr), shape=Pp.shape)
-            A0 = sp.csc_matrix((np.where(ax == 0.0, 1e-30, ax), Ap.indices, Ap.indptr), shape=Ap.shape)
-            s.setup(P0, z["q"][k], A0, z["l"][k], z["u"][k], verbose=False, **st)
-        s.update(q=z["q"][k], l=z["l"][k], u=z["u"][k], Px=px, Ax=ax)
-        r = s.solve(raise_error=False)
-        # OSQP's own clocks (update_time: every update since the last solve), Python's overhead excluded
-        out.append(((r.info.update_time + r.info.solve_time) * 1e6, int(r.info.iter), int(r.info.status_val)))
-    return out
+    r = replay(npz, settings)
+    return [(float(t), int(i), int(st)) for t, i, st in zip(r["us"], r["iter"], r["status"], strict=True)]
 
 
 def callgrind(cmd: list[str], toggles: tuple[str, ...], out: Path) -> int:

@@ -1,5 +1,5 @@
 """The QPs of a scenario as the Python reference planner solves them (its OSQP solution beside
-each), and the same QP in the form the DAQP backend takes (runtime/src/qp_daqp.h): the rows from
+each: OSQP solves them with s eliminated, generate/osqp_form.py, and answers x = [qd; s]), and the same QP in the form the DAQP backend takes (runtime/src/qp_daqp.h): the rows from
 b0 on (rate and s bounds, the identity of all n variables) as DAQP's simple bounds, the task and
 coupling rows as its general rows, equalities where l == u."""
 

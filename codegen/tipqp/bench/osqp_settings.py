@@ -2,7 +2,7 @@
 QPs the Python reference planner solves (issue 16 item 3): the termination-check interval, the
 adaptive-rho interval and the Ruiz scaling iterations, each varied from the generated settings,
 the QPs of a scenario replayed in order through one warm-started OSQP object as the runtime does
-(P, A, q, l, u updated every step). Per variant: iterations, failures, accuracy against the rows
+(P, A, q, l, u updated every step, s eliminated as the runtime's OSQP solves them). Per variant: iterations, failures, accuracy against the rows
 as the model states them (before the tightening), the distance to the generated settings'
 solutions, OSQP's own update + solve clocks, and for the variants named in CALLGRIND the
 instructions of osqp_update_data_* + osqp_solve under callgrind. Writes (or replaces) SECTION;
@@ -57,34 +57,46 @@ ALWAYS_COUNTED = ("scaling 4", "check_termination 5, adaptive_rho_interval 10, s
 REPS = 5  # native passes per variant for the clocks (iterations and solutions are the same in each)
 
 
-def replay(npz: Path, settings: dict) -> dict:
-    """daqp_bench.osqp_replay's sequence, also keeping each solution."""
+def replay(npz: Path, settings: dict, layout=None) -> dict:
+    """The QPs in order through one warm-started OSQP object, as the reference planner and the
+    runtime solve them: each step's diagonal-form QP with s eliminated (generate/osqp_form.py),
+    P, A, q, l, u updated; x = [qd; A_T qd - B_T]. layout: nq, ns, nt (default: the npz's own
+    "layout" entry). Also the callgrind side (daqp_bench.osqp_replay)."""
     import osqp
     import scipy.sparse as sp
 
+    from ..generate import osqp_form
+
     z = np.load(npz)
+    if layout is None:
+        layout = osqp_form.Sizes(*(int(v) for v in z["layout"]))
     P, A = z["P"], z["A"]
+    # the structural pattern: every entry that is nonzero in some step (the upper triangle of P)
     pmask = np.triu(np.any(P != 0.0, axis=0))
     amask = np.any(A != 0.0, axis=0)
     Pp, Ap = sp.csc_matrix(pmask.astype(float)), sp.csc_matrix(amask.astype(float))
     pr, pc = Pp.indices, np.repeat(np.arange(Pp.shape[1]), np.diff(Pp.indptr))
     ar, ac = Ap.indices, np.repeat(np.arange(Ap.shape[1]), np.diff(Ap.indptr))
+    el_pattern = osqp_form.p_pattern(Pp, Ap, layout)
     st = {k: v for k, v in settings.items() if k != "verbose"}
     s = osqp.OSQP()
     us, it, status, xs = [], [], [], []
     for k in range(len(P)):
-        px, ax = P[k][pr, pc], A[k][ar, ac]
+        Pk = sp.csc_matrix((P[k][pr, pc], Pp.indices, Pp.indptr), shape=Pp.shape)
+        Ak = sp.csc_matrix((A[k][ar, ac], Ap.indices, Ap.indptr), shape=Ap.shape)
+        Pe, qe, Ae, le, ue = osqp_form.eliminate(Pk, z["q"][k], Ak, z["l"][k], z["u"][k], layout, el_pattern)
         if k == 0:
             # every structural entry present at setup (a zero of step 0 would drop from the pattern)
-            P0 = sp.csc_matrix((np.where(px == 0.0, 1e-30, px), Pp.indices, Pp.indptr), shape=Pp.shape)
-            A0 = sp.csc_matrix((np.where(ax == 0.0, 1e-30, ax), Ap.indices, Ap.indptr), shape=Ap.shape)
-            s.setup(P0, z["q"][k], A0, z["l"][k], z["u"][k], verbose=False, **st)
-        s.update(q=z["q"][k], l=z["l"][k], u=z["u"][k], Px=px, Ax=ax)
+            P0 = sp.csc_matrix((np.where(Pe.data == 0.0, 1e-30, Pe.data), Pe.indices, Pe.indptr), shape=Pe.shape)
+            A0 = sp.csc_matrix((np.where(Ae.data == 0.0, 1e-30, Ae.data), Ae.indices, Ae.indptr), shape=Ae.shape)
+            s.setup(P0, qe, A0, le, ue, verbose=False, **st)
+        s.update(q=qe, l=le, u=ue, Px=Pe.data, Ax=Ae.data)
         r = s.solve(raise_error=False)
+        # OSQP's own clocks (update_time: every update since the last solve), Python's overhead excluded
         us.append((r.info.update_time + r.info.solve_time) * 1e6)
         it.append(int(r.info.iter))
         status.append(int(r.info.status_val))
-        xs.append(np.full(P.shape[1], np.nan) if r.x is None else np.array(r.x, dtype=float))
+        xs.append(np.full(P.shape[1], np.nan) if r.x is None else osqp_form.restore_x(r.x, Ak, z["l"][k], layout))
     return {"us": np.array(us), "iter": np.array(it), "status": np.array(status), "x": np.array(xs)}
 
 
@@ -113,7 +125,9 @@ def dump(work: Path) -> dict:
         sc = load_scenario(repo_root() / "scenarios" / f"{name}.toml", fk=sym.fk)
         qps, status = reference_qps(sc, sym, settings)
         keys = ("P", "q", "A", "l", "u", "l_raw", "u_raw")
-        np.savez(work / f"{name}.npz", **{key: np.array([getattr(q, key) for q in qps]) for key in keys})
+        arrays = {key: np.array([getattr(q, key) for q in qps]) for key in keys}
+        # the layout, for replay's elimination of s (also in a --replay subprocess)
+        np.savez(work / f"{name}.npz", layout=np.array([cfg.nq, cfg.ns, cfg.ntask]), **arrays)
         out["scenarios"][name] = {"qps": len(qps), "status": status}
     return out
 

@@ -1,5 +1,5 @@
 """QPs dumped by the C bench, solved cold by OSQP (Python, tipqp's settings, with and without
-polishing) and by active-set solvers from PyPI (DAQP, proxsuite's PROXQP dense), each timed by
+polishing, on the QP with s eliminated as the runtime's OSQP solves it) and by active-set solvers from PyPI (DAQP, proxsuite's PROXQP dense), each timed by
 the solver's own clock (setup + solve, Python conversion excluded) and checked for accuracy."""
 
 from __future__ import annotations
@@ -9,6 +9,7 @@ import importlib.util
 import numpy as np
 import scipy.sparse as sp
 
+from ..generate import osqp_form
 from ..interface import DAQP_ETA_PROX
 from ..scenario.qp_layout import QPLayout
 from .stats import summary
@@ -29,15 +30,18 @@ def accuracy(x, A, l, u, ntask: int, ns: int) -> dict:
     return layout.violations(A, l, u, x)
 
 
-def _osqp(P, q, A, l, u, settings: dict, polish: bool):
+def _osqp(P, q, A, l, u, settings: dict, polish: bool, layout: QPLayout):
+    """OSQP on the QP with s eliminated (generate/osqp_form.py), as the runtime and the reference
+    planner solve it; x = [qd; A_T qd - B_T]. The conversion is not timed (OSQP's clocks only)."""
     import osqp
 
     s = osqp.OSQP()
     st = {k: v for k, v in settings.items() if k not in ("verbose", "polishing", "polish")}
-    s.setup(P, q, A, l, u, verbose=False, polishing=polish, **st)
+    s.setup(*osqp_form.eliminate(P, q, A, l, u, layout), verbose=False, polishing=polish, **st)
     r = s.solve(raise_error=False)
     t = r.info.setup_time + r.info.solve_time + (r.info.polish_time if polish else 0.0)
-    return r.x, t * 1e6, int(r.info.status_val) == 1, int(r.info.iter)
+    x = None if r.x is None else osqp_form.restore_x(r.x, A, l, layout)
+    return x, t * 1e6, int(r.info.status_val) == 1, int(r.info.iter)
 
 
 def _daqp(P, q, A, l, u):
@@ -90,8 +94,8 @@ def compare(meta: dict, qps: dict, osqp_settings: dict, ntask: int, ns: int, ks,
     """Each solver on the QPs of steps ks; times (us), failures and worst violations.
     runtime_failed: steps whose QP the runtime itself rejected (its x is then not a solution)."""
     solvers = {
-        "osqp": lambda *a: _osqp(*a, osqp_settings, False),
-        "osqp_polish": lambda *a: _osqp(*a, osqp_settings, True),
+        "osqp": lambda P, *a: _osqp(P, *a, osqp_settings, False, QPLayout(nq=P.shape[0] - ns, ns=ns, nt=ntask)),
+        "osqp_polish": lambda P, *a: _osqp(P, *a, osqp_settings, True, QPLayout(nq=P.shape[0] - ns, ns=ns, nt=ntask)),
         "daqp": _daqp,
         "proxqp_dense": lambda *a: _proxqp(*a, float(osqp_settings.get("eps_abs", 1e-9))),
     }

@@ -17,7 +17,7 @@ from ..model.planner_config import PlannerConfig, load_planner_config
 from ..paths import repo_root
 from ..symbolic.exporter import export_rigid_body
 from ..symbolic.functions import build_functions
-from . import casadi_code
+from . import casadi_code, osqp_form
 from .diff_report import diagnose
 from .freshness import file_problems
 from .manifest import input_record, read_manifest, sha256_file, write_manifest
@@ -61,23 +61,32 @@ def generate_into(cfg: PlannerConfig, record: dict, outdir: Path) -> None:
     files += casadi_code.write_function_table(functions, cfg.robot, outdir)
     files += casadi_code.write_robot_header(cfg, functions, record["input_hash"], outdir)
     nom = functions["qp"](**nominal_inputs(cfg))
-    qp_info = write_osqp(
-        outdir / "osqp",
+    # OSQP's workspace holds the QP with s eliminated (osqp_form.py: ADMM stalls on the diagonal
+    # form's zero s block at lambda = 0); the runtime converts every step's data to it
+    elim = osqp_form.eliminate(
         casadi_to_csc(nom["P"]),
         np.array(nom["qlin"]).ravel(),
         casadi_to_csc(nom["A"]),
         np.array(nom["l"]).ravel(),
         np.array(nom["u"]).ravel(),
+        osqp_form.Sizes(cfg.nq, cfg.ns, cfg.ntask),
+    )
+    qp_info = write_osqp(
+        outdir / "osqp",
+        *elim,
         # OSQP's settings only: the backend choice reaches robot.h, not OSQP's workspace
         {k: v for k, v in cfg.solver.items() if k != "backend"},
         prefix=f"tipqp_{cfg.robot}_",
     )
     qp = functions["qp"]
     qp_record = {
+        # the generated qp function's (diagonal) form, x = [qd; s]
         "n": qp.size1_out("P"),
         "m": qp.size1_out("A"),
         "P_nnz": qp.nnz_out("P"),
         "A_nnz": qp.nnz_out("A"),
+        # OSQP's workspace: s eliminated, its n, m, P_nnz, A_nnz under "osqp"
+        "osqp_form": "eliminated",
         "osqp": qp_info,
     }
     hashes = {p.relative_to(outdir).as_posix(): sha256_file(p) for p in sorted(outdir.rglob("*")) if p.is_file()}

@@ -2,7 +2,8 @@
 
 Both take the generated qp function's form, min 1/2 x'Px + q'x s.t. l <= A x <= u (P upper
 triangle and A as CSC), x = [qd; s], rows [task; coupling; rate bounds; s bounds] (qp_layout.py),
-and keep the last data, so that a probe can change the bounds only. Use: update(...), reset() for
+and keep the last data, so that a probe can change the bounds only. OSQP solves it with s
+eliminated (generate/osqp_form.py, as the runtime's osqp_glue.c) and answers in x = [qd; s]. Use: update(...), reset() for
 a cold start, solve(). solve() returns an object with .x and .info (status_val: the solver's raw
 status, iter, prim_res, dual_res); tipqp_status() maps it to the runtime's code. Neither shares code with the runtime's backends.
 """
@@ -14,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
+from ..generate import osqp_form
 from ..interface import (
     BACKENDS,
     DAQP_DUAL_TOL,
@@ -25,6 +27,7 @@ from ..interface import (
     DAQP_TOL_REL,
     STATUS,
 )
+from .qp_layout import QPLayout
 
 __all__ = ["BACKENDS", "DaqpBackend", "OsqpBackend", "make_backend"]
 
@@ -62,13 +65,24 @@ DAQP_ZERO_TOL = 1e-11
 
 
 class OsqpBackend:
-    """osqp's Python interface at the generated code's settings, warm-started like the runtime's OSQP."""
+    """osqp's Python interface at the generated code's settings, warm-started like the runtime's OSQP.
+
+    OSQP solves the QP with s eliminated (generate/osqp_form.py, as osqp_glue.c): on the diagonal
+    form its ADMM stalled where P's s block is 0 (lambda = 0; binding_static_tpc: max_iter 4000 in
+    96-98 of 400 QPs). update() takes the diagonal form and converts it; an update of l, u only
+    changes OSQP's bounds; solve() returns x = [qd; A_T qd - B_T] of length n = nq + ns, with
+    OSQP's own info (iterations, residuals on the eliminated rows)."""
 
     name = "osqp"
 
-    def __init__(self, settings: dict):
+    def __init__(self, settings: dict, b0: int | None = None, ntask: int | None = None, layout=None):
+        """The diagonal form's layout: given (anything with nq, ns, nt), or from b0 = nt + ns and
+        ntask with nq read off the first update's A (n = nq + ns columns)."""
         self.settings = {k: v for k, v in settings.items() if k != "verbose"}
+        self.layout = None if layout is None else QPLayout(int(layout.nq), int(layout.ns), int(layout.nt))
+        self.b0, self.ntask = b0, ntask
         self.solver = None
+        self.P = self.A = self.qlin = self.l = self.u = None  # the diagonal form's last data
 
     def tol(self, S: float) -> float:
         """step.c tighten_rows: OSQP's unscaled primal tolerance where |A x| <= S."""
@@ -76,23 +90,46 @@ class OsqpBackend:
 
     def update(self, P=None, qlin=None, A=None, l=None, u=None):
         """P and A (CSC, the generated pattern) go together; None keeps what the solver holds."""
+        if P is not None:
+            self.P, self.A = P, A
+            if self.layout is None:
+                ns = self.b0 - self.ntask
+                self.layout = QPLayout(A.shape[1] - ns, ns, self.ntask)
+            if A.shape != (self.layout.m, self.layout.n):
+                raise ValueError(f"OsqpBackend: A {A.shape} is not the diagonal form of {self.layout}")
+        if qlin is not None:
+            self.qlin = np.asarray(qlin, dtype=float).ravel()
+        B_T_before = None if self.l is None else self.l[self.layout.couple]
+        if l is not None:
+            self.l = np.asarray(l, dtype=float).ravel()
+        if u is not None:
+            self.u = np.asarray(u, dtype=float).ravel()
         if self.solver is None:
             import osqp
 
+            self.pattern = osqp_form.p_pattern(self.P, self.A, self.layout)
+            Pe, qe, Ae, le, ue = osqp_form.eliminate(
+                self.P, self.qlin, self.A, self.l, self.u, self.layout, self.pattern
+            )
             # Structural zeros must survive setup so later value updates fit the same pattern.
-            P0, A0 = P.copy(), A.copy()
+            P0, A0 = Pe.copy(), Ae.copy()
             P0.data[P0.data == 0.0] = 1e-30
             A0.data[A0.data == 0.0] = 1e-30
-            self.n, self.m = A.shape[1], A.shape[0]
+            self.n, self.m = Ae.shape[1], Ae.shape[0]
             self.solver = osqp.OSQP()
-            self.solver.setup(P0, qlin, A0, l, u, verbose=False, **self.settings)
+            self.solver.setup(P0, qe, A0, le, ue, verbose=False, **self.settings)
             if self.solver.update is not None:
-                self.solver.update(Px=P.data, Ax=A.data)
+                self.solver.update(Px=Pe.data, Ax=Ae.data)
             return
-        kw = {"q": qlin, "l": l, "u": u}
-        if P is not None:
-            kw.update(Px=P.data, Ax=A.data)
-        self.solver.update(**{k: v for k, v in kw.items() if v is not None})
+        B_T_same = B_T_before is not None and np.array_equal(B_T_before, self.l[self.layout.couple])
+        if P is None and qlin is None and B_T_same:
+            # bounds only (task-scaling probes, least-tip shifts of the s bounds): P_el, q_el, A_el
+            # stay; B_T, which q_el also holds, is the same
+            le, ue = osqp_form.bounds(self.l, self.u, self.layout)
+            self.solver.update(l=le, u=ue)
+            return
+        Pe, qe, Ae, le, ue = osqp_form.eliminate(self.P, self.qlin, self.A, self.l, self.u, self.layout, self.pattern)
+        self.solver.update(q=qe, l=le, u=ue, Px=Pe.data, Ax=Ae.data)
 
     def reset(self):
         """osqp_glue.c priv_osqp_reset: zero iterates and the generated rho."""
@@ -100,11 +137,21 @@ class OsqpBackend:
         self.solver.update_settings(rho=self.settings["rho"])
 
     def solve(self):
-        return self.solver.solve(raise_error=False)
+        """OSQP's result with x = [qd; A_T qd - B_T] (None where OSQP returned no x)."""
+        res = self.solver.solve(raise_error=False)
+        x = None if res.x is None else osqp_form.restore_x(res.x, self.A, self.l, self.layout)
+        return OsqpResult(x, res.y, res.info)
 
     @staticmethod
     def tipqp_status(res) -> int:
         return OSQP_TO_TIPQP.get(res.info.status_val, STATUS["QP_OTHER"])
+
+
+@dataclass
+class OsqpResult:
+    x: np.ndarray | None  # [qd; s] of the diagonal form
+    y: np.ndarray | None  # OSQP's multipliers of the eliminated rows
+    info: object  # OSQP's info (status_val, iter, prim_res, dual_res, ...)
 
 
 @dataclass
@@ -295,10 +342,11 @@ class DaqpBackend:
         return DAQP_TO_TIPQP.get(res.info.status_val, STATUS["QP_OTHER"])
 
 
-def make_backend(name: str, osqp_settings: dict, b0: int, ntask: int):
-    """b0: the first row of the identity block (rate and s bounds); ntask: the task rows."""
+def make_backend(name: str, osqp_settings: dict, b0: int, ntask: int, layout=None):
+    """b0: the first row of the identity block (rate and s bounds); ntask: the task rows; layout
+    (optional for OSQP, which otherwise reads nq off the first QP): the QPLayout."""
     if name == "osqp":
-        return OsqpBackend(osqp_settings)
+        return OsqpBackend(osqp_settings, b0, ntask, layout)
     if name == "daqp":
         return DaqpBackend(b0, ntask)
     raise ValueError(f"unknown QP backend {name!r} (expected one of {', '.join(BACKENDS)})")
