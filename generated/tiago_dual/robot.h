@@ -3,7 +3,7 @@
 #define TIPQP_TIAGO_DUAL_ROBOT_H
 
 #define TIPQP_ROBOT_NAME "tiago_dual"
-#define TIPQP_MANIFEST_HASH "64aa6d710738d0cd01943ee711c2a2414f3353335d71a417cfff1552eb1f292e"
+#define TIPQP_MANIFEST_HASH "0d3b710a35640a69043b3d0dc6430050e3f5b16a5f510b2dfb5e57e7e6c2d35f"
 #define TIPQP_API(name) tipqp_tiago_dual_##name
 #define TIPQP_NQ 16
 #define TIPQP_NWHEEL 2
