@@ -22,7 +22,7 @@ import numpy as np
 
 #: Bumped whenever a public struct, enum value or function signature of planner.h/tools.h changes;
 #: the binding refuses a library that reports another one (planner.h: TIPQP_ABI_VERSION).
-ABI_VERSION = 3
+ABI_VERSION = 4
 
 #: planner.h's tipqp_backend, by planner.toml's [solver] backend name, in the enum's order.
 BACKENDS: tuple[str, ...] = ("osqp", "daqp")
@@ -177,7 +177,7 @@ STEP_OUTPUT: tuple[Field, ...] = (
     _f("osqp_status", "int", None, "the backend's raw status: OSQP status_val or DAQP exit flag (0: none)"),
     _f("prim_res", "double", None, "OSQP primal residual; DAQP: max row violation of its solution"),
     _f("dual_res", "double", None, "OSQP dual residual; DAQP: 0"),
-    _f("max_viol", "double", None, "largest violation of l <= A qd <= u on the CasADi data"),
+    _f("max_viol", "double", None, "largest violation of l <= A x <= u (x = [qd; s]) on the CasADi data"),
     _f("margin", "double", None, "-max_j u_j of the output command (> 0: ZMP strictly inside the CSP)"),
     _f("task_scale", "double", None, "s of J qd = s xdot: 1 task met, < 1 scaled, 0 when no task row held"),
 )

@@ -29,7 +29,7 @@ extern "C" {
 #endif
 
 /** Changes whenever a public struct, enum value or signature changes (tipqp_abi.abi_version). */
-#define TIPQP_ABI_VERSION 3
+#define TIPQP_ABI_VERSION 4
 
 /* Numbers are stable (they are written to logs); new codes are appended. */
 typedef enum tipqp_status {
