@@ -20,6 +20,7 @@ from scipy.spatial.transform import Rotation
 
 from tipqp.build import build_runtime  # noqa: E402
 from tipqp.errors import TipqpError  # noqa: E402
+from tipqp.generate import osqp_form  # noqa: E402
 from tipqp.generate.osqp_code import DEFAULT_SETTINGS, casadi_to_csc, package_sources, write_osqp  # noqa: E402
 from tipqp.runtime.binding import STATUS, Planner, PlannerError  # noqa: E402
 
@@ -159,10 +160,15 @@ def test_osqp_codegen_is_deterministic_and_clean(tmp_path):
 
 
 def test_osqp_pattern_is_the_casadi_pattern(built):
+    # OSQP's workspace holds the QP with s eliminated (osqp_form): n = nq, rows [task; TPC; rates]
     P, _, A, _, _ = toy.nominal_qp(FNS)
     assert (A.data == 0).sum() > 0  # structural entries that are 0 at the nominal point
+    _, _, Ae, _, _ = toy.osqp_qp(FNS)
+    assert (Ae.data == 0).sum() > 0  # kept in the eliminated A as well
+    lay = osqp_form.Sizes(toy.NQ, toy.NS, toy.NTASK)
     rep = built["report"]
-    assert (rep["P_nnz"], rep["A_nnz"]) == (FNS["qp"].nnz_out(0), FNS["qp"].nnz_out(2))
+    assert (rep["n"], rep["m"]) == (toy.NQ, toy.NTASK + toy.NS + toy.NQ)
+    assert (rep["P_nnz"], rep["A_nnz"]) == (osqp_form.p_pattern(P, A, lay).nnz, int(osqp_form.a_pattern(A, lay).sum()))
     assert rep["settings"]["polishing"] is False and rep["settings"]["eps_abs"] == DEFAULT_SETTINGS["eps_abs"]
 
 
@@ -382,12 +388,16 @@ def test_run_stops_at_first_failure(planner):
 # ---------- build variants ----------
 
 
-def test_pattern_mismatch_is_detected(built, tmp_path):
+@pytest.mark.parametrize("variant", ["zeros_dropped", "diagonal_form"])
+def test_pattern_mismatch_is_detected(built, tmp_path, variant):
     gen = tmp_path / "gen"
     shutil.copytree(built["gen"], gen)
-    P, q, A, lo, hi = toy.nominal_qp(FNS)
-    A = A.copy()
-    A.eliminate_zeros()  # an OSQP pattern that dropped CasADi's structural zeros
+    if variant == "zeros_dropped":
+        P, q, A, lo, hi = toy.osqp_qp(FNS)
+        A = A.copy()
+        A.eliminate_zeros()  # an OSQP pattern that dropped CasADi's structural zeros
+    else:
+        P, q, A, lo, hi = toy.nominal_qp(FNS)  # the workspace of x = [qd; s], s not eliminated
     write_osqp(gen / "osqp", P, q, A, lo, hi, None, "tipqp_toy_")
     lib = build_runtime(gen, tmp_path / "build", "toy")
     with pytest.raises(PlannerError) as e:

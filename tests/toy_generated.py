@@ -14,6 +14,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
+from tipqp.generate import osqp_form
 from tipqp.generate.osqp_code import casadi_to_csc, write_osqp
 
 ROBOT = "toy"
@@ -295,6 +296,13 @@ def nominal_qp(fns):
     return (casadi_to_csc(P), np.array(qlin).ravel(), casadi_to_csc(A), np.array(lo).ravel(), np.array(hi).ravel())
 
 
+def osqp_qp(fns):
+    """The nominal QP as OSQP's workspace holds it: s eliminated (generate/osqp_form.py), as
+    the real generator writes it and the runtime's osqp_glue.c converts every update."""
+    P, qlin, A, lo, hi = nominal_qp(fns)
+    return osqp_form.eliminate(P, qlin, A, lo, hi, osqp_form.Sizes(NQ, NS, NTASK))
+
+
 def write_toy_generated(outdir: Path, osqp_settings: dict | None = None) -> dict:
     """Write the whole toy generated folder; returns write_osqp's report."""
     outdir = Path(outdir)
@@ -302,5 +310,5 @@ def write_toy_generated(outdir: Path, osqp_settings: dict | None = None) -> dict
     fns = toy_functions()
     base = _write_casadi(fns, outdir)
     _write_tables(fns, base, outdir)
-    P, qlin, A, lo, hi = nominal_qp(fns)
+    P, qlin, A, lo, hi = osqp_qp(fns)
     return write_osqp(outdir / "osqp", P, qlin, A, lo, hi, osqp_settings, prefix=f"tipqp_{ROBOT}_")
