@@ -7,7 +7,9 @@ and ADMM stopped at max_iter 4000 in 96-98 of its 400 QPs. Init compares OSQP's 
 workspace with the patterns osqp_glue.c computes from the CasADi ones, so a workspace written
 without the fill struct(A_T)' struct(A_T) of P_el is refused."""
 
+import os
 import shutil
+import subprocess
 
 import numpy as np
 import pytest
@@ -20,10 +22,29 @@ from tipqp.generate.pipeline import nominal_inputs
 from tipqp.interface import STATUS
 from tipqp.paths import repo_root
 from tipqp.runtime.binding import Planner, PlannerError
+from tipqp.runtime.scenario_dump import write_scenario_dump
 from tipqp.runtime_build import generated_dir
 from tipqp.scenario.run import run_compiled
 from tipqp.scenario.scenario import load_scenario
 from tipqp.verify.qp_solutions import check_qp_solutions
+
+SAN_ENV = {
+    **os.environ,
+    "ASAN_OPTIONS": "detect_leaks=1:halt_on_error=1:exitcode=99",
+    "UBSAN_OPTIONS": "halt_on_error=1:print_stacktrace=1",
+}
+SAN_MARKERS = ("AddressSanitizer", "LeakSanitizer", "runtime error:", "UndefinedBehaviorSanitizer")
+# the binding reach ends on primal-infeasible steps answered by the safe command: exit 10 + 6
+EXIT = {"binding_static_tpc": 0, "binding_reach_tpc": 10 + STATUS["QP_PRIMAL_INFEASIBLE"]}
+
+
+@pytest.fixture(scope="module")
+def dumps(omms_sym, tmp_path_factory):
+    d = tmp_path_factory.mktemp("osqp_dumps")
+    return {
+        n: write_scenario_dump(load_scenario(repo_root() / "scenarios" / f"{n}.toml", fk=omms_sym.fk), d / f"{n}.bin")
+        for n in EXIT
+    }
 
 
 def test_binding_static_tpc_solves_every_step_on_osqp(omms_sym, omms_runtime_lib):
@@ -65,3 +86,45 @@ def test_init_refuses_an_osqp_workspace_without_the_coupling_fill(omms_cfg, omms
     with pytest.raises(PlannerError) as e:
         Planner(lib)
     assert e.value.status == STATUS["PATTERN_MISMATCH"]
+
+
+@pytest.mark.parametrize("name", sorted(EXIT))
+def test_osqp_steps_make_no_heap_call_and_run_clean_under_asan(
+    name, dumps, omms_runtime_lib, omms_sanitize_lib, tmp_path
+):
+    """The elimination's scratch is carved from the planner's block: run() on OSQP (the binding
+    reach's task-scaling probes, safe command and least-tip bisection included) calls malloc/free
+    zero times, and the ASan + UBSan build reports nothing and logs the same numbers to the last bit."""
+    counted = subprocess.run(
+        [
+            str(omms_runtime_lib.parent / "tipqp_scenario_driver_counted"),
+            "--backend",
+            "osqp",
+            str(dumps[name]),
+            str(tmp_path / "counted.bin"),
+        ],
+        capture_output=True,
+        text=True,
+    )
+    assert counted.returncode == EXIT[name], counted.stderr
+    assert "heap calls of the self-test: 2\n" in counted.stdout and "heap calls in run(): 0\n" in counted.stdout
+    runs = {}
+    for tag, lib, env in (("normal", omms_runtime_lib, None), ("san", omms_sanitize_lib, SAN_ENV)):
+        r = subprocess.run(
+            [
+                str(lib.parent / "tipqp_scenario_driver"),
+                "--backend",
+                "osqp",
+                str(dumps[name]),
+                str(tmp_path / f"{tag}.bin"),
+            ],
+            capture_output=True,
+            text=True,
+            env=env,
+            timeout=600,
+        )
+        assert r.returncode == EXIT[name] and not any(m in r.stderr for m in SAN_MARKERS), r.stderr[-3000:]
+        runs[tag] = np.fromfile(tmp_path / f"{tag}.bin", dtype="<f8")
+    assert runs["normal"].size > 0
+    np.testing.assert_array_equal(runs["san"], runs["normal"])
+    np.testing.assert_array_equal(np.fromfile(tmp_path / "counted.bin", dtype="<f8"), runs["normal"])
