@@ -140,7 +140,7 @@ def test_exporter_failure_is_one_line_and_a_hint_to_the_full_output(tmp_path, mo
     assert str(urdf) in text.splitlines()[0] and len(text.splitlines()) > 2
 
 
-@pytest.mark.parametrize("kib", [100, 300])
+@pytest.mark.parametrize("kib", [100, 200])  # OMMS casadi.c: 296 KiB in the diagonal form (321 KiB before)
 def test_generate_under_a_file_size_limit_is_one_line(tmp_path, monkeypatch, kib):
     """`ulimit -f` during generate: one line, exit 2, nothing swapped in. The limit stops either
     the exporter (killed by SIGXFSZ) or Python's own writes (OSError EFBIG, the folder named)."""

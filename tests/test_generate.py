@@ -48,7 +48,9 @@ def test_manifest_records_inputs_and_signatures(generated_copy, omms_cfg):
         "posture_weight",
         "limit_weight",
     ]
-    assert qp["outputs"][0]["rows"] == omms_cfg.nq
+    # the diagonal form: x = [qd; s], P n x n; OSQP's workspace is generated with s eliminated (n = nq)
+    assert qp["outputs"][0]["rows"] == omms_cfg.nq + omms_cfg.ns
+    assert man["qp"]["osqp_form"] == "eliminated" and man["qp"]["osqp"]["n"] == omms_cfg.nq
     assert man["tools"]["casadi"] and man["urdf"]["sha256"] and man["planner_config"]["sha256"]
     for rel, digest in man["files"].items():
         import hashlib
