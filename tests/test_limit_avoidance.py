@@ -286,9 +286,9 @@ def test_planners_agree_with_joints_resting_on_a_limit(backend, omms_sym, omms_r
     """scenarios/binding_static_tpc_limits.toml: joints 2 rest on their 0 deg limit while the TPC
     binds; compiled and reference planner agree to 1e-6 on either backend. The rates they rest
     with differ by backend since the QP's form x = [qd; s]: DAQP holds the (tightened) rate bound
-    active, a rate of the sign that leaves the limit, where OSQP's are round-off of either sign,
-    the case the ramp exists for (issue 14 item 6; the eliminated form gave both signs on DAQP too:
-    this test's premise up to 3326041)."""
+    active, a rate of the sign that leaves the limit, where OSQP's (which solves with s substituted)
+    are round-off of either sign, the case the ramp exists for (issue 14 item 6; the eliminated
+    form gave both signs on DAQP too: this test's premise up to 3326041)."""
     sc = load_scenario(SCEN / "binding_static_tpc_limits.toml", fk=omms_sym.fk)
     assert sc.limit_weight == 1.0 and sc.tpc_on
     man = read_manifest(generated_dir(sc.cfg) / "manifest.json")
@@ -298,7 +298,7 @@ def test_planners_agree_with_joints_resting_on_a_limit(backend, omms_sym, omms_r
     ref = ReferencePlanner(omms_sym.functions, sc.cfg, man["qp"]["osqp"]["settings"], backend=backend)
     st_r, log_r, cols_r = ref.run(sc)
     assert st_c == st_r and cols[: len(cols_r)] == cols_r and len(log_c) == len(log_r) == sc.n_steps
-    assert st_c == 0 or backend == "osqp"  # measured: OSQP scales the task on 67 steps (lambda = 0 here)
+    assert st_c == 0  # every step solved on both (the diagonal form alone scaled 67 steps on OSQP)
     c = {n: i for i, n in enumerate(cols)}
     for s, leaving in (("l2", 1.0), ("r2", -1.0)):  # l2 on its lower limit, r2 on its upper
         j = sc.cfg.suffixes.index(s)
@@ -308,8 +308,8 @@ def test_planners_agree_with_joints_resting_on_a_limit(backend, omms_sym, omms_r
             # measured: 89 steps, |qd| 2.2e-14 ... 2.1e-11 rad/s, every one leaving the limit
             assert on.sum() >= 50 and np.all(leaving * qd[on] > 0.0), s
         else:
-            # measured: 24 steps (the rest run on scaled tasks), 17 and 7 of either sign
-            assert on.sum() >= 20 and np.sum(qd[on] > 0) >= 5 and np.sum(qd[on] < 0) >= 5, s
+            # measured: 88 steps, 84 leaving and 4 entering (l2; r2 the mirror): round-off of either sign
+            assert on.sum() >= 50 and np.sum(qd[on] > 0) >= 2 and np.sum(qd[on] < 0) >= 2, s
     for prefix in ("qd_", "u_", "zmp_"):
         idx = [i for i, n in enumerate(cols) if n.startswith(prefix)]
         # measured: qd 2.5e-10 rad/s on DAQP, 9.4e-8 on OSQP
