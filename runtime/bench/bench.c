@@ -205,10 +205,11 @@ static void parts_loop(tipqp_planner *p, const bench_scn *s, const states *st, d
     t2 = now_ns();
     (void)eval(&p->monitor, mon_in, mon_out);
     t3 = now_ns();
-    (void)TIPQP_API(priv_osqp_update)(p->Px, p->Ax, p->qlin, p->qp_lo, p->qp_hi);
+    (void)TIPQP_API(priv_osqp_update)(p); /* with s eliminated, as every OSQP update of the step */
     t4 = now_ns();
-    TIPQP_API(priv_osqp_solve)(x, &res);
+    TIPQP_API(priv_osqp_solve)(p, &res);
     t5 = now_ns();
+    memcpy(x, p->x, TIPQP_QP_N * sizeof(double));
     r[C_FK_NS] = (double)(t1 - t0), r[C_QP_NS] = (double)(t2 - t1), r[C_MON_NS] = (double)(t3 - t2);
     r[C_UPD_NS] = (double)(t4 - t3), r[C_SOLVE_NS] = (double)(t5 - t4);
     if (dump) {
