@@ -169,7 +169,9 @@ static void eliminate(tipqp_planner *p) {
   el_bounds(p);
 }
 
-/* All values of P and A (unscale, replace, rescale, refactor), then q, l, u; OSQP's error code.
+/* All values of P and A (unscale, replace, rescale, refactor), then q, l, u; OSQP's error code,
+ * or -1 when the substitution overflowed (D = 2 lambda near the double range times A_T'A_T or
+ * B_T): finite diagonal-form data can give an infinite P_el or q_el, which OSQP is not given.
  * OSQP's Ruiz scaling also looks at the stored q (cost scaling), which at that point is the
  * previous step's q passed through the old scaling: the solver state would then depend on the
  * history in its last bits. Zeroing q first makes every update a function of this step's data. */
@@ -178,6 +180,8 @@ int TIPQP_API(priv_osqp_update)(tipqp_planner *p) {
   const OSQPData *d = S.work->data;
   OSQPInt e;
   eliminate(p);
+  if (!TIPQP_API(priv_all_finite)(p->el.Px, (size_t)d->P->csc->p[NQ]) || !TIPQP_API(priv_all_finite)(p->el.q, NQ))
+    return -1;
   e = osqp_update_data_vec(&S, zeros, OSQP_NULL, OSQP_NULL);
   if (!e) e = osqp_update_data_mat(&S, p->el.Px, OSQP_NULL, d->P->csc->p[NQ], p->el.Ax, OSQP_NULL, d->A->csc->p[NQ]);
   if (!e) e = osqp_update_data_vec(&S, p->el.q, p->el.l, p->el.u);
