@@ -17,6 +17,17 @@ casadi_int TIPQP_API(priv_sp_nnz)(const casadi_int *sp) {
   return is_dense(sp) ? sp[0] * sp[1] : sp[2 + sp[1]];
 }
 
+/* Column c's stored entries are [priv_sp_col_begin(sp, c), priv_sp_col_begin(sp, c + 1)), in the long
+ * and the short dense form: walking a pattern column by column costs O(nnz), where priv_sp_entry
+ * scans the columns for every entry. */
+casadi_int TIPQP_API(priv_sp_col_begin)(const casadi_int *sp, casadi_int c) {
+  return is_dense(sp) ? c * sp[0] : sp[2 + c];
+}
+
+casadi_int TIPQP_API(priv_sp_row)(const casadi_int *sp, casadi_int k) {
+  return is_dense(sp) ? k % sp[0] : sp[3 + sp[1] + k];
+}
+
 /* Row and column of the k-th stored entry (column-major, as both CasADi and OSQP store them). */
 void TIPQP_API(priv_sp_entry)(const casadi_int *sp, casadi_int k, casadi_int *row, casadi_int *col) {
   if (is_dense(sp)) {

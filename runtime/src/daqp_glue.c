@@ -30,23 +30,13 @@
  * widened rows is to meet its task within 1e-9 as any other solved step. */
 #define DAQP_TASK_BAND_MAX 5e-10
 
-/* CasADi's pattern walked column by column (priv_sp_entry would scan the columns for every entry):
- * column c's entries are [col_begin(c), col_begin(c + 1)), also in the short dense form. */
-static casadi_int col_begin(const casadi_int *sp, casadi_int c) {
-  return sp[2] == 1 ? c * sp[0] : sp[2 + c];
-}
-
-static casadi_int row_of(const casadi_int *sp, casadi_int k) {
-  return sp[2] == 1 ? k % sp[0] : sp[3 + sp[1] + k];
-}
-
 int TIPQP_API(priv_daqp_pattern_ok)(const casadi_int *spA) {
   casadi_int k, r, c, seen[NV];
   if (TIPQP_QP_M - TIPQP_ROW_RATE != NV || spA[1] != NV) return 0; /* rate and s bounds: one per variable */
   memset(seen, 0, sizeof seen);
   for (c = 0; c < NV; c++)
-    for (k = col_begin(spA, c); k < col_begin(spA, c + 1); k++) {
-      if ((r = row_of(spA, k)) < TIPQP_ROW_RATE) continue;
+    for (k = SP_COL(spA, c); k < SP_COL(spA, c + 1); k++) {
+      if ((r = SP_ROW(spA, k)) < TIPQP_ROW_RATE) continue;
       if (r - TIPQP_ROW_RATE != c) return 0; /* a bound row must be the identity row of its variable */
       seen[c]++;
     }
@@ -96,15 +86,15 @@ int TIPQP_API(priv_daqp_update)(tipqp_planner *p) {
   casadi_int k, r, c;
   memset(d.H, 0, (size_t)NV * NV * sizeof(double));
   for (c = 0; c < NV; c++)
-    for (k = col_begin(spP, c); k < col_begin(spP, c + 1); k++) {
-      r = row_of(spP, k);
+    for (k = SP_COL(spP, c); k < SP_COL(spP, c + 1); k++) {
+      r = SP_ROW(spP, k);
       d.H[r * NV + c] = d.H[c * NV + r] = p->Px[k];
     }
   memcpy(d.f, p->qlin, NV * sizeof(double));
   memset(d.A, 0, (size_t)NG * NV * sizeof(double));
   for (c = 0; c < NV; c++)
-    for (k = col_begin(spA, c); k < col_begin(spA, c + 1); k++) {
-      if ((r = row_of(spA, k)) < TIPQP_ROW_RATE)
+    for (k = SP_COL(spA, c); k < SP_COL(spA, c + 1); k++) {
+      if ((r = SP_ROW(spA, k)) < TIPQP_ROW_RATE)
         d.A[r * NV + c] = p->Ax[k];
       else if (p->Ax[k] != 1.0)
         return 1;

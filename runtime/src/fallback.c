@@ -46,12 +46,10 @@ void TIPQP_API(priv_fallback)(const tipqp_planner *p, const tipqp_step_input *in
  * it), q = [-2 b; 0]: the cost |qd - b|^2. */
 static void distance_cost(tipqp_planner *p, const double *b) {
   const casadi_int *spP = p->qp.fn->sparsity_out(TIPQP_QP_OUT_P);
-  casadi_int k, r, c;
+  casadi_int k, c;
   int i;
-  for (k = 0; k < TIPQP_P_NNZ; k++) {
-    TIPQP_API(priv_sp_entry)(spP, k, &r, &c);
-    p->Px[k] = r == c && c < TIPQP_COL_S ? 2.0 : 0.0;
-  }
+  for (c = 0; c < TIPQP_QP_N; c++)
+    for (k = SP_COL(spP, c); k < SP_COL(spP, c + 1); k++) p->Px[k] = SP_ROW(spP, k) == c && c < TIPQP_COL_S ? 2.0 : 0.0;
   for (i = 0; i < TIPQP_NQ; i++) p->qlin[i] = -2.0 * b[i];
   for (i = TIPQP_COL_S; i < TIPQP_QP_N; i++) p->qlin[i] = 0.0;
 }

@@ -126,20 +126,10 @@ static int task_dims_ok(void) {
   return sum == TIPQP_NTASK && TIPQP_QP_N == TIPQP_NQ + TIPQP_NS && TIPQP_QP_M == TIPQP_NTASK + 2 * TIPQP_NS + TIPQP_NQ;
 }
 
-/* CasADi's pattern column by column ([nrow, ncol, 1] is the short dense form): column c's entries
- * are [col_begin(c), col_begin(c + 1)). */
-static casadi_int col_begin(const casadi_int *sp, casadi_int c) {
-  return sp[2] == 1 ? c * sp[0] : sp[2 + c];
-}
-
-static casadi_int row_of(const casadi_int *sp, casadi_int k) {
-  return sp[2] == 1 ? k % sp[0] : sp[3 + sp[1] + k];
-}
-
 static int has_entry(const casadi_int *sp, casadi_int r, casadi_int c) {
   casadi_int k;
-  for (k = col_begin(sp, c); k < col_begin(sp, c + 1); k++)
-    if (row_of(sp, k) == r) return 1;
+  for (k = SP_COL(sp, c); k < SP_COL(sp, c + 1); k++)
+    if (SP_ROW(sp, k) == r) return 1;
   return 0;
 }
 
@@ -150,17 +140,17 @@ static int has_entry(const casadi_int *sp, casadi_int r, casadi_int c) {
 static int diag_form_ok(const casadi_int *spP, const casadi_int *spA) {
   casadi_int c, c2, k, k2, r;
   for (c = TIPQP_COL_S; c < TIPQP_QP_N; c++)
-    for (k = col_begin(spA, c); k < col_begin(spA, c + 1); k++) {
-      r = row_of(spA, k);
+    for (k = SP_COL(spA, c); k < SP_COL(spA, c + 1); k++) {
+      r = SP_ROW(spA, k);
       if (r < TIPQP_ROW_COUPLE) return 0;
       if (r < TIPQP_ROW_RATE && r - TIPQP_ROW_COUPLE != c - TIPQP_COL_S) return 0;
     }
   /* (J'J)_{c,c2} is structurally nonzero when some task row has entries in both columns */
   for (c = 0; c < TIPQP_NQ; c++)
-    for (k = col_begin(spA, c); k < col_begin(spA, c + 1) && (r = row_of(spA, k)) < TIPQP_NTASK; k++)
+    for (k = SP_COL(spA, c); k < SP_COL(spA, c + 1) && (r = SP_ROW(spA, k)) < TIPQP_NTASK; k++)
       for (c2 = c; c2 < TIPQP_NQ; c2++)
-        for (k2 = col_begin(spA, c2); k2 < col_begin(spA, c2 + 1); k2++)
-          if (row_of(spA, k2) == r && !has_entry(spP, c, c2)) return 0;
+        for (k2 = SP_COL(spA, c2); k2 < SP_COL(spA, c2 + 1); k2++)
+          if (SP_ROW(spA, k2) == r && !has_entry(spP, c, c2)) return 0;
   return 1;
 }
 

@@ -140,13 +140,13 @@ static void tighten_rows(tipqp_planner *p) {
   const casadi_int *spA = p->qp.fn->sparsity_out(TIPQP_QP_OUT_A);
   const int b0 = TIPQP_ROW_RATE; /* rate row of qd column c: b0 + c */
   double tol_abs, tol_rel, S = 0.0, tol, inf = TIPQP_API(priv_qp_infty)();
-  casadi_int k, r, c;
+  casadi_int k, c;
   int i;
   TIPQP_API(priv_qp_tolerance)(p, &tol_abs, &tol_rel);
   for (i = 0; i < TIPQP_QP_M; i++) p->Ax_qd[i] = 0.0;
-  for (k = 0; k < TIPQP_A_NNZ; k++) {
-    TIPQP_API(priv_sp_entry)(spA, k, &r, &c);
-    if (c < TIPQP_COL_S) p->Ax_qd[r] += fabs(p->Ax[k]) * fmax(fabs(p->qp_lo[b0 + c]), fabs(p->qp_hi[b0 + c]));
+  for (c = 0; c < TIPQP_COL_S; c++) {
+    double xmax = fmax(fabs(p->qp_lo[b0 + c]), fabs(p->qp_hi[b0 + c]));
+    for (k = SP_COL(spA, c); k < SP_COL(spA, c + 1); k++) p->Ax_qd[SP_ROW(spA, k)] += fabs(p->Ax[k]) * xmax;
   }
   for (i = 0; i < TIPQP_QP_M; i++)
     if (p->Ax_qd[i] > S) S = p->Ax_qd[i];
@@ -182,17 +182,16 @@ static void relax_task(tipqp_planner *p, double w) {
   double inf = TIPQP_API(priv_qp_infty)();
   casadi_int k, r, c, i;
   memset(p->Jd, 0, TIPQP_NTASK * TIPQP_NQ * sizeof(double));
-  for (k = 0; k < TIPQP_A_NNZ; k++) {
-    TIPQP_API(priv_sp_entry)(spA, k, &r, &c);
-    if (r < TIPQP_NTASK && c < TIPQP_NQ) p->Jd[r * TIPQP_NQ + c] = p->Ax[k];
-  }
-  for (k = 0; k < TIPQP_P_NNZ; k++) {
-    double s = 0.0;
-    TIPQP_API(priv_sp_entry)(spP, k, &r, &c);
-    if (c >= TIPQP_NQ) continue; /* the s block: J has no s columns */
-    for (i = 0; i < TIPQP_NTASK; i++) s += p->Jd[i * TIPQP_NQ + r] * p->Jd[i * TIPQP_NQ + c];
-    p->Px[k] += 2.0 * w * s;
-  }
+  for (c = 0; c < TIPQP_NQ; c++)
+    for (k = SP_COL(spA, c); k < SP_COL(spA, c + 1); k++)
+      if ((r = SP_ROW(spA, k)) < TIPQP_NTASK) p->Jd[r * TIPQP_NQ + c] = p->Ax[k];
+  for (c = 0; c < TIPQP_NQ; c++) /* the s block: J has no s columns */
+    for (k = SP_COL(spP, c); k < SP_COL(spP, c + 1); k++) {
+      double s = 0.0;
+      r = SP_ROW(spP, k);
+      for (i = 0; i < TIPQP_NTASK; i++) s += p->Jd[i * TIPQP_NQ + r] * p->Jd[i * TIPQP_NQ + c];
+      p->Px[k] += 2.0 * w * s;
+    }
   for (c = 0; c < TIPQP_NQ; c++) {
     double s = 0.0;
     for (i = 0; i < TIPQP_NTASK; i++) s += p->Jd[i * TIPQP_NQ + c] * p->task_vel[i];
