@@ -59,7 +59,8 @@ FAULTS = {
     "NONFINITE_INPUT": lambda a: {**a, "g_C": [0.0, np.nan, -9.81]},
     "QP_PRIMAL_INFEASIBLE": lambda a: {**a, "ee_ref_p": a["ee_ref_p"] + 1.0},  # 1 m in one step
     "QP_MAX_ITER": lambda a: {**a, "lam": 1e3},  # badly conditioned: OSQP stops at max_iter = 4000
-    # P's s block 2 lambda overflows OSQP's scaling: it finds P non-convex (status_val 9). (The old
+    # OSQP solves with s substituted: 2 lambda A_T'A_T overflows its scaling and it finds P
+    # non-convex (status_val 9). (The old
     # fault, g = -1e200, now gives coupling rows l = u = B_T beyond the solvers' 1e30: l > u after
     # clipping, QP_PRIMAL_INFEASIBLE before any solver runs, test_faults_extreme.)
     "QP_OTHER": lambda a: {**a, "lam": 1e50},
