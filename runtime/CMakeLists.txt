@@ -39,7 +39,7 @@ set(CASADI_SOURCES ${TIPQP_CASADI_SOURCES})
 set(OSQP_SOURCES ${TIPQP_OSQP_SOURCES})
 set(RUNTIME_SOURCES
   src/memory.c src/step.c src/run.c src/osqp_glue.c src/casadi_sparsity.c src/geometry.c
-  src/fallback.c src/status.c src/task_scale.c src/qp_backend.c src/daqp_glue.c src/qp_daqp.c)
+  src/fallback.c src/status.c src/task_scale.c src/qp_backend.c src/qp_eliminate.c src/daqp_glue.c src/qp_daqp.c)
 
 set(STRICT -Wall -Wextra -Werror)
 set(OSQP_INCLUDES ${TIPQP_OSQP_INCLUDE_DIRS})

@@ -1,6 +1,7 @@
 """Issue 16: the reference planner's DAQP backend (the pip `daqp` package, scenario/qp_backends.py):
 the QP in the runtime's layout (the diagonal form x = [qd; s]: rate and s-bound rows as simple
-bounds, task and coupling rows as equalities), warm starts, refused data, lambda = 0 (no cost on s),
+bounds, task and coupling rows as equalities; at lambda = 0, no cost on s, the eliminated form),
+warm starts, refused data, a tiny lambda (DAQP's proximal path),
 the widened re-solve of dependent task rows, the runtime's status codes, and whole scenarios against
 the OSQP backend."""
 
@@ -153,26 +154,49 @@ def test_rows_from_b0_on_must_be_the_identity_of_all_variables(row):
 
 
 @pytest.mark.parametrize("seed", [1, 4])
-def test_lambda_zero_no_cost_on_s(seed):
-    """lambda = 0: H singular on s, DAQP's semi-proximal path at eta_prox = DAQP_ETA_PROX. Its x is
-    the eliminated form's solution (s substituted, DAQP on a strictly convex QP) to rounding, and
-    meets the coupling and s-bound rows to rounding: a short proximal solve (here 6 and 4
-    iterations) is refined on its active rows as qp_daqp.c does; unrefined, seed 4's s bound was
-    off by 1.0e-12, which snapping s onto it moved into its coupling row. Seed 1 leaves an s bound
-    active at lambda > 0 too, seed 4 has one s at 0 only at lambda = 0."""
+def test_lambda_zero_solved_in_the_eliminated_form(seed):
+    """lambda = 0 (P's s block 0, H singular on s in the diagonal form): DaqpBackend solves the
+    eliminated form (s substituted, H = P[qd, qd] positive definite, the TPC as general inequality
+    rows), as daqp_glue.c does: no proximal path, 3 iterations (the diagonal form took 6 and 4
+    semi-proximal ones), x bit-equal to DAQP on the eliminated QP built by hand, and x = [qd; A_T qd - B_T]
+    meets the coupling rows and the s bounds to rounding (measured 6.9e-17, 1.6e-16; max s 0, 1.4e-17)."""
     Pf, q, A, l, u = _qp(seed, lam=0.0)
     b = DaqpBackend(B0, NT)
     b.update(*_pair(Pf, q, A, l, u))
     r = b.solve()
-    assert r.info.status_val == 1 and b.proximal and r.info.iter <= 6
+    assert r.info.status_val == 1 and b.eliminated and not b.proximal and r.info.iter == 3
+    assert b.H.shape == (NQ, NQ)
     P, qe, Ae, le, ue = _eliminated(Pf, q, A, l, u)
     e = DaqpBackend(NT + NS, NT)
     e.update(*_pair(P, qe, Ae, le, ue))
     ref = e.solve()
     assert ref.info.status_val == 1 and not e.proximal
-    assert np.max(np.abs(r.x[:NQ] - ref.x)) < 1e-14  # measured 1.4e-17, 8.3e-17
+    assert np.array_equal(r.x[:NQ], ref.x)
     Ax = A @ r.x
-    assert np.max(np.abs(Ax[:B0] - u[:B0])) < 1e-15 and np.all(r.x[NQ:] <= 0.0)  # measured 1.8e-16, 6.2e-17
+    assert np.max(np.abs(Ax[:B0] - u[:B0])) < 1e-15 and np.all(r.x[NQ:] <= 1e-15)
+    assert np.min(np.abs(r.x[NQ:])) < 1e-15  # an active TPC row
+
+
+@pytest.mark.parametrize("seed", [1, 4])
+def test_tiny_lambda_proximal_refined(seed):
+    """lambda = 1e-14 > 0 stays in the diagonal form, where 2 lambda is below DAQP's zero_tol
+    (1e-11 of max H_ii): DAQP's semi-proximal path at eta_prox = DAQP_ETA_PROX, still reachable. Its
+    x is the eliminated form's solution to rounding, and meets the coupling and s-bound rows to
+    rounding: a short proximal solve (here 6 and 4 iterations) is refined on its active rows as
+    qp_daqp.c does; unrefined, seed 4's coupling rows were off by 3.2e-12 (measured)."""
+    Pf, q, A, l, u = _qp(seed, lam=1e-14)
+    b = DaqpBackend(B0, NT)
+    b.update(*_pair(Pf, q, A, l, u))
+    r = b.solve()
+    assert r.info.status_val == 1 and not b.eliminated and b.proximal and r.info.iter <= 6
+    P, qe, Ae, le, ue = _eliminated(Pf, q, A, l, u)
+    e = DaqpBackend(NT + NS, NT)
+    e.update(*_pair(P, qe, Ae, le, ue))
+    ref = e.solve()
+    assert ref.info.status_val == 1 and not e.proximal
+    assert np.max(np.abs(r.x[:NQ] - ref.x)) < 1e-14  # measured 1.4e-17, 5.6e-17
+    Ax = A @ r.x
+    assert np.max(np.abs(Ax[:B0] - u[:B0])) < 1e-15 and np.all(r.x[NQ:] <= 0.0)  # measured 6.9e-17, 6.3e-17
     assert np.any(r.x[NQ:] == 0.0)
 
 
@@ -226,7 +250,7 @@ def test_reference_runs_agree_between_backends(omms_sym, osqp_settings, name):
     # measured: binding_reach_tpc's step 271, s = 1.07421875 vs 1.072265625 (two of the bisection's steps)
     assert np.max(np.abs(log_o[:, scale] - log_d[:, scale])) <= 1.0 / 256.0
     it = c["qp_iter"]
-    # DAQP warm-started: one active-set iteration in most steps where lambda > 0 (fig9_relaxed); at
-    # lambda = 0 (binding_reach_tpc) its semi-proximal path iterates to eta_prox = 1e-14, measured
-    # median 4. OSQP checks termination every 25.
-    assert np.median(log_d[:, it]) == (1 if name == "fig9_relaxed" else 4) and np.median(log_o[:, it]) >= 25
+    # DAQP warm-started: one active-set iteration in most steps, where lambda > 0 (fig9_relaxed)
+    # and at lambda = 0 (binding_reach_tpc: the eliminated form, where the diagonal form's
+    # semi-proximal path took a median of 4). OSQP checks termination every 25.
+    assert np.median(log_d[:, it]) == 1 and np.median(log_o[:, it]) >= 25

@@ -31,15 +31,17 @@ typedef struct tipqp_layout {
   size_t bytes;                                       /* total, without the alignment slack */
 } tipqp_layout;
 
-/* OSQP solves the QP with s = A_T qd - B_T substituted (osqp_glue.c): n = NQ, rows
- * [task; A_T qd within B_T + the s bounds (the TPC); rates], TIPQP_OSQP_M of them. Its sizes:
- * OSQP's P and A hold at most the upper triangle of NQ x NQ and A's entries in those rows. */
-#define TIPQP_OSQP_M (TIPQP_NTASK + TIPQP_NS + TIPQP_NQ)
-#define TIPQP_OSQP_P_MAX (TIPQP_NQ * (TIPQP_NQ + 1) / 2)
+/* The QP with s = A_T qd - B_T substituted (qp_eliminate.c): n = NQ, rows [task; A_T qd within
+ * B_T + the s bounds (the TPC); rates], TIPQP_EL_M of them. OSQP always solves it (osqp_glue.c),
+ * DAQP when P's s block is 0 (daqp_glue.c). P_el holds at most the upper triangle of NQ x NQ,
+ * A_el A's entries in those rows. */
+#define TIPQP_EL_M (TIPQP_NTASK + TIPQP_NS + TIPQP_NQ)
+#define TIPQP_EL_P_MAX (TIPQP_NQ * (TIPQP_NQ + 1) / 2)
+#define TIPQP_OSQP_M TIPQP_EL_M /* OSQP's rows (its generated workspace's m) */
 typedef struct tipqp_osqp_el {
-  double *W;         /* [NQ*NQ] P_el dense (upper triangle, row-major), gathered into Px */
-  double *Px, *Ax;   /* [OSQP_P_MAX], [A_NNZ]: OSQP's CSC values (its own nnz are smaller) */
-  double *q, *l, *u; /* [NQ], [OSQP_M], [OSQP_M] */
+  double *W;         /* [NQ*NQ] P_el dense (upper triangle, row-major) */
+  double *Px, *Ax;   /* [EL_P_MAX], [A_NNZ]: OSQP's CSC values of P_el (gathered from W) and A_el */
+  double *q, *l, *u; /* [NQ], [EL_M], [EL_M]: q_el and A_el's bounds in its row order */
   double *AT;        /* [NS*NQ] the coupling rows' qd part A_T, dense row-major */
   double *BT, *D;    /* [NS] the coupling rows' l = u, P's s diagonal */
 } tipqp_osqp_el;
@@ -97,12 +99,16 @@ struct tipqp_planner {
   double *cmd;       /* [QP_N] [braking command clipped into the rate box; its s] (fallback.c) */
   double *tpc_hi;    /* [NS] the step's tightened s-bound upper bounds, the TPC (least tip shifts them) */
   double row_tol;    /* a re-solve's x is accepted when it meets every row within this (step.c tighten_rows) */
-  tipqp_osqp_el el;  /* OSQP's QP with s eliminated, rebuilt by every update (osqp_glue.c) */
+  tipqp_osqp_el el;  /* the QP with s eliminated, rebuilt by an update of OSQP or of DAQP's eliminated form */
   int have_last_safe;
   tipqp_backend backend; /* the QP solver of every solve (qp_backend.c) */
-  tipqp_daqp *daqp;      /* DAQP's workspace, inside the planner's block (daqp_glue.c) */
+  tipqp_daqp *daqp;      /* DAQP's workspace of the diagonal form, inside the planner's block (daqp_glue.c) */
   void *daqp_mem;        /* the block part it is carved from, daqp_bytes long */
   size_t daqp_bytes;
+  tipqp_daqp *daqp_el; /* DAQP's workspace of the eliminated form (P's s block 0), in the block too */
+  void *daqp_el_mem;
+  size_t daqp_el_bytes;
+  int daqp_form; /* the form of DAQP's last full update: TIPQP_DAQP_FORM_* (daqp_glue.c) */
 };
 
 /* The QP's variables x = [qd (NQ); s (NS)], s = A_T qd - B_T the tip-over indicators u (eq. 40);
@@ -166,10 +172,19 @@ int TIPQP_API(priv_osqp_update_bounds)(tipqp_planner *p);              /* no ref
 void TIPQP_API(priv_osqp_solve)(tipqp_planner *p, tipqp_qp_result *r); /* p->x = [qd; A_T qd - B_T] */
 tipqp_status TIPQP_API(priv_osqp_status_map)(const tipqp_qp_result *r);
 
-/* daqp_glue.c: the QP data in DAQP's dense form (qp_daqp.h), rows [simple bounds; task; coupling] */
+/* qp_eliminate.c: the diagonal form with s substituted, into p->el (OSQP's QP; DAQP's when P's s
+ * block is 0) */
+int TIPQP_API(priv_el_substitute)(tipqp_planner *p); /* A_T, B_T, D, P_el (W), q_el, A_el, bounds; 0: overflow */
+void TIPQP_API(priv_el_bounds)(tipqp_planner *p);    /* l_el, u_el only (B_T of the last substitution) */
+void TIPQP_API(priv_el_restore_x)(tipqp_planner *p, const double *qd); /* p->x = [qd; A_T qd - B_T] */
+int TIPQP_API(priv_el_s_cost_zero)(const tipqp_planner *p);            /* every entry of P's s block is 0 */
+
+/* daqp_glue.c: the QP data in DAQP's dense form (qp_daqp.h), rows [simple bounds; task; coupling],
+ * or with s eliminated, [rate bounds; task; TPC] (TIPQP_DAQP_FORM_EL) */
+enum { TIPQP_DAQP_FORM_NONE, TIPQP_DAQP_FORM_DIAG, TIPQP_DAQP_FORM_EL };
 int TIPQP_API(priv_daqp_pattern_ok)(const casadi_int *spA); /* A from TIPQP_ROW_RATE on: the identity pattern */
-size_t TIPQP_API(priv_daqp_bytes)(void);
-int TIPQP_API(priv_daqp_assign)(tipqp_planner *p); /* 0 if the block or the dimensions are refused */
+size_t TIPQP_API(priv_daqp_bytes)(int form);                /* the workspace of TIPQP_DAQP_FORM_DIAG or _EL */
+int TIPQP_API(priv_daqp_assign)(tipqp_planner *p);          /* 0 if the block or the dimensions are refused */
 void TIPQP_API(priv_daqp_unassign)(tipqp_planner *p);
 void TIPQP_API(priv_daqp_tolerance)(double *tol_abs, double *tol_rel);
 int TIPQP_API(priv_daqp_update)(tipqp_planner *p);

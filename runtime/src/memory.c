@@ -1,4 +1,4 @@
-/* memory_size and init: the planner and all its work arrays (DAQP's workspace too) are carved from
+/* memory_size and init: the planner and all its work arrays (DAQP's two workspaces too) are carved from
  * one caller block, and the generated functions are checked against robot.h and OSQP's generated
  * matrices. */
 #include <stdint.h>
@@ -49,19 +49,21 @@ static void carve(cursor *c, const tipqp_layout *L, tipqp_planner *p) {
       take(c, TIPQP_QP_N * sizeof(double)),    take(c, TIPQP_QP_N * sizeof(double)),
       take(c, TIPQP_NS * sizeof(double)),
   };
-  double *el[] = {/* OSQP's QP with s eliminated (tipqp_osqp_el, osqp_glue.c) */
+  double *el[] = {/* the QP with s eliminated (tipqp_osqp_el, qp_eliminate.c) */
                   take(c, TIPQP_NQ * TIPQP_NQ * sizeof(double)),
-                  take(c, TIPQP_OSQP_P_MAX * sizeof(double)),
+                  take(c, TIPQP_EL_P_MAX * sizeof(double)),
                   take(c, TIPQP_A_NNZ * sizeof(double)),
                   take(c, TIPQP_NQ * sizeof(double)),
-                  take(c, TIPQP_OSQP_M * sizeof(double)),
-                  take(c, TIPQP_OSQP_M * sizeof(double)),
+                  take(c, TIPQP_EL_M * sizeof(double)),
+                  take(c, TIPQP_EL_M * sizeof(double)),
                   take(c, TIPQP_NS * TIPQP_NQ * sizeof(double)),
                   take(c, TIPQP_NS * sizeof(double)),
                   take(c, TIPQP_NS * sizeof(double))};
-  void *daqp = take(c, TIPQP_API(priv_daqp_bytes)());
+  void *daqp = take(c, TIPQP_API(priv_daqp_bytes)(TIPQP_DAQP_FORM_DIAG));
+  void *daqp_el = take(c, TIPQP_API(priv_daqp_bytes)(TIPQP_DAQP_FORM_EL));
   if (p) {
-    p->daqp_mem = daqp, p->daqp_bytes = TIPQP_API(priv_daqp_bytes)();
+    p->daqp_mem = daqp, p->daqp_bytes = TIPQP_API(priv_daqp_bytes)(TIPQP_DAQP_FORM_DIAG);
+    p->daqp_el_mem = daqp_el, p->daqp_el_bytes = TIPQP_API(priv_daqp_bytes)(TIPQP_DAQP_FORM_EL);
     p->Px = d[0], p->qlin = d[1], p->Ax = d[2], p->qp_lo = d[3], p->qp_hi = d[4], p->task_vel = d[5];
     p->x = d[6], p->Ax_qd = d[7], p->ee_p_C = d[8], p->ee_R_C = d[9], p->last_safe = d[10];
     p->Jd = d[11], p->xbest = d[12], p->cmd = d[13], p->tpc_hi = d[14];
@@ -205,7 +207,8 @@ tipqp_status TIPQP_API(init)(void *mem, size_t size, tipqp_planner **out) {
   unsigned char *base = (unsigned char *)mem + pad;
   /* the live planner's own block may be initialised again: that is a reset, not a second planner */
   if (live && (unsigned char *)live != base) return TIPQP_ERR_ALREADY_INITIALISED;
-  if (L.sz_arg[0] < 0 || L.sz_arg[1] < 0 || L.sz_arg[2] < 0 || !patterns_ok() || TIPQP_API(priv_daqp_bytes)() == 0)
+  if (L.sz_arg[0] < 0 || L.sz_arg[1] < 0 || L.sz_arg[2] < 0 || !patterns_ok() ||
+      TIPQP_API(priv_daqp_bytes)(TIPQP_DAQP_FORM_DIAG) == 0 || TIPQP_API(priv_daqp_bytes)(TIPQP_DAQP_FORM_EL) == 0)
     return TIPQP_ERR_PATTERN_MISMATCH;
   if (live) TIPQP_API(priv_daqp_unassign)(live); /* a reset: DAQP's guards (ASan) before the memset */
   memset(base, 0, L.bytes); /* all-zero bytes are 0.0 / NULL on the IEEE-754 targets we build for */

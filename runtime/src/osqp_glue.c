@@ -2,7 +2,8 @@
  * It reads OSQP's private workspace types (types.h) to compare the generated CSC patterns with
  * CasADi's; the OSQP include folders are SYSTEM includes so -Werror applies to this file only.
  *
- * OSQP solves the diagonal form with s eliminated. In x = [qd; s] P's s block is 2 lambda, 0 at
+ * OSQP solves the diagonal form with s eliminated (qp_eliminate.c, shared with DAQP's
+ * eliminated form). In x = [qd; s] P's s block is 2 lambda, 0 at
  * lambda = 0, and there OSQP's ADMM stalls (binding_static_tpc: max_iter 4000 in 96-98 of 400
  * QPs, where the old form solved all 400). With s = A_T qd - B_T substituted the QP is the old
  * form's, in qd only (A_T = A[coupling rows, qd columns], B_T their l = u, D = P's s diagonal,
@@ -110,63 +111,13 @@ void TIPQP_API(priv_osqp_eps)(double *eps_abs, double *eps_rel) {
   *eps_rel = S.settings->eps_rel;
 }
 
-/* B_T + an s bound v, the bound of A_T qd, clipped to OSQP's infinity; an s bound at or beyond
- * infinity (either sign) leaves the TPC row's bound on that side absent (absent = -inf for a
- * lower bound and +inf for an upper one, the contract of generate/osqp_form.py bounds). */
-static double shifted(double b, double v, double absent) {
-  if (fabs(v) >= OSQP_INFTY) return absent;
-  v += b;
-  return v > OSQP_INFTY ? OSQP_INFTY : (v < -OSQP_INFTY ? -OSQP_INFTY : v);
-}
-
-/* l_el, u_el from p's bounds and the B_T of the last full update (a bounds-only change moves task
- * rows or s bounds, never the coupling rows). */
-static void el_bounds(tipqp_planner *p) {
-  tipqp_osqp_el *e = &p->el;
-  int i;
-  for (i = 0; i < NT; i++) e->l[i] = p->qp_lo[i], e->u[i] = p->qp_hi[i];
-  for (i = 0; i < NS; i++) {
-    e->l[NT + i] = shifted(e->BT[i], p->qp_lo[TIPQP_ROW_SBOUND + i], -OSQP_INFTY);
-    e->u[NT + i] = shifted(e->BT[i], p->qp_hi[TIPQP_ROW_SBOUND + i], OSQP_INFTY);
-  }
-  for (i = TIPQP_ROW_RATE; i < TIPQP_OSQP_M; i++) e->l[i] = p->qp_lo[i], e->u[i] = p->qp_hi[i];
-}
-
-/* P_el, q_el, A_el and the bounds from p's diagonal form; A_T, B_T, D kept for the solve. */
-static void eliminate(tipqp_planner *p) {
-  const casadi_int *spP = p->qp.fn->sparsity_out(TIPQP_QP_OUT_P), *spA = p->qp.fn->sparsity_out(TIPQP_QP_OUT_A);
+/* P_el's values in OSQP's CSC order from the dense upper triangle qp_eliminate.c forms. */
+static void gather_P(tipqp_planner *p) {
   const OSQPCscMatrix *Pel = S.work->data->P->csc;
   tipqp_osqp_el *e = &p->el;
-  casadi_int r, c, k, n = 0;
-  int j;
-  memset(e->AT, 0, NS * NQ * sizeof(double));
-  memset(e->W, 0, NQ * NQ * sizeof(double));
-  for (c = 0; c < NQ; c++) {
-    for (k = col_begin(spA, c); k < col_begin(spA, c + 1) && (r = row_of(spA, k)) < TIPQP_OSQP_M; k++) {
-      e->Ax[n++] = p->Ax[k]; /* A_el: the same entries in the same order (pattern checked at init) */
-      if (r >= TIPQP_ROW_COUPLE && r < TIPQP_ROW_RATE) e->AT[(r - TIPQP_ROW_COUPLE) * NQ + c] = p->Ax[k];
-    }
-    for (k = col_begin(spP, c); k < col_begin(spP, c + 1); k++) e->W[row_of(spP, k) * NQ + c] = p->Px[k];
-  }
-  for (j = 0; j < NS; j++) {
-    e->BT[j] = p->qp_lo[TIPQP_ROW_COUPLE + j];
-    e->D[j] = 0.0;
-    for (k = col_begin(spP, TIPQP_COL_S + j); k < col_begin(spP, TIPQP_COL_S + j + 1); k++)
-      e->D[j] += p->Px[k]; /* the diagonal entry alone (init: s_structure_ok) */
-  }
-  for (c = 0; c < NQ; c++) {
-    double qc = p->qlin[c];
-    for (j = 0; j < NS; j++) qc += e->AT[j * NQ + c] * (p->qlin[TIPQP_COL_S + j] - e->D[j] * e->BT[j]);
-    e->q[c] = qc;
-    for (r = 0; r <= c; r++) {
-      double w = 0.0;
-      for (j = 0; j < NS; j++) w += e->D[j] * e->AT[j * NQ + r] * e->AT[j * NQ + c];
-      e->W[r * NQ + c] += w;
-    }
-  }
+  casadi_int c, k;
   for (c = 0; c < NQ; c++)
     for (k = Pel->p[c]; k < Pel->p[c + 1]; k++) e->Px[k] = e->W[Pel->i[k] * NQ + c];
-  el_bounds(p);
 }
 
 /* All values of P and A (unscale, replace, rescale, refactor), then q, l, u; OSQP's error code,
@@ -179,9 +130,8 @@ int TIPQP_API(priv_osqp_update)(tipqp_planner *p) {
   static const OSQPFloat zeros[NQ] = {0.0};
   const OSQPData *d = S.work->data;
   OSQPInt e;
-  eliminate(p);
-  if (!TIPQP_API(priv_all_finite)(p->el.Px, (size_t)d->P->csc->p[NQ]) || !TIPQP_API(priv_all_finite)(p->el.q, NQ))
-    return -1;
+  if (!TIPQP_API(priv_el_substitute)(p)) return -1;
+  gather_P(p);
   e = osqp_update_data_vec(&S, zeros, OSQP_NULL, OSQP_NULL);
   if (!e) e = osqp_update_data_mat(&S, p->el.Px, OSQP_NULL, d->P->csc->p[NQ], p->el.Ax, OSQP_NULL, d->A->csc->p[NQ]);
   if (!e) e = osqp_update_data_vec(&S, p->el.q, p->el.l, p->el.u);
@@ -189,24 +139,17 @@ int TIPQP_API(priv_osqp_update)(tipqp_planner *p) {
 }
 
 int TIPQP_API(priv_osqp_update_bounds)(tipqp_planner *p) {
-  el_bounds(p);
+  TIPQP_API(priv_el_bounds)(p);
   return (int)osqp_update_data_vec(&S, OSQP_NULL, p->el.l, p->el.u);
 }
 
 void TIPQP_API(priv_osqp_solve)(tipqp_planner *p, tipqp_qp_result *r) {
-  const tipqp_osqp_el *e = &p->el;
-  int i, j;
   r->solve_flag = (int)osqp_solve(&S);
   r->status_val = (int)S.info->status_val;
   r->iter = (int)S.info->iter;
   r->prim_res = S.info->prim_res;
   r->dual_res = S.info->dual_res;
-  for (i = 0; i < NQ; i++) p->x[i] = S.solution->x[i];
-  for (j = 0; j < NS; j++) {
-    double s = -e->BT[j];
-    for (i = 0; i < NQ; i++) s += e->AT[j * NQ + i] * p->x[i];
-    p->x[TIPQP_COL_S + j] = s;
-  }
+  TIPQP_API(priv_el_restore_x)(p, S.solution->x);
 }
 
 /* Only OSQP_SOLVED is accepted: "solved inaccurate" meets only 10x the tolerances. */

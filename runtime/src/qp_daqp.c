@@ -12,11 +12,15 @@
 #include "utils.h"
 
 #define TIPQP_DAQP_MAGIC 0x64617170u /* "daqp": marks a workspace made by tipqp_daqp_assign */
-/* DAQP's stopping test of its (semi-)proximal outer loop, taken when H is singular (the planner's
- * diagonal QP at lambda = 0: H is 0 on s): it stops once no entry of x moves more than eta / eps
- * between outer iterations. DAQP's default (automatic, 1e-6 at most) stopped up to 2.4e-6 rad/s
- * from the optimum on binding_static_tpc; 1e-14 stops within 1.9e-11 at a median of 4 iterations
- * instead of 1 (the pip wheel, the same sources). interface.DAQP_ETA_PROX holds the same number. */
+/* DAQP's stopping test of its (semi-)proximal outer loop, taken when H is singular: it stops once
+ * no entry of x moves more than eta / eps between outer iterations. At lambda = 0 the planner now
+ * gives DAQP the eliminated form (daqp_glue.c, H positive definite), so the path is left for the
+ * diagonal form with 2 lambda negligible beside P's qd diagonal (DAQP's zero_tol 1e-11 relative:
+ * binding_static_tpc at lambda = 1e-14, 73 of its first 100 steps' solves took it, 3 s variables
+ * regularised) or the qd diagonal negligible beside 2 lambda (lambda = 1e12). There DAQP's default
+ * (automatic, 1e-6 at most) stopped up to 2.4e-6 rad/s from the optimum (binding_static_tpc in the
+ * diagonal form at lambda = 0); 1e-14 stopped within 1.9e-11 (the pip wheel, the same sources).
+ * interface.DAQP_ETA_PROX holds the same number. */
 #define TIPQP_DAQP_ETA_PROX 1e-14
 #define ALIGN ((size_t)16)
 
@@ -274,10 +278,12 @@ static void prepare_sense(tipqp_daqp *d, int warm) {
 /* DAQP refines x on its active rows (daqp_refine_primal: one Newton step on their residuals) after
  * every solve on a positive definite H, but on its proximal path only after more than
  * DAQP_REFINE_MIN_ITER (5) iterations. Shorter proximal solves left active rows off by up to
- * 4.4e-11 (an active s bound of binding_reach_tpc at lambda = 0; snap_active_bounds then moved s
- * off its coupling row by as much, and u_j reached +1.5e-11 against a tightening of 3.4e-11);
- * refined, they are met within 1.1e-14. Called on an optimal solve: WS and lam_star are its
- * active set. */
+ * 4.4e-11 (an active s bound of binding_reach_tpc at lambda = 0 in the diagonal form;
+ * snap_active_bounds then moved s off its coupling row by as much, and u_j reached +1.5e-11
+ * against a tightening of 3.4e-11); refined, they are met within 1.1e-14. lambda = 0 now goes to
+ * the eliminated form, but a tiny lambda > 0 still takes the proximal path in short solves
+ * (lambda = 1e-14 on binding_static_tpc: 2 to 6 iterations, ETA_PROX above). Called on an
+ * optimal solve: WS and lam_star are its active set. */
 static void refine_short_prox(tipqp_daqp *d, const DAQPResult *res, double *x) {
   int i;
   if (res->exitflag != DAQP_EXIT_OPTIMAL || d->work.n_prox == 0 || res->iter > DAQP_REFINE_MIN_ITER) return;

@@ -15,10 +15,11 @@
  * DAQP's equality elimination is off: it allocates on every call, and with warm starts it
  * returned wrong (feasible, not optimal) solutions in the issue's prototype.
  *
- * A singular H (zero on some variables) is solved by DAQP's semi-proximal method, its stopping test
- * eta_prox = 1e-14 (qp_daqp.c); its first centre is the previous solve's x when warm, else 0. Its x
- * is refined on the active rows also after short solves (qp_daqp.c refine_short_prox); lam is
- * that of the solve, before the refinement.
+ * A singular H (zero on some variables; the planner avoids it at lambda = 0 by its eliminated form,
+ * daqp_glue.c, but not for a tiny or a huge lambda > 0) is solved by DAQP's semi-proximal method,
+ * its stopping test eta_prox = 1e-14 (qp_daqp.c); its first centre is the previous solve's x when
+ * warm, else 0. Its x is refined on the active rows also after short solves (qp_daqp.c
+ * refine_short_prox); lam is that of the solve, before the refinement.
  *
  * The data must be finite (step() checks the generated functions' outputs); a bound at or
  * beyond +-1e30 (DAQP_INF, OSQP_INFTY) is absent. Only this file pair sees DAQP's headers. */

@@ -169,24 +169,34 @@ class DaqpResult:
 
 
 class DaqpBackend:
-    """The pip `daqp` package (daqp.Model) on the runtime's layout of the QP (runtime/src/qp_daqp.h):
-    the rows from b0 on (rate bounds and s bounds), the identity of all n variables, are DAQP's
-    simple bounds; the task and coupling rows its general rows, each with l == u an equality held
-    in the active set. Warm-started from the last optimal solve's active set; equality elimination
-    off (it returned wrong solutions with warm starts, issue 16) and no presolve, as in the
-    runtime. Where H is singular (lambda = 0: no cost on s) DAQP's semi-proximal iterations solve
-    it, stopped at eta_prox = interface.DAQP_ETA_PROX, and a short one is refined on its active
-    rows as qp_daqp.c refine_short_prox does (_refine)."""
+    """The pip `daqp` package (daqp.Model) on the runtime's layout of the QP (runtime/src/qp_daqp.h,
+    daqp_glue.c), in one of two forms chosen by each full update:
+    - the diagonal form (P's s block not 0: lambda > 0): the rows from b0 on (rate bounds and s
+      bounds), the identity of all n variables, are DAQP's simple bounds; the task and coupling
+      rows its general rows, each with l == u an equality held in the active set;
+    - the eliminated form (every entry of P's s block 0: lambda = 0, the safe command's distance
+      cost): s = A_T qd - B_T substituted (generate/osqp_form.eliminate, as OSQP's), H = P[qd, qd]
+      positive definite, the rate rows DAQP's simple bounds, the task rows (equalities) and the
+      TPC rows A_T qd within B_T + the s bounds (inequalities) its general rows; x is restored to
+      [qd; A_T qd - B_T] (osqp_form.restore_x). Where the diagonal form's H is singular on s
+      DAQP's semi-proximal path took a median of 4 iterations; this form has the same optimum.
+    Warm-started from the last optimal solve's active set of the same form (a full update that
+    changes the form makes the next solve cold); equality elimination off (it returned wrong
+    solutions with warm starts, issue 16) and no presolve, as in the runtime. Where H is still
+    singular (the diagonal form with 2 lambda negligible beside P's qd diagonal) DAQP's
+    semi-proximal iterations solve it, stopped at eta_prox = interface.DAQP_ETA_PROX, and a short
+    one is refined on its active rows as qp_daqp.c refine_short_prox does (_refine)."""
 
     name = "daqp"
 
     def __init__(self, b0: int, ntask: int):
-        self.b0 = b0  # first simple-bound row (the first rate row)
+        self.b0 = b0  # first simple-bound row (the first rate row), nt + ns in both forms
         self.ntask = ntask  # the task rows: the first general rows, the only ones a re-solve widens
         self.model = None
         self.warm = False  # the model holds the active set of an optimal solve of the same equalities
         self.eq = None
         self.row_tol = 0.0  # step.c's row_tol of the current QP (ReferencePlanner.tightened sets it)
+        self.eliminated = None  # the form of the last full update (None before the first)
 
     @staticmethod
     def tol(S: float) -> float:
@@ -195,41 +205,68 @@ class DaqpBackend:
         return DAQP_TOL_ABS + DAQP_TOL_REL * S
 
     def update(self, P=None, qlin=None, A=None, l=None, u=None):
-        if P is not None:
-            Pu = sp.csc_matrix(P)
-            self.H = np.ascontiguousarray((Pu + sp.triu(Pu, 1).T).toarray())
-            self.proximal = self._proximal()
-            Ad = sp.csc_matrix(A).toarray()
-            n, b0 = Ad.shape[1], self.b0
-            if Ad.shape[0] != b0 + n or not np.array_equal(Ad[b0:], np.eye(n)):
-                raise ValueError("DaqpBackend: the rows from b0 on must be the identity of all n variables")
-            self.A = np.ascontiguousarray(Ad[:b0])
-        if qlin is not None:
-            self.f = np.asarray(qlin, dtype=float).ravel().copy()
+        """A full update (P, qlin, A, l, u) chooses the form; l, u alone (task-scaling probes,
+        least-tip shifts) are mapped in the form of the last full update."""
         if l is not None:
             self.l = np.asarray(l, dtype=float).ravel().copy()
         if u is not None:
             self.u = np.asarray(u, dtype=float).ravel().copy()
+        if P is None:
+            if qlin is not None:
+                raise ValueError("DaqpBackend: qlin changes only with a full update (P, qlin, A, l, u)")
+            if self.eliminated:
+                self.lf, self.uf = osqp_form.bounds(self.l, self.u, self.layout)
+            else:
+                self.lf, self.uf = self.l, self.u
+            return
+        Pu, Ac = sp.csc_matrix(P), sp.csc_matrix(A)
+        self.qlin = np.asarray(qlin, dtype=float).ravel().copy()
+        n, b0 = Ac.shape[1], self.b0
+        ns = b0 - self.ntask
+        self.layout = QPLayout(n - ns, ns, self.ntask)
+        self.Afull = Ac.toarray()  # the diagonal form's rows, for the row violation
+        # daqp_glue.c priv_daqp_update: every entry of P's s columns exactly 0
+        eliminated = bool(np.all(Pu[:, n - ns :].toarray() == 0.0))
+        if eliminated != self.eliminated:
+            self.warm = False  # the other form's active set is no start for this one
+            self.eliminated = eliminated
+        if eliminated:
+            Pe, qe, Ae, le, ue = osqp_form.eliminate(Pu, self.qlin, Ac, self.l, self.u, self.layout)
+            Pu, Ad, self.f, self.lf, self.uf = Pe, Ae.toarray(), qe, le, ue
+        else:
+            Ad, self.f, self.lf, self.uf = self.Afull, self.qlin, self.l, self.u
+        self.H = np.ascontiguousarray((Pu + sp.triu(Pu, 1).T).toarray())
+        self.proximal = self._proximal()
+        nf = Ad.shape[1]
+        if Ad.shape[0] != b0 + nf or not np.array_equal(Ad[b0:], np.eye(nf)):
+            raise ValueError("DaqpBackend: the rows from b0 on must be the identity of all n variables")
+        self.A = np.ascontiguousarray(Ad[:b0])
 
     def reset(self):
         self.warm = False
 
     def _daqp_rows(self):
-        """bupper, blower and the equality mask in DAQP's order: [simple bounds; general rows]."""
-        b0 = self.b0
-        lo = np.maximum(np.concatenate([self.l[b0:], self.l[:b0]]), -DAQP_INF)
-        hi = np.minimum(np.concatenate([self.u[b0:], self.u[:b0]]), DAQP_INF)
+        """bupper, blower and the equality mask in DAQP's order: [simple bounds; general rows], of
+        the form in use (lf, uf: its rows, [task; coupling or TPC; bounds])."""
+        b0, lf, uf = self.b0, self.lf, self.uf
+        lo = np.maximum(np.concatenate([lf[b0:], lf[:b0]]), -DAQP_INF)
+        hi = np.minimum(np.concatenate([uf[b0:], uf[:b0]]), DAQP_INF)
         eq = np.zeros(len(lo), dtype=bool)
         n = len(lo) - b0
         # a general row with l == u (the task rows, also scaled, and the coupling rows) is an equality
-        eq[n:] = (self.l[:b0] == self.u[:b0]) & (np.abs(self.u[:b0]) < DAQP_INF)
+        eq[n:] = (lf[:b0] == uf[:b0]) & (np.abs(uf[:b0]) < DAQP_INF)
         return hi, lo, eq
 
     def solve(self):
+        """DAQP's result with x = [qd; s] of the diagonal form (restored in the eliminated form) and
+        prim_res its largest violation of the diagonal form's rows, as daqp_glue.c reports."""
         hi, lo, eq = self._daqp_rows()
         res = self._solve_rows(hi, lo, eq)
         if res.info.status_val == DAQP_OVERDETERMINED:
             res = self._solve_widened(hi, lo, eq, res.info.iter)
+        if self.eliminated:
+            res.x = osqp_form.restore_x(res.x, self.Afull, self.l, self.layout)
+        res.info.prim_res = self._violation(res.x)
         return res
 
     def _solve_widened(self, hi, lo, eq, iters: int) -> DaqpResult:
@@ -278,8 +315,7 @@ class DaqpBackend:
             # DAQP refused the data (lo > hi: its infeasible flag) and kept the old; solve() would
             # answer the old problem. qp_daqp.c: x zeros, the refusal's flag, no iteration.
             self.warm = False
-            x = np.zeros(n)
-            return DaqpResult(x, DaqpInfo(int(e), 0, self._violation(x), 0.0))
+            return DaqpResult(np.zeros(n), DaqpInfo(int(e), 0, 0.0, 0.0))
         x, _fval, flag, info = self.model.solve()
         x = np.array(x, dtype=float)
         self.warm = flag == DAQP_OPTIMAL
@@ -291,7 +327,7 @@ class DaqpBackend:
             # only to rounding, which an exact bound check would count
             lam = lam_all[:n]
             x = np.where(lam > 0.0, hi[:n], np.where(lam < 0.0, lo[:n], x))
-        return DaqpResult(x, DaqpInfo(int(flag), int(info["iterations"]), self._violation(x), 0.0))
+        return DaqpResult(x, DaqpInfo(int(flag), int(info["iterations"]), 0.0, 0.0))  # prim_res: solve()
 
     def _proximal(self) -> bool:
         """Whether DAQP takes its proximal path on H (daqp_update_R): a diagonal H with an entry
@@ -331,10 +367,11 @@ class DaqpBackend:
         return x - Wt @ np.linalg.solve(rows[act] @ Wt, r)
 
     def _violation(self, x) -> float:
-        """daqp_glue.c row_violation: 0 for a non-finite x (the step reports QP_NONFINITE)."""
+        """daqp_glue.c row_violation on the diagonal form's rows: 0 for a non-finite x (the step
+        reports QP_NONFINITE)."""
         if not np.all(np.isfinite(x)):
             return 0.0
-        Ax = np.concatenate([self.A @ x, x])  # the rows in the generated order: from b0 on A is the identity
+        Ax = self.Afull @ x
         return float(np.max(np.maximum(np.maximum(self.l - Ax, Ax - self.u), 0.0), initial=0.0))
 
     @staticmethod
