@@ -60,8 +60,9 @@ def test_no_binding_run_on_daqp_equals_osqp_step_by_step(name, tol, runs):
     np.testing.assert_allclose(d[:, _cols(c, "qd_")], a[:, _cols(c, "qd_")], rtol=0, atol=tol)
     np.testing.assert_allclose(d[:, _cols(c, "u_")], a[:, _cols(c, "u_")], rtol=0, atol=10 * tol)
     # warm-started from the last step's active set: 1 iteration in all but the first steps (OSQP >= 25);
-    # the first, cold at lambda = 0 (H singular on s: DAQP's proximal path), took 4 (fig7) and 6
-    assert np.median(d[:, c["qp_iter"]]) == 1 and d[:, c["qp_iter"]].max() <= 6 and a[:, c["qp_iter"]].min() >= 25
+    # the first, cold at lambda = 0 (the eliminated form, H positive definite), took 1 (fig7) and 3
+    # (fig9_posture; the diagonal form's proximal path took 4 and 6)
+    assert np.median(d[:, c["qp_iter"]]) == 1 and d[:, c["qp_iter"]].max() <= 3 and a[:, c["qp_iter"]].min() >= 25
 
 
 def test_binding_reach_on_daqp_equals_osqp_until_a_bisection_verdict_differs(runs):

@@ -42,16 +42,17 @@ def test_check6_holds_on_each_backend_with_the_tpc_binding(rows, backend):
 
 
 def test_the_compiled_run_used_the_backend_asked_for(omms_runtime_lib, omms_sym):
-    """qp_iter tells the solvers apart: DAQP warm-started needs a few active-set iterations in most
-    steps (4 here: lambda = 0, H singular on s, DAQP's proximal path; 1 where lambda > 0), OSQP
-    checks its termination every 25 iterations."""
+    """qp_iter tells the solvers apart: DAQP warm-started needs one active-set iteration in each of
+    these steps (measured 1 in all 120: lambda = 0, solved in the eliminated form, where the
+    diagonal form's proximal path took a median of 4), OSQP checks its termination every 25
+    iterations."""
     sc = load_scenario(REACH, fk=omms_sym.fk, n_steps=120)
     it = {}
     for b in ("osqp", "daqp"):
         st, log, cols = run_compiled(sc, omms_runtime_lib, backend=b)
         assert st == STATUS["OK"]
         it[b] = log[:, cols.index("qp_iter")]
-    assert np.median(it["daqp"]) <= 4 and np.median(it["osqp"]) >= 25
+    assert it["daqp"].max() == 1 and np.median(it["osqp"]) >= 25
 
 
 def test_check6_fails_when_a_backends_compiled_run_diverges_from_its_reference(omms_sym, omms_runtime_lib, monkeypatch):

@@ -33,9 +33,11 @@ BACKEND: dict[str, int] = {name: i for i, name in enumerate(BACKENDS)}
 #: runtime/src/daqp_glue.c and qp_daqp.c set them (the reference planner uses the same;
 #: tests/test_backend_daqp_step.py holds the C to these numbers).
 DAQP_PRIMAL_TOL = 1e-12
-#: DAQP's stopping test of its semi-proximal path (eta_prox), taken where H is singular: the s block
-#: of the diagonal QP form at lambda = 0. DAQP's default stopped up to 2.4e-6 rad/s from the optimum
-#: on binding_static_tpc; 1e-14 stops within 1.9e-11 (docs: the diagonal form's contract).
+#: DAQP's stopping test of its semi-proximal path (eta_prox), taken where H is singular. At lambda = 0
+#: both planners give DAQP the eliminated form (H positive definite); the diagonal form is singular for
+#: DAQP still where 2 lambda > 0 is below its zero_tol beside P's qd diagonal (lambda = 1e-14) or the
+#: reverse (lambda = 1e12). DAQP's default stopped up to 2.4e-6 rad/s from the optimum on
+#: binding_static_tpc at lambda = 0 in the diagonal form; 1e-14 stopped within 1.9e-11.
 DAQP_ETA_PROX = 1e-14
 DAQP_DUAL_TOL = 1e-12
 DAQP_ITER_LIMIT = 1000
