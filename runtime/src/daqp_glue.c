@@ -126,17 +126,17 @@ int TIPQP_API(priv_daqp_update_bounds)(tipqp_planner *p) {
 static int update_diag(tipqp_planner *p) {
   const casadi_int *spP = p->qp.fn->sparsity_out(TIPQP_QP_OUT_P), *spA = p->qp.fn->sparsity_out(TIPQP_QP_OUT_A);
   tipqp_daqp_data d = tipqp_daqp_arrays(p->daqp);
-  casadi_int k, r, c;
+  casadi_int k, r, c, end;
   memset(d.H, 0, (size_t)NV * NV * sizeof(double));
   for (c = 0; c < NV; c++)
-    for (k = SP_COL(spP, c); k < SP_COL(spP, c + 1); k++) {
+    for (k = SP_COL(spP, c), end = SP_COL(spP, c + 1); k < end; k++) {
       r = SP_ROW(spP, k);
       d.H[r * NV + c] = d.H[c * NV + r] = p->Px[k];
     }
   memcpy(d.f, p->qlin, NV * sizeof(double));
   memset(d.A, 0, (size_t)NG * NV * sizeof(double));
   for (c = 0; c < NV; c++)
-    for (k = SP_COL(spA, c); k < SP_COL(spA, c + 1); k++) {
+    for (k = SP_COL(spA, c), end = SP_COL(spA, c + 1); k < end; k++) {
       if ((r = SP_ROW(spA, k)) < TIPQP_ROW_RATE)
         d.A[r * NV + c] = p->Ax[k];
       else if (p->Ax[k] != 1.0)
@@ -152,14 +152,14 @@ static int update_el(tipqp_planner *p) {
   const casadi_int *spA = p->qp.fn->sparsity_out(TIPQP_QP_OUT_A);
   tipqp_daqp_data d = tipqp_daqp_arrays(p->daqp_el);
   const double *W = p->el.W;
-  casadi_int k, r, c;
+  casadi_int k, r, c, end;
   if (!TIPQP_API(priv_el_substitute)(p)) return 1;
   for (r = 0; r < TIPQP_NQ; r++)
     for (c = r; c < TIPQP_NQ; c++) d.H[r * TIPQP_NQ + c] = d.H[c * TIPQP_NQ + r] = W[r * TIPQP_NQ + c];
   memcpy(d.f, p->el.q, TIPQP_NQ * sizeof(double));
   memset(d.A, 0, (size_t)EL_NG * TIPQP_NQ * sizeof(double));
   for (c = 0; c < TIPQP_NQ; c++)
-    for (k = SP_COL(spA, c); k < SP_COL(spA, c + 1); k++) {
+    for (k = SP_COL(spA, c), end = SP_COL(spA, c + 1); k < end; k++) {
       if ((r = SP_ROW(spA, k)) < TIPQP_ROW_RATE)
         d.A[r * TIPQP_NQ + c] = p->Ax[k];
       else if (p->Ax[k] != 1.0)

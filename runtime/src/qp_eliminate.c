@@ -48,21 +48,22 @@ int TIPQP_API(priv_el_s_cost_zero)(const tipqp_planner *p) {
 int TIPQP_API(priv_el_substitute)(tipqp_planner *p) {
   const casadi_int *spP = p->qp.fn->sparsity_out(TIPQP_QP_OUT_P), *spA = p->qp.fn->sparsity_out(TIPQP_QP_OUT_A);
   tipqp_osqp_el *e = &p->el;
-  casadi_int r, c, k, n = 0;
+  casadi_int r, c, k, end, n = 0;
   int j;
   memset(e->AT, 0, NS * NQ * sizeof(double));
   memset(e->W, 0, NQ * NQ * sizeof(double));
   for (c = 0; c < NQ; c++) {
-    for (k = SP_COL(spA, c); k < SP_COL(spA, c + 1) && (r = SP_ROW(spA, k)) < TIPQP_EL_M; k++) {
+    /* the column ends read once: they are calls into casadi_sparsity.c */
+    for (k = SP_COL(spA, c), end = SP_COL(spA, c + 1); k < end && (r = SP_ROW(spA, k)) < TIPQP_EL_M; k++) {
       e->Ax[n++] = p->Ax[k]; /* A_el: the same entries in the same order */
       if (r >= TIPQP_ROW_COUPLE && r < TIPQP_ROW_RATE) e->AT[(r - TIPQP_ROW_COUPLE) * NQ + c] = p->Ax[k];
     }
-    for (k = SP_COL(spP, c); k < SP_COL(spP, c + 1); k++) e->W[SP_ROW(spP, k) * NQ + c] = p->Px[k];
+    for (k = SP_COL(spP, c), end = SP_COL(spP, c + 1); k < end; k++) e->W[SP_ROW(spP, k) * NQ + c] = p->Px[k];
   }
   for (j = 0; j < NS; j++) {
     e->BT[j] = p->qp_lo[TIPQP_ROW_COUPLE + j];
     e->D[j] = 0.0;
-    for (k = SP_COL(spP, TIPQP_COL_S + j); k < SP_COL(spP, TIPQP_COL_S + j + 1); k++)
+    for (k = SP_COL(spP, TIPQP_COL_S + j), end = SP_COL(spP, TIPQP_COL_S + j + 1); k < end; k++)
       e->D[j] += p->Px[k]; /* the diagonal entry alone (memory.c diag_form_ok, osqp_glue.c s_structure_ok) */
   }
   for (c = 0; c < NQ; c++) {
