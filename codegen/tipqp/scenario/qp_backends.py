@@ -3,7 +3,8 @@
 Both take the generated qp function's form, min 1/2 x'Px + q'x s.t. l <= A x <= u (P upper
 triangle and A as CSC), x = [qd; s], rows [task; coupling; rate bounds; s bounds] (qp_layout.py),
 and keep the last data, so that a probe can change the bounds only. OSQP solves it with s
-eliminated (generate/osqp_form.py, as the runtime's osqp_glue.c) and answers in x = [qd; s]. Use: update(...), reset() for
+eliminated (generate/osqp_form.py, as the runtime's osqp_glue.c), DAQP too where P's s block is 0
+(as daqp_glue.c), and both answer in x = [qd; s]. Use: update(...), reset() for
 a cold start, solve(). solve() returns an object with .x and .info (status_val: the solver's raw
 status, iter, prim_res, dual_res); tipqp_status() maps it to the runtime's code. Neither shares code with the runtime's backends.
 """
