@@ -209,7 +209,7 @@ def markdown(r: dict) -> str:
         "solve (+ polish)), Python conversion excluded; times, iterations and violations over the solved QPs "
         "(a failure is a QP the solver did not solve: in fig9 the one the runtime rejects as primal infeasible). OSQP at tipqp's settings (`eps_abs = eps_rel = "
         f"{r['osqp_settings'].get('eps_abs')}`, no polishing as in the embedded code) and with polishing. "
-        "Violations are maxima over all QPs: task equality rows, TPC rows (A_T qd <= B_T), joint bound rows. "
+        "Violations are maxima over all QPs: task equality rows, the TPC (u = A_T qd - B_T of the solution's qd against its bound), joint bound rows. "
         "`dx` = max |x - x_DAQP|. The embedded C OSQP (warm-started, the runtime's) is listed for accuracy; "
         "its time is in the compiled-step table.",
         "",
@@ -336,13 +336,17 @@ def _growth_reading(key: str, g: dict) -> list[str]:
                 if not fast
                 else "faster than linear: " + ", ".join(f"{k} (nq^{v:.2f})" for v, k in fast) + "."
             ),
-            f"Why (an analysis of the structure; the exponents are the measurements): the QP's Hessian is dense (J^T W J couples every joint of an arm, and the stability term "
-            f"couples all joints through A_T), so nnz(P) grows as nq^{e['p_nnz']:.2f} "
-            f"({mt['p_nnz'][0]} -> {mt['p_nnz'][-1]}); the qp function's instruction count (nq^{e['qp_instructions']:.2f}) "
-            f"and its time (nq^{e['qp_function_median_us']:.2f}) follow it, and OSQP's update refactors a KKT matrix "
-            f"holding that dense block (LDL of a dense block costs up to nq^3; measured nq^{e['osqp_update_median_us']:.2f}). "
-            f"The solve runs the same iteration count for every size, so it grows with nnz of the factor "
-            f"(nq^{e['osqp_solve_median_us']:.2f}). The exporter's SX graphs of CRBA rows and Jacobians have one column "
+            f"Why (an analysis of the structure; the exponents are the measurements): the QP is in the diagonal form "
+            f"x = [qd; s] (issue 16), so P's values are diagonal; its pattern still holds J'J's structure as structural "
+            f"zeros (the relaxed task's room), so nnz(P) grows as nq^{e['p_nnz']:.2f} ({mt['p_nnz'][0]} -> {mt['p_nnz'][-1]}) "
+            f"while the qp function computes only the diagonal (instructions nq^{e['qp_instructions']:.2f}, time "
+            f"nq^{e['qp_function_median_us']:.2f}: the CRBA rows and Jacobians). DAQP detects the diagonal H and forms its "
+            f"least-distance problem without a Cholesky factorisation, so its whole step grows as "
+            f"nq^{e.get('step_instructions_daqp', float('nan')):.2f} in instructions. OSQP solves the same QP with s "
+            f"substituted (P = P_qd + 2 lambda A_T'A_T, dense over the joints A_T couples), and its update refactors a KKT "
+            f"matrix holding that dense block (nq^{e['osqp_update_median_us']:.2f}); its solve runs the same iteration count "
+            f"for every size, so it grows with nnz of the factor (nq^{e['osqp_solve_median_us']:.2f}). The exporter's SX "
+            f"graphs of CRBA rows and Jacobians have one column "
             f"per joint, each depending on the chain of transforms above it, which likely makes them grow about quadratically (nq^{e['export_s']:.2f}); gcc -O2 time grows with the "
             f"size of the single CasADi function bodies (nq^{e['compile_casadi_s']:.2f}). The compiled step takes "
             f"{mt['step_median_us'][0]:.0f} us at nq = {x[0]} and {mt['step_median_us'][-1]:.0f} us at nq = {x[-1]}.",
