@@ -141,8 +141,11 @@ def markdown(res: dict) -> str:
         "(`runtime/src/qp_daqp.c`, DAQP 0.11.0 built by `.ci/build-daqp`, both -O2) driven by "
         "`runtime/bench/daqp_driver.c`, against the reference planner's OSQP (the osqp wheel at the "
         "manifest's settings: eps 1e-10, termination check every 25 iterations; P, A, q, l, u updated each "
-        "step, warm-started). The QP is today's dense one (n = 17, the 12 task rows as equalities, the 4 "
-        "tip-over rows, the 17 rate bounds as DAQP's simple bounds), not yet the issue's diagonal form. "
+        "step, warm-started, with s substituted as the runtime's OSQP). The QP is the diagonal form as the "
+        "generated function gives it (x = [qd; s], n = nq + ns; the task and coupling rows DAQP's equalities, "
+        "the rate and s bounds its simple bounds), at every lambda: where lambda = 0 (binding_static_tpc) the "
+        "runtime's glue hands DAQP the form with s substituted instead (whole runs above), while here DAQP "
+        "meets the zero s block with its semi-proximal iterations. "
         "Instructions: callgrind, inclusive, of `tipqp_daqp_solve` (forming DAQP's LDP from the data "
         "included) and of `osqp_update_data_mat/vec` + `osqp_solve`. Times: median over "
         f"{res['reps']} passes per QP (OSQP: its update and solve clocks), then the median, p99 and max over "
@@ -169,10 +172,10 @@ def markdown(res: dict) -> str:
     )
     lines += [
         "",
-        f"OSQP's instructions over warm DAQP's: {ratio}. Where H is dense (fig7: the stability term "
-        "lambda u'u couples the joints) DAQP factors it and forms M = A R^-1 in every solve; with a "
-        "diagonal H (binding_static_tpc, lambda = 0) that work disappears, which is what the issue's "
-        "diagonal form (s = A_T qd - B_T as variables) gives every scenario.",
+        f"OSQP's instructions over warm DAQP's: {ratio}. H is diagonal in every QP, so DAQP forms its "
+        "least-distance problem without a Cholesky factorisation (before the diagonal form, fig7's dense H "
+        "took 70.4k instructions per QP in this bench); at lambda = 0 the proximal iterations cost the "
+        "difference between binding_static_tpc's and fig7's count.",
         "",
         f"Machine: {res['machine']['cpu']}, {res['machine']['cores']} logical cores, load average "
         f"{la[0]:.1f}, {la[1]:.1f}, {la[2]:.1f} at the end (the wall times move with it, the instruction "
