@@ -321,6 +321,8 @@ int main(int argc, char **argv) {
   if (!f) return 2;
   fprintf(f, "{\n  \"robot\": \"%s\",\n  \"manifest_hash\": \"%s\",\n", TIPQP_ROBOT_NAME, TIPQP_MANIFEST_HASH);
   fprintf(f, "  \"alloc_self_test\": %llu,\n  \"reps\": %ld,\n  \"scenarios\": %zu,\n", self_test, reps, nscn);
+  /* the backend step() ran (planner.toml's default); the parts loop times OSQP alone whichever it is */
+  fprintf(f, "  \"step_backend\": \"%s\",\n", p->backend == TIPQP_BACKEND_DAQP ? "daqp" : "osqp");
   fprintf(f,
           "  \"rec_cols\": [\"rep\", \"k\", \"status\", \"iter\", \"allocs\", \"step_ns\", \"fk_ns\", \"qp_ns\", "
           "\"monitor_ns\", \"update_ns\", \"solve_ns\", \"max_viol\"],\n");

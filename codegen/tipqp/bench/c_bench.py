@@ -106,6 +106,8 @@ def summarize(res: dict) -> dict:
         "alloc_self_test": int(meta["alloc_self_test"]),
         "reps": int(meta["reps"]),
         "memory_size_bytes": int(meta["memory_size"]),
+        # the backend step() ran; osqp_update/osqp_solve time OSQP alone on the same QPs either way
+        "step_backend": str(meta["step_backend"]),
         "scenarios": {},
     }
     allrec = []
@@ -128,8 +130,8 @@ def summarize(res: dict) -> dict:
             "osqp_update": summary(us("update_ns")),
             "osqp_solve": summary(us("solve_ns")),
         }
-        # OSQP checks termination every few iterations, so the step time has discrete levels;
-        # the spread at the most common iteration count is what the machine adds on top
+        # the step time has discrete levels by iteration count (OSQP also checks termination every
+        # few iterations); the spread at the most common count is what the machine adds on top
         it = r[:, c["iter"]]
         vals, counts = np.unique(it, return_counts=True)
         modal = vals[np.argmax(counts)]

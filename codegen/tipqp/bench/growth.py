@@ -104,6 +104,7 @@ def one_robot(work: Path, n: int, k: int, steps: int, reps: int) -> dict:
         "osqp_solve": s["osqp_solve"],
         "failed_steps": s["failed_steps"],
         "qp_iter_median": s["qp_iter_median"],
+        "step_backend": summ["step_backend"],
         "casadi_c_bytes": sum(v["bytes"] for f, v in regen["files"].items() if f.endswith("_casadi.c")),
         "heap_allocations_in_steps": s["heap_allocations_in_steps"],
         "backends": backends,

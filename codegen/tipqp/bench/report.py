@@ -7,19 +7,33 @@ def _g(goal: str, measured: float | None, met: bool | None, unit: str, note: str
     return {"goal": goal, "measured": measured, "unit": unit, "met": met, "note": note}
 
 
+def _backend_name(compiled: dict) -> str:
+    return {"daqp": "DAQP", "osqp": "OSQP"}[compiled["step_backend"]]
+
+
 def goals(r: dict) -> dict:
     comp, ref = r["compiled"], r["reference_python"]
+    bk = _backend_name(comp)
     out = {}
     for name, s in comp["scenarios"].items():
         ratio = ref[name]["median_us"] / s["step"]["median_us"]
         osqp_us = s["osqp_update"]["median_us"] + s["osqp_solve"]["median_us"]
+        if bk == "OSQP":
+            solver = (
+                f"OSQP update {s['osqp_update']['median_us']:.1f} + solve {s['osqp_solve']['median_us']:.1f} "
+                f"({s['qp_iter_median']:.0f} iterations at eps 1e-10)"
+            )
+        else:
+            solver = (
+                f"the {bk} solve ({s['qp_iter_median']:.0f} iterations median); OSQP alone on the same QPs would "
+                f"add update {s['osqp_update']['median_us']:.1f} + solve {s['osqp_solve']['median_us']:.1f} instead"
+            )
         note = (
-            f"compiled step {s['step']['median_us']:.1f} us = generated functions "
-            f"{s['generated_functions']['median_us']:.1f} + OSQP update {s['osqp_update']['median_us']:.1f} + "
-            f"solve {s['osqp_solve']['median_us']:.1f} ({s['qp_iter_median']:.0f} iterations at eps 1e-10) + "
-            f"task twist, checks, integration; the Python step {ref[name]['median_us']:.0f} us"
+            f"compiled step {s['step']['median_us']:.1f} us (backend {bk}) = generated functions "
+            f"{s['generated_functions']['median_us']:.1f} + task twist, checks, integration + {solver}; "
+            f"the Python step {ref[name]['median_us']:.0f} us"
         )
-        if ratio < 100.0:
+        if ratio < 100.0 and bk == "OSQP":
             note += (
                 f". 100x would need a {ref[name]['median_us'] / 100:.1f} us step: OSQP's update + solve "
                 f"({osqp_us:.1f} us, {100 * osqp_us / s['step']['median_us']:.0f}% of the step) alone exceed it; "
@@ -32,7 +46,7 @@ def goals(r: dict) -> dict:
         asm = s["qp_function"]["median_us"] + s["osqp_update"]["median_us"]
         frac = asm / s["osqp_solve"]["median_us"]
         out[f"assembly_update_vs_solve_{name}"] = _g(
-            "<= 1 (median qp function + OSQP update) / median OSQP solve",
+            "<= 1 (median qp function + OSQP update) / median OSQP solve (OSQP alone on the step's QPs)",
             frac,
             frac <= 1.0,
             "ratio",
@@ -46,7 +60,7 @@ def goals(r: dict) -> dict:
             jit,
             jit <= 2.0,
             "ratio",
-            f"at the most common OSQP iteration count ({m['iter']:.0f}, {m['n']} steps) p99/median = "
+            f"at the most common {bk} iteration count ({m['iter']:.0f}, {m['n']} steps) p99/median = "
             f"{m['p99_us'] / m['median_us']:.2f}; iterations per step range over {sorted(map(int, s['iter_histogram']))}; "
             f"the load average during the run is in the Machine section (another process preempting the bench puts "
             f"ms-scale steps in the tail); callgrind's instruction count does not depend on load",
@@ -137,10 +151,17 @@ def markdown(r: dict) -> str:
     L += ["## Goals", "", "| goal | measured | met | note |", "|---|---|---|---|"]
     for key, g in r["goals"].items():
         L.append(f"| `{key}`: {g['goal']} | {_f(g['measured'])} {g['unit']} | {_f(g['met'])} | {g['note']} |")
+    bk = _backend_name(r["compiled"])
     L += ["", "## The compiled control step (microseconds)", ""]
+    L += [
+        f"`step()` runs the {bk} backend (planner.toml's `solver.backend`); the OSQP rows time OSQP's update "
+        "and solve alone on the QPs the step built, warm-started in the same order, for comparison. "
+        "A failed step is one whose status is not `TIPQP_OK` (the fallbacks' statuses included).",
+        "",
+    ]
     for name, s in r["compiled"]["scenarios"].items():
         L += [
-            f"### {name}: {s['steps']} steps, {s['failed_steps']} failed, OSQP iterations median "
+            f"### {name}: {s['steps']} steps, {s['failed_steps']} failed, {bk} iterations median "
             f"{_f(s['qp_iter_median'], 0)} / max {s['qp_iter_max']}, max row violation {_f(s['max_row_violation'])}",
             "",
             "| part | median | p99 | max |",
@@ -150,14 +171,14 @@ def markdown(r: dict) -> str:
             _stat_row("  fk", s["fk"]),
             _stat_row("  qp (QP assembly)", s["qp_function"]),
             _stat_row("  monitor", s["monitor"]),
-            _stat_row("OSQP update (matrices + vectors)", s["osqp_update"]),
-            _stat_row("OSQP solve (warm-started)", s["osqp_solve"]),
+            _stat_row("OSQP alone: update (matrices + vectors)", s["osqp_update"]),
+            _stat_row("OSQP alone: solve (warm-started)", s["osqp_solve"]),
             _stat_row(
                 f"whole step at the modal iteration count ({_f(s['step_at_modal_iter']['iter'], 0)})",
                 s["step_at_modal_iter"],
             ),
             "",
-            "OSQP iterations per step (count of steps): "
+            f"{bk} iterations per step (count of steps): "
             + ", ".join(f"{k}: {v}" for k, v in s["iter_histogram"].items()),
             "",
         ]
@@ -289,7 +310,8 @@ def _growth_md(gr: dict) -> list[str]:
         L += [
             f"### Against {xl}",
             "",
-            f"| {xl} | step median us | qp fn us | OSQP update us | OSQP solve us | OSQP iter | qp instructions | "
+            f"| {xl} | step median us | qp fn us | OSQP alone: update us | OSQP alone: solve us | "
+            f"{_backend_name(g['rows'][0]) if g['rows'] else ''} iter | qp instructions | "
             "CasADi C bytes | generate s | export s | compose s | write C s | gcc s | failed steps |",
             "|" + "---|" * 14,
         ]
