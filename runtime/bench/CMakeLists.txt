@@ -47,24 +47,20 @@ add_library(bench_casadi OBJECT ${CASADI_SOURCES})
 target_include_directories(bench_casadi PRIVATE "${GEN}")
 target_compile_options(bench_casadi PRIVATE -O2 ${STRICT})
 
-add_executable(tipqp_bench bench.c alloc_count.c ${RUNTIME_SOURCES}
-               $<TARGET_OBJECTS:bench_osqp> $<TARGET_OBJECTS:bench_casadi> ${TIPQP_BENCH_CASADI_OBJECT})
-target_include_directories(tipqp_bench PRIVATE "${RT}/include" "${RT}/src" "${GEN}")
-target_include_directories(tipqp_bench SYSTEM PRIVATE ${OSQP_INCLUDES})
-target_compile_options(tipqp_bench PRIVATE -O2 -g ${STRICT})
-target_link_libraries(tipqp_bench PRIVATE tipqp_daqp m)
 include("${RT}/cmake/tipqp_version.cmake")
-target_compile_definitions(tipqp_bench PRIVATE "TIPQP_VERSION=\"${TIPQP_VERSION_VALUE}\"")
-
-# tipqp_bench_run: whole scenarios through run(), per backend (run_bench.c), with the same objects
-add_executable(tipqp_bench_run run_bench.c alloc_count.c ${RUNTIME_SOURCES}
-               $<TARGET_OBJECTS:bench_osqp> $<TARGET_OBJECTS:bench_casadi> ${TIPQP_BENCH_CASADI_OBJECT})
-target_include_directories(tipqp_bench_run PRIVATE "${RT}/include" "${RT}/src" "${GEN}")
-target_include_directories(tipqp_bench_run SYSTEM PRIVATE ${OSQP_INCLUDES})
-target_compile_options(tipqp_bench_run PRIVATE -O2 -g ${STRICT})
-target_link_libraries(tipqp_bench_run PRIVATE tipqp_daqp m)
-target_compile_definitions(tipqp_bench_run PRIVATE "TIPQP_VERSION=\"${TIPQP_VERSION_VALUE}\"")
-# symbols bound at load, not at their first call: the dynamic linker's lazy binding would add its
-# own instructions to the first step() that calls a libm function, so counts would differ by pass
-target_link_options(tipqp_bench PRIVATE -Wl,-z,now)
-target_link_options(tipqp_bench_run PRIVATE -Wl,-z,now)
+# tipqp_bench (bench.c: the step and its parts) and tipqp_bench_run (run_bench.c: whole scenarios
+# through run(), per backend) link the same objects with the same flags
+function(tipqp_bench_program name main)
+  add_executable(${name} ${main} alloc_count.c bench_io.c ${RUNTIME_SOURCES}
+                 $<TARGET_OBJECTS:bench_osqp> $<TARGET_OBJECTS:bench_casadi> ${TIPQP_BENCH_CASADI_OBJECT})
+  target_include_directories(${name} PRIVATE "${RT}/include" "${RT}/src" "${GEN}")
+  target_include_directories(${name} SYSTEM PRIVATE ${OSQP_INCLUDES})
+  target_compile_options(${name} PRIVATE -O2 -g ${STRICT})
+  target_link_libraries(${name} PRIVATE tipqp_daqp m)
+  target_compile_definitions(${name} PRIVATE "TIPQP_VERSION=\"${TIPQP_VERSION_VALUE}\"")
+  # symbols bound at load, not at their first call: the dynamic linker's lazy binding would add its
+  # own instructions to the first step() that calls a libm function, so counts would differ by pass
+  target_link_options(${name} PRIVATE -Wl,-z,now)
+endfunction()
+tipqp_bench_program(tipqp_bench bench.c)
+tipqp_bench_program(tipqp_bench_run run_bench.c)

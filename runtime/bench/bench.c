@@ -18,6 +18,7 @@
 #include <time.h>
 
 #include "alloc_count.h"
+#include "bench_io.h"
 #include "internal.h"
 
 /* columns of one record in steps_<s>.bin */
@@ -65,14 +66,8 @@ static int eval(tipqp_fn_ws *ws, const double *const *in, double *const *out) {
   return ws->fn->eval(ws->arg, ws->res, ws->iw, ws->w, 0);
 }
 
-static void *xalloc(size_t n) {
-  void *p = calloc(n ? n : 1, 1);
-  if (!p) {
-    fprintf(stderr, "tipqp_bench: out of memory\n");
-    exit(3);
-  }
-  return p;
-}
+#define PROG "tipqp_bench"
+#define xalloc(n) bench_xalloc(PROG, (n))
 
 static int parse(const double *d, size_t nd, bench_scn *s, size_t *nscn) {
   size_t c = 1, i;
@@ -224,17 +219,6 @@ static void parts_loop(tipqp_planner *p, const bench_scn *s, const states *st, d
   }
 }
 
-static int write_doubles(const char *dir, const char *stem, size_t s, const double *v, size_t n) {
-  char path[4096];
-  FILE *f;
-  size_t w;
-  snprintf(path, sizeof(path), "%s/%s_%zu.bin", dir, stem, s);
-  f = fopen(path, "wb");
-  if (!f) return 0;
-  w = fwrite(v, sizeof(double), n, f);
-  return fclose(f) == 0 && w == n;
-}
-
 static void write_pattern(FILE *f, const char *name, const casadi_int *sp) {
   casadi_int nnz = TIPQP_API(priv_sp_nnz)(sp), k, r, c;
   fprintf(f, "  \"%s\": {\"shape\": [%lld, %lld], \"row\": [", name, (long long)sp[0], (long long)sp[1]);
@@ -255,7 +239,7 @@ int main(int argc, char **argv) {
   states st[MAX_SCN];
   double *rec[MAX_SCN], *dump[MAX_SCN], *data;
   size_t nscn = 0, nd, s;
-  long reps, rep, fsize;
+  long reps, rep;
   FILE *f;
   char path[4096];
   void *mem;
@@ -266,18 +250,11 @@ int main(int argc, char **argv) {
     fprintf(stderr, "usage: tipqp_bench INPUT.bin OUTDIR REPS\n");
     return 2;
   }
-  f = fopen(argv[1], "rb");
-  if (!f || fseek(f, 0, SEEK_END) != 0 || (fsize = ftell(f)) <= 0 || fseek(f, 0, SEEK_SET) != 0) {
-    fprintf(stderr, "tipqp_bench: cannot read %s\n", argv[1]);
+  data = bench_read_doubles(PROG, argv[1], &nd);
+  if (!parse(data, nd, scn, &nscn)) {
+    fprintf(stderr, PROG ": %s does not match this robot's sizes or layout\n", argv[1]);
     return 2;
   }
-  nd = (size_t)fsize / sizeof(double);
-  data = xalloc(nd * sizeof(double));
-  if (fread(data, sizeof(double), nd, f) != nd || !parse(data, nd, scn, &nscn)) {
-    fprintf(stderr, "tipqp_bench: %s does not match this robot's sizes or layout\n", argv[1]);
-    return 2;
-  }
-  fclose(f);
   for (s = 0; s < nscn; s++) {
     size_t n = scn[s].n;
     st[s].q = xalloc(n * TIPQP_NQ * sizeof(double));
@@ -310,8 +287,8 @@ int main(int argc, char **argv) {
     }
   }
   for (s = 0; s < nscn; s++) {
-    if (!write_doubles(argv[2], "steps", s, rec[s], (size_t)reps * scn[s].n * REC_COLS) ||
-        !write_doubles(argv[2], "qps", s, dump[s], scn[s].n * per)) {
+    if (!bench_write_doubles(argv[2], "steps", s, rec[s], (size_t)reps * scn[s].n * REC_COLS) ||
+        !bench_write_doubles(argv[2], "qps", s, dump[s], scn[s].n * per)) {
       fprintf(stderr, "tipqp_bench: cannot write into %s\n", argv[2]);
       return 2;
     }

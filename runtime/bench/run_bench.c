@@ -19,6 +19,7 @@
 #include <string.h>
 
 #include "alloc_count.h"
+#include "bench_io.h"
 #include "internal.h"
 
 #define HDR 15
@@ -36,14 +37,8 @@ static const char *const backend_names[] = {"osqp"};
 #endif
 #define TIPQP_BENCH_NAME(b) backend_names[b]
 
-static void *xalloc(size_t n) {
-  void *p = calloc(n ? n : 1, 1);
-  if (!p) {
-    fprintf(stderr, "tipqp_bench_run: out of memory\n");
-    exit(3);
-  }
-  return p;
-}
+#define PROG "tipqp_bench_run"
+#define xalloc(n) bench_xalloc(PROG, (n))
 
 /* Takes n doubles at *c when the flag is set, else NULL; 0 when the blob is too short. */
 static int take(const double *d, size_t nd, size_t *c, size_t n, int flag, const double **out) {
@@ -86,15 +81,11 @@ static int parse(const double *d, size_t nd, tipqp_scenario *s, size_t *nscn) {
   return c == nd;
 }
 
-static int write_doubles(const char *dir, size_t b, size_t s, const double *v, size_t n) {
-  char path[4096];
-  FILE *f;
-  size_t w;
-  snprintf(path, sizeof(path), "%s/log_%zu_%zu.bin", dir, b, s);
-  f = fopen(path, "wb");
-  if (!f) return 0;
-  w = fwrite(v, sizeof(double), n, f);
-  return fclose(f) == 0 && w == n;
+/* OUTDIR/log_<b>_<s>.bin */
+static int write_log(const char *dir, size_t b, size_t s, const double *v, size_t n) {
+  char stem[32];
+  snprintf(stem, sizeof(stem), "log_%zu", b);
+  return bench_write_doubles(dir, stem, s, v, n);
 }
 
 int main(int argc, char **argv) {
@@ -105,7 +96,7 @@ int main(int argc, char **argv) {
   int result[TIPQP_BENCH_BACKENDS][MAX_SCN] = {{0}};
   size_t nscn = 0, nd, s, b;
   const size_t cols = TIPQP_API(log_cols)();
-  long reps, rep, fsize;
+  long reps, rep;
   FILE *f;
   char path[4096];
   void *mem;
@@ -114,18 +105,11 @@ int main(int argc, char **argv) {
     fprintf(stderr, "usage: tipqp_bench_run INPUT.bin OUTDIR REPS\n");
     return 2;
   }
-  f = fopen(argv[1], "rb");
-  if (!f || fseek(f, 0, SEEK_END) != 0 || (fsize = ftell(f)) <= 0 || fseek(f, 0, SEEK_SET) != 0) {
-    fprintf(stderr, "tipqp_bench_run: cannot read %s\n", argv[1]);
+  data = bench_read_doubles(PROG, argv[1], &nd);
+  if (!parse(data, nd, scn, &nscn)) {
+    fprintf(stderr, PROG ": %s does not match this robot's sizes or layout\n", argv[1]);
     return 2;
   }
-  nd = (size_t)fsize / sizeof(double);
-  data = xalloc(nd * sizeof(double));
-  if (fread(data, sizeof(double), nd, f) != nd || !parse(data, nd, scn, &nscn)) {
-    fprintf(stderr, "tipqp_bench_run: %s does not match this robot's sizes or layout\n", argv[1]);
-    return 2;
-  }
-  fclose(f);
   for (b = 0; b < TIPQP_BENCH_BACKENDS; b++)
     for (s = 0; s < nscn; s++) log[b][s] = xalloc((size_t)reps * scn[s].n_steps * cols * sizeof(double));
   mem = xalloc(TIPQP_API(memory_size)());
@@ -165,7 +149,7 @@ int main(int argc, char **argv) {
   }
   for (b = 0; b < TIPQP_BENCH_BACKENDS; b++)
     for (s = 0; s < nscn; s++)
-      if (!write_doubles(argv[2], b, s, log[b][s], (size_t)reps * scn[s].n_steps * cols)) {
+      if (!write_log(argv[2], b, s, log[b][s], (size_t)reps * scn[s].n_steps * cols)) {
         fprintf(stderr, "tipqp_bench_run: cannot write into %s\n", argv[2]);
         return 2;
       }

@@ -57,13 +57,11 @@ def build_bench(generated_dir: Path, build_dir: Path, casadi_object: Path | None
     return exe
 
 
-def scenario_doubles(sc) -> np.ndarray:
-    """One scenario in the layout bench.c parses (header, then tipqp_scenario's arrays)."""
-    cfg = sc.cfg
-    n = sc.n_steps
+def scenario_arrays(sc) -> list:
+    """q0, base0, g_C, csp, lambda, load, ee_ref_p, ee_ref_R: the arrays of tipqp_scenario in its
+    order, as bench.c and run_bench.c read them after their headers."""
     ref_R = np.asarray(sc.ee_ref_R, dtype=float).transpose(0, 1, 3, 2).reshape(-1)  # column-major blocks
-    parts = [
-        [cfg.nq, cfg.ns, len(cfg.end_effectors), len(cfg.loads), n, 1.0 if sc.tpc_on else 0.0, sc.task_gain],
+    return [
         sc.q0,
         sc.base0,
         sc.g_C,
@@ -73,6 +71,13 @@ def scenario_doubles(sc) -> np.ndarray:
         np.asarray(sc.ee_ref_p).reshape(-1),
         ref_R,
     ]
+
+
+def scenario_doubles(sc) -> np.ndarray:
+    """One scenario in the layout bench.c parses (header, then tipqp_scenario's arrays)."""
+    cfg = sc.cfg
+    head = [cfg.nq, cfg.ns, len(cfg.end_effectors), len(cfg.loads), sc.n_steps, 1.0 if sc.tpc_on else 0.0]
+    parts = [head + [sc.task_gain], *scenario_arrays(sc)]
     return np.concatenate([np.asarray(p, dtype=float).ravel() for p in parts])
 
 

@@ -16,6 +16,7 @@ import numpy as np
 from ..interface import STATUSES, log_columns
 from ..paths import repo_root
 from ..scenario.scenario import load_scenario
+from . import c_bench
 
 # (name, scenario file, text replacements): experiments 2 and 4 (also with the posture term), the two binding scenarios of
 # issue 14, and its hold whose load grows so fast that from some step no rate keeps the robot
@@ -80,7 +81,6 @@ def scenario_doubles(sc) -> np.ndarray:
     cfg, n = sc.cfg, sc.n_steps
     brake = cfg.gamma * np.asarray(cfg.qdd_max, dtype=float) * cfg.dt
     posture = getattr(sc, "posture", None)
-    ref_R = np.asarray(sc.ee_ref_R, dtype=float).transpose(0, 1, 3, 2).reshape(-1)  # column-major blocks
     head = [
         cfg.nq,
         cfg.ns,
@@ -98,18 +98,7 @@ def scenario_doubles(sc) -> np.ndarray:
         1.0,
         0.0 if posture is None else 1.0,
     ]
-    parts = [
-        head,
-        sc.q0,
-        sc.base0,
-        sc.g_C,
-        np.asarray(sc.csp).reshape(-1),
-        sc.lam,
-        np.asarray(sc.load).reshape(-1),
-        np.asarray(sc.ee_ref_p).reshape(-1),
-        ref_R,
-        brake,
-    ] + ([] if posture is None else [posture])
+    parts = [head, *c_bench.scenario_arrays(sc), brake] + ([] if posture is None else [posture])
     return np.concatenate([np.asarray(p, dtype=float).ravel() for p in parts])
 
 
