@@ -39,6 +39,30 @@ def test_compiled_step_records_and_allocations(quick_bench):
         _stat_ok(r, 30)
 
 
+def test_machine_tail_is_measured_at_each_goal_steps_length(quick_bench):
+    """The p99 goals' yardstick: the loop was calibrated to each goal step's median and timed."""
+    res, d = quick_bench
+    tails, runs = res["machine_tail"], res["runs"]["runs"]
+    targets = {
+        f"{n}_{b}": per[n]["classes"]["all"]["wall_us"]["median"]
+        for b, per in runs.items()
+        for n in ("fig7", "fig9_posture")
+        if n in per
+    }
+    targets.update({n: s["step"]["median_us"] for n, s in res["compiled"]["scenarios"].items()})
+    assert len(targets) == 6 and set(targets) == set(tails)
+    for key, t in tails.items():
+        target = targets[key]
+        assert t["target_us"] == pytest.approx(target, rel=1e-12)
+        assert t["n"] == 1000 and t["loop_iterations"] > 0
+        # the calibration ends within 2 % of the target; a later median on a busy machine may drift
+        assert 0.5 * target < t["median_us"] < 2.0 * target
+        assert t["median_us"] <= t["p99_us"] <= t["max_us"]
+    text = (d / "benchmarks.md").read_text()
+    assert "timing tail of the machine itself" in text
+    assert "a fixed arithmetic loop of the same median" in text
+
+
 def test_dumped_qps_agree_across_solvers(quick_bench):
     res, _ = quick_bench
     for q in res["qp_solvers"].values():

@@ -64,3 +64,6 @@ function(tipqp_bench_program name main)
 endfunction()
 tipqp_bench_program(tipqp_bench bench.c)
 tipqp_bench_program(tipqp_bench_run run_bench.c)
+# tipqp_bench_noise (noise_probe.c): a fixed loop of a step's length, the machine's own timing tail
+add_executable(tipqp_bench_noise noise_probe.c)
+target_compile_options(tipqp_bench_noise PRIVATE -O2 ${STRICT})

@@ -20,7 +20,7 @@ from ..runtime_build import generated_dir, require_fresh
 from ..scenario.reference_planner import ReferencePlanner
 from ..scenario.scenario import load_scenario
 from ..symbolic.model import load_symbolic_model
-from . import c_bench, qp_compare, run_bench, run_report
+from . import c_bench, noise_probe, qp_compare, run_bench, run_report
 from .machine import machine
 from .stats import summary
 
@@ -181,6 +181,23 @@ def _run(quick, p, json_path, docs, work, builds, growth, pinocchio) -> dict:
     cg_runs = run_bench.callgrind_steps(exe_run, cg_scs, work / "callgrind-runs", cfg.robot, reps=2 if quick else 1)
     runs = run_bench.summarize(run_bench.merge(run_results), cg_runs)
 
+    # what the machine adds to a computation of each goal step's length: the p99 goals' yardstick
+    _log("the machine's timing tail (a fixed loop of each goal step's median)")
+    noise_exe = exe.with_name("tipqp_bench_noise")
+    n_tail = 1000 if quick else 10000
+    tails = {
+        f"{name}_{b}": noise_probe.machine_tail(noise_exe, per[name]["classes"]["all"]["wall_us"]["median"], n_tail)
+        for b, per in runs["runs"].items()
+        for name in run_report.GOAL_SCENARIOS
+        if name in per
+    }
+    tails.update(
+        {
+            name: noise_probe.machine_tail(noise_exe, s["step"]["median_us"], n_tail)
+            for name, s in compiled["scenarios"].items()
+        }
+    )
+
     _log("regeneration cost (fresh processes)")
     py = [sys.executable, "-m", "tipqp.bench.regen"]
     subprocess.run(py + ["generate", str(config), str(work / "regen"), str(work / "regen.json")], check=True)
@@ -208,6 +225,7 @@ def _run(quick, p, json_path, docs, work, builds, growth, pinocchio) -> dict:
         "pinocchio_cpp": pin,
         "callgrind": cg,
         "runs": runs,
+        "machine_tail": tails,
         "regeneration": regen,
         "growth": grow,
         "skipped": [
@@ -217,7 +235,7 @@ def _run(quick, p, json_path, docs, work, builds, growth, pinocchio) -> dict:
     from .report import goals, markdown
 
     result["goals"] = goals(result)
-    result["goals"].update(run_report.goals(runs, reference))
+    result["goals"].update(run_report.goals(runs, reference, tails))
     result["wall_s"] = time.perf_counter() - t_start
     # other work on the machine shows in the tails (p99, max), not much in the medians
     result["machine"]["load_average_1_5_15"] = {"start": list(load_start), "end": list(os.getloadavg())}

@@ -2,9 +2,23 @@
 
 from __future__ import annotations
 
+from . import noise_probe
+
 
 def _g(goal: str, measured: float | None, met: bool | None, unit: str, note: str = "") -> dict:
     return {"goal": goal, "measured": measured, "unit": unit, "met": met, "note": note}
+
+
+def _tail_lines(tails: dict | None) -> list[str]:
+    """The Machine section's line on the machine's own timing tail (noise_probe.py)."""
+    if not tails:
+        return []
+    parts = ", ".join(f"{key} {t['median_us']:.1f} us: {t['p99_over_median']:.2f}" for key, t in sorted(tails.items()))
+    return [
+        "* timing tail of the machine itself (`runtime/bench/noise_probe.c`: a fixed arithmetic loop, no memory "
+        "traffic, calibrated to each goal step's median and timed as often, right after the rounds), p99 / median "
+        f"at the step length of {parts}"
+    ]
 
 
 def _backend_name(compiled: dict) -> str:
@@ -63,7 +77,8 @@ def goals(r: dict) -> dict:
             f"at the most common {bk} iteration count ({m['iter']:.0f}, {m['n']} steps) p99/median = "
             f"{m['p99_us'] / m['median_us']:.2f}; iterations per step range over {sorted(map(int, s['iter_histogram']))}; "
             f"the load average during the run is in the Machine section (another process preempting the bench puts "
-            f"ms-scale steps in the tail); callgrind's instruction count does not depend on load",
+            f"ms-scale steps in the tail); callgrind's instruction count does not depend on load"
+            + noise_probe.note(r.get("machine_tail", {}).get(name)),
         )
     pin = r.get("pinocchio_cpp")
     qpf = min(s["qp_function"]["median_us"] for s in comp["scenarios"].values())
@@ -129,6 +144,7 @@ def markdown(r: dict) -> str:
         "* load average (1, 5, 15 min) at start / end of the run: "
         + " / ".join(", ".join(f"{x:.1f}" for x in v) for v in m.get("load_average_1_5_15", {}).values())
         + f" (on {m['logical_cores']} cores: other jobs were running when it exceeds the core count)",
+        *_tail_lines(r.get("machine_tail")),
         "",
         "## Commands",
         "",

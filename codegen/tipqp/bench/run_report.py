@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from . import noise_probe
 from .run_bench import CLASS_TEXT
 
 # the issue's goal scenarios: experiments 2 and 4 (the latter with the posture term, the form that completes)
@@ -25,9 +26,10 @@ def _k(x) -> str:
     return f"{x / 1e6:.2f}M" if x >= 1e6 else f"{x / 1e3:.1f}k"
 
 
-def goals(runs: dict, reference: dict) -> dict:
+def goals(runs: dict, reference: dict, tails: dict | None = None) -> dict:
     """Per backend: the Python-reference ratio and p99/median on the goal scenarios, heap calls,
-    worst-case iterations (the bound is by construction, reported, not judged)."""
+    worst-case iterations (the bound is by construction, reported, not judged). tails: the machine's
+    own p99 / median at each goal step's length (noise_probe.py), keyed <scenario>_<backend>."""
     out = {}
     for b, per in runs["runs"].items():
         for name in GOAL_SCENARIOS:
@@ -54,7 +56,8 @@ def goals(runs: dict, reference: dict) -> dict:
                 "unit": "ratio",
                 "met": jit <= 2.0,
                 "note": "wall time on the shared machine"
-                + ("" if ij is None else f"; the instruction count's p99 / median (load-free): {ij:.2f}"),
+                + ("" if ij is None else f"; the instruction count's p99 / median (load-free): {ij:.2f}")
+                + noise_probe.note((tails or {}).get(f"{name}_{b}")),
             }
         heap = sum(r["heap_calls_in_run"] for r in per.values())
         ok = runs["alloc_self_test"] >= 2
