@@ -66,7 +66,7 @@ def _osqp_polished(Pf, q, A, l, u):
     s = osqp.OSQP()
     s.setup(sp.csc_matrix(np.triu(Pf)), q, sp.csc_matrix(A), l, u, verbose=False, eps_abs=1e-12, eps_rel=1e-12,
             polishing=True, max_iter=200000)  # fmt: skip
-    r = s.solve()
+    r = s.solve(raise_error=False)  # the status is asserted below
     assert r.info.status_val == 1 and r.info.status_polish == 1
     return r.x
 

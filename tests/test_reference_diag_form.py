@@ -110,7 +110,7 @@ def test_safe_command_is_the_nearest_rate_that_keeps_the_tpc(step):
     s.setup(sp.csc_matrix(2 * np.eye(L.nq)), -2 * b, Ae, np.concatenate([np.full(L.ns, -INF), lo]),
             np.concatenate([B_T + u[L.sbound], hi]), verbose=False, eps_abs=1e-12, eps_rel=1e-12, polishing=True,
             max_iter=200000)  # fmt: skip
-    r = s.solve()
+    r = s.solve(raise_error=False)  # the status is asserted below
     assert r.info.status_val == 1 and r.info.status_polish == 1
     assert np.max(np.abs(qd - r.x)) < 1e-12  # measured 3.1e-17
     assert np.max(L.u_of(A, l, qd) - u[L.sbound]) <= ref.row_tol  # accepted within row_tol; measured 0 at edge j
@@ -141,7 +141,7 @@ def test_relaxed_task_needs_room_for_JtJ_in_P(step):
     s = osqp.OSQP()
     s.setup(sp.csc_matrix(np.triu(H)), np.array(qlin).ravel() - 2 * w * J.T @ task, sp.csc_matrix(Ad[keep]), lt[keep],
             ut[keep], verbose=False, eps_abs=1e-12, eps_rel=1e-12, polishing=True, max_iter=200000)  # fmt: skip
-    o = s.solve()
+    o = s.solve(raise_error=False)  # the status is asserted below
     assert o.info.status_val == 1 and o.info.status_polish == 1
     assert np.max(np.abs(np.asarray(r.x)[L.qd] - o.x[L.qd])) < 1e-12  # measured 1.9e-17 (DAQP, 6 iterations)
 
