@@ -134,6 +134,26 @@ def test_daqp_solves_what_osqp_stops_on(fig7, omms_runtime_lib):
     _assert_safe(r, ok.qd, brake, True)
 
 
+@pytest.mark.parametrize("exp", [0, 4, 8, 10, 11, 12, 14, 16, 20, 50])
+def test_daqp_over_lambda_solves_to_1e10_and_stays_safe_beyond(exp, fig7, omms_runtime_lib):
+    """The range of lambda DAQP solves, measured on experiment 2's first state after one solved
+    step: up to 1e10 in 1-2 iterations with the task met; beyond, the least-distance transform of
+    H = diag(2 W, 2 lambda) is too ill-conditioned (measured: 1e11 and 1e16-1e50 end primal
+    infeasible, 1e12-1e14 in the task-scaling search), and whatever the status, the command keeps
+    u <= 0 and the acceleration rows."""
+    brake = _brake(fig7.cfg)
+    with Planner(omms_runtime_lib) as p:
+        assert p.backend == "daqp"
+        ok = p.step(**_args(fig7), brake=brake)
+        r = p.step(**{**_args(fig7), "qd_prev": ok.qd, "lam": 10.0**exp}, brake=brake)
+    assert ok.status == STATUS["OK"]
+    if exp <= 10:
+        assert r.status == STATUS["OK"] and r.task_scale == 1.0 and 0 < r.qp_iter <= 2, r.status_str
+    else:
+        assert r.status in (STATUS["OK"], STATUS["TASK_SCALED"], STATUS["QP_PRIMAL_INFEASIBLE"]), r.status_str
+    _assert_safe(r, ok.qd, brake, True)
+
+
 def test_fallback_from_nonfinite_rates_uses_the_last_solved_command(fig7, omms_runtime_lib):
     p = Planner(omms_runtime_lib)
     brake = _brake(fig7.cfg)
