@@ -57,6 +57,9 @@ def test_short_soak_solves_every_step_without_growing_the_heap(short_soak):
     assert int(st["heap_bytes_in_use_after_first_chunk"]) == int(st["heap_bytes_in_use_at_end"]) > 0
     # resident memory: pages of code and libm touched late may add a few; never per-step growth
     assert 0 < int(st["rss_kb_at_end"]) <= int(st["rss_kb_after_first_chunk"]) + 256
+    # ... and those pages are touched in the first two chunks (measured: after chunk 1 or 2 in every
+    # million-step soak of docs/reliability.md section 6), so the third chunk adds none
+    assert int(st["rss_last_growth_after_chunk"]) in (1, 2)
     # real motion: the base drives out ~1.55 m and back, the end-effectors follow the path
     assert float(st["max_base_xy_offset_m"]) > 1.5
     assert float(st["max_ee_pos_err_m"]) < 1e-4

@@ -261,7 +261,9 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--sanitize", action="store_true", help="build with AddressSanitizer and UndefinedBehaviorSanitizer")
     b.set_defaults(func=cmd_build)
 
-    r = sub.add_parser("run", help="run a scenario with the compiled planner; writes DIR/log.csv and DIR/figure.png")
+    r = sub.add_parser(
+        "run", help="run a scenario with the compiled planner; writes DIR/log.csv, DIR/summary.json and DIR/figure.png"
+    )
     r.add_argument("scenario", help="scenario TOML, e.g. scenarios/fig7.toml")
     r.add_argument("--out", required=True, help="output folder (must not exist unless --force)")
     r.add_argument("--force", action="store_true", help="overwrite an existing output folder")

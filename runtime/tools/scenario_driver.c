@@ -139,6 +139,7 @@ static int soak(const dump *d, tipqp_planner *p, long long total, const char *st
   FILE *tf = trace_path ? fopen(trace_path, "wb") : NULL;
   long long done = 0, chunks = 0, margin_low = 0, faults = 0, hist[TIPQP_STATUS_COUNT + 1] = {0};
   long rss_first = -1, rss_last = -1, rss_max = -1;
+  long long rss_grew_at = 0; /* the last chunk after which RSS exceeded every earlier reading */
   size_t heap_first = 0, heap_last = 0;
   size_t rows = 0, k;
   int i, code = 0, first_fault = 0; /* exit code of the first faulty chunk (continue_on_fault) */
@@ -185,7 +186,7 @@ static int soak(const dump *d, tipqp_planner *p, long long total, const char *st
     rss_last = rss_kb();
     heap_last = mallinfo2().uordblks;
     if (chunks == 1) rss_first = rss_last, heap_first = heap_last;
-    if (rss_last > rss_max) rss_max = rss_last;
+    if (rss_last > rss_max) rss_max = rss_last, rss_grew_at = chunks;
   }
   if (code == 0) code = first_fault; /* faults were counted and the soak went on: still not a pass */
   FILE *f = fopen(stats_path, "w");
@@ -194,8 +195,8 @@ static int soak(const dump *d, tipqp_planner *p, long long total, const char *st
             "steps %lld\nchunks %lld\nmargin_low_steps %lld\nfault_steps %lld\nrss_kb_after_first_chunk "
             "%ld\nrss_kb_at_end %ld\n",
             done, chunks, margin_low, faults, rss_first, rss_last);
-    fprintf(f, "rss_kb_max_after_a_chunk %ld\nheap_bytes_in_use_after_first_chunk %zu\nheap_bytes_in_use_at_end %zu\n",
-            rss_max, heap_first, heap_last);
+    fprintf(f, "rss_kb_max_after_a_chunk %ld\nrss_last_growth_after_chunk %lld\n", rss_max, rss_grew_at);
+    fprintf(f, "heap_bytes_in_use_after_first_chunk %zu\nheap_bytes_in_use_at_end %zu\n", heap_first, heap_last);
     fprintf(f, "status_histogram");
     for (i = 0; i <= TIPQP_STATUS_COUNT; i++)
       if (hist[i]) fprintf(f, " %d:%lld", i, hist[i]);
