@@ -204,3 +204,13 @@ def test_longest_stretch():
     assert cl.longest_stretch(np.array([0, 1, 1, 0, 1, 1, 1, 0], bool)) == (4, 3)
     assert cl.longest_stretch(np.array([1, 1], bool)) == (0, 2)
     assert cl.longest_stretch(np.zeros(3, bool)) == (0, 0)
+
+
+def test_binding_claim_before_any_row_binds_says_so_without_nan(omms_sym, omms_runtime_lib, monkeypatch):
+    """A shortened run (`tipqp report --steps 40`) ends before the TPC binds: the claim fails and
+    its measured text says no row was active, with no ZMP-gap figure computed over no steps."""
+    monkeypatch.setattr(rp, "EXPERIMENTS", [e for e in rp.EXPERIMENTS if e[0] == "static_tpc"])
+    run = rp.run_all(repo_root() / "scenarios", omms_sym, omms_runtime_lib, steps=40)["static_tpc"]
+    c = _claim(cl.binding_tpc("static binding, TPC (own)", run), "static binding, TPC (own)", "with the TPC")
+    assert not c.holds
+    assert "no solved step with a row active" in c.measured and "nan" not in c.measured, c.measured

@@ -431,8 +431,8 @@ def binding_tpc(label: str, r: Run) -> list[Claim]:
             "with the TPC a tip-over row binds and holds the ZMP on the CSP's edge",
             f"at least {MIN_STRETCH} consecutive solved steps with max_j u_j in [-{DELTA:g}, {TOL_U:g}] N m s; the ZMP "
             f"within {ZMP_ON_EDGE:g} m of the boundary at those steps; max_j u_j <= {TOL_U:g} at every solved step",
-            f"{span}, rows {rows_active}; max_j u_j over the solved steps {umax_solved:.3e} N m s; "
-            f"ZMP at most {edge_gap:.2e} m from the boundary while a row is active",
+            f"{span}, rows {rows_active}; max_j u_j over the solved steps {umax_solved:.3e} N m s"
+            + (f"; ZMP at most {edge_gap:.2e} m from the boundary while a row is active" if act.any() else ""),
             bool(binds),
         ),
         Claim(
