@@ -4,6 +4,7 @@ the field, what was expected and what was found; the CLI prints it on one line, 
 import re
 import subprocess
 import sys
+import warnings
 
 import numpy as np
 import pytest
@@ -159,6 +160,13 @@ def test_csp_non_convex_and_clockwise_and_off_plane():
     assert "off the plane" in _err(check_csp, tilted, UP, "f", "csp").found
     assert _err(check_csp, square[:2], UP, "f", "csp").expected == "at least 3 vertices [x, y, z]"
     assert _err(check_csp, [[0, 0], [1, 0, 0], [0, 1, 0]], UP, "f", "csp").field == "csp[0]"
+    # a coordinate whose square overflows (the parser fuzz found 1e200 reaching numpy's norm) is
+    # refused by name before any geometry is computed on it
+    huge = [[1e200, 0.2, -0.06]] + square[1:]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no numpy overflow warning on the way to the error
+        e = _err(check_csp, huge, UP, "f", "csp")
+    assert (e.field, e.expected, e.found) == ("csp[0][0]", "a number <= 1000.0", 1e200)
 
 
 def _scenario(tmp_path, old, new):

@@ -7,6 +7,8 @@ import numpy as np
 from ..errors import TipqpError
 from .fields import check_number
 
+CSP_MAX_M = 1000.0  # largest |coordinate| of a CSP vertex accepted (m)
+
 
 def check_csp(value, normal: np.ndarray, file, name: str, tol: float = 1e-9) -> np.ndarray:
     """Return the vertices as an (ns, 3) array or raise naming what is wrong with them."""
@@ -16,7 +18,9 @@ def check_csp(value, normal: np.ndarray, file, name: str, tol: float = 1e-9) -> 
     for i, v in enumerate(value):
         if not isinstance(v, list) or len(v) != 3:
             raise TipqpError(file, f"{name}[{i}]", "a vertex [x, y, z]", v)
-        pts.append([check_number(c, file, f"{name}[{i}][{k}]") for k, c in enumerate(v)])
+        # within 1 km of frame C: a support polygon is the size of the robot, and the convexity
+        # tests below square the coordinates (1e200 would overflow them to inf)
+        pts.append([check_number(c, file, f"{name}[{i}][{k}]", lo=-CSP_MAX_M, hi=CSP_MAX_M) for k, c in enumerate(v)])
     pts = np.array(pts)
     heights = (pts - pts[0]) @ normal
     if np.max(np.abs(heights)) > 1e-6:
