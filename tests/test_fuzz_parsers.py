@@ -235,6 +235,8 @@ def _pinocchio_mass(urdf) -> float | None:
         return None
 
 
+# a numpy overflow warning means a huge number reached arithmetic before a check refused it
+@pytest.mark.filterwarnings("error::RuntimeWarning")
 def test_config_and_urdf_parsers_raise_only_tipqp_errors(tmp_path):
     rng = random.Random(SEED)
     base_cfg = tomllib.loads(CONFIG_TEXT)
