@@ -3,7 +3,7 @@
 #define TIPQP_MECANUM6_ROBOT_H
 
 #define TIPQP_ROBOT_NAME "mecanum6"
-#define TIPQP_MANIFEST_HASH "e3d9c6a7de9412aea255cd2a09c2244b4049a8a186c98d0767424f3e5e99b360"
+#define TIPQP_MANIFEST_HASH "b8dee6ac74528ddc145cea90ea5fea060e01f9026409f24dedb3d2e1241bf1c9"
 #define TIPQP_API(name) tipqp_mecanum6_##name
 #define TIPQP_NQ 10
 #define TIPQP_NWHEEL 4

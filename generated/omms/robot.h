@@ -3,7 +3,7 @@
 #define TIPQP_OMMS_ROBOT_H
 
 #define TIPQP_ROBOT_NAME "omms"
-#define TIPQP_MANIFEST_HASH "98d63475c8e45e930602ef49b3e5fddffa10e8c6f8cf27af98139c646a4d13a4"
+#define TIPQP_MANIFEST_HASH "75e7c327dfd2561b51b84f2d7546c18bb7e105313b9853f139ca2d6cd12fd3ec"
 #define TIPQP_API(name) tipqp_omms_##name
 #define TIPQP_NQ 17
 #define TIPQP_NWHEEL 3

@@ -3,7 +3,7 @@
 #define TIPQP_TIAGO_DUAL_ROBOT_H
 
 #define TIPQP_ROBOT_NAME "tiago_dual"
-#define TIPQP_MANIFEST_HASH "0d3b710a35640a69043b3d0dc6430050e3f5b16a5f510b2dfb5e57e7e6c2d35f"
+#define TIPQP_MANIFEST_HASH "e8ba2693aee8c9747fbd6c879ea8b7c6539fad44f11edadea83a2dfe89402e9e"
 #define TIPQP_API(name) tipqp_tiago_dual_##name
 #define TIPQP_NQ 16
 #define TIPQP_NWHEEL 2
