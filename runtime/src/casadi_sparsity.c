@@ -28,6 +28,14 @@ casadi_int TIPQP_API(priv_sp_row)(const casadi_int *sp, casadi_int k) {
   return is_dense(sp) ? k % sp[0] : sp[3 + sp[1] + k];
 }
 
+/* 1 if (r, c) is a stored entry: init-time checks only (a scan of column c). */
+int TIPQP_API(priv_sp_has)(const casadi_int *sp, casadi_int r, casadi_int c) {
+  casadi_int k, end = TIPQP_API(priv_sp_col_begin)(sp, c + 1);
+  for (k = TIPQP_API(priv_sp_col_begin)(sp, c); k < end; k++)
+    if (TIPQP_API(priv_sp_row)(sp, k) == r) return 1;
+  return 0;
+}
+
 /* Row and column of the k-th stored entry (column-major, as both CasADi and OSQP store them). */
 void TIPQP_API(priv_sp_entry)(const casadi_int *sp, casadi_int k, casadi_int *row, casadi_int *col) {
   if (is_dense(sp)) {

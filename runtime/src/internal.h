@@ -135,8 +135,9 @@ int TIPQP_API(priv_is_live)(const tipqp_planner *p); /* p is the planner holding
 int TIPQP_API(priv_sp_is_dense_vec)(const casadi_int *sp, casadi_int n);
 casadi_int TIPQP_API(priv_sp_nnz)(const casadi_int *sp);
 void TIPQP_API(priv_sp_entry)(const casadi_int *sp, casadi_int k, casadi_int *row, casadi_int *col);
-casadi_int TIPQP_API(priv_sp_col_begin)(const casadi_int *sp, casadi_int c); /* first entry of column c */
-casadi_int TIPQP_API(priv_sp_row)(const casadi_int *sp, casadi_int k);       /* row of entry k */
+casadi_int TIPQP_API(priv_sp_col_begin)(const casadi_int *sp, casadi_int c);  /* first entry of column c */
+casadi_int TIPQP_API(priv_sp_row)(const casadi_int *sp, casadi_int k);        /* row of entry k */
+int TIPQP_API(priv_sp_has)(const casadi_int *sp, casadi_int r, casadi_int c); /* 1 if (r, c) is stored */
 #define SP_COL(sp, c) TIPQP_API(priv_sp_col_begin)(sp, c)
 #define SP_ROW(sp, k) TIPQP_API(priv_sp_row)(sp, k)
 void TIPQP_API(priv_sp_mv)(const casadi_int *sp, const double *val, const double *v, double *y);

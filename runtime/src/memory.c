@@ -128,13 +128,6 @@ static int task_dims_ok(void) {
   return sum == TIPQP_NTASK && TIPQP_QP_N == TIPQP_NQ + TIPQP_NS && TIPQP_QP_M == TIPQP_NTASK + 2 * TIPQP_NS + TIPQP_NQ;
 }
 
-static int has_entry(const casadi_int *sp, casadi_int r, casadi_int c) {
-  casadi_int k;
-  for (k = SP_COL(sp, c); k < SP_COL(sp, c + 1); k++)
-    if (SP_ROW(sp, k) == r) return 1;
-  return 0;
-}
-
 /* The diagonal form's structure that the step relies on beyond the sizes (quantities.py qp_data):
  * the task rows have no s column (relax_task forms J'J on qd only), a coupling row's s entry is
  * its own s_j (fallback.c reads s from the coupling rows), and P's pattern holds triu(J'J)'s
@@ -152,7 +145,7 @@ static int diag_form_ok(const casadi_int *spP, const casadi_int *spA) {
     for (k = SP_COL(spA, c); k < SP_COL(spA, c + 1) && (r = SP_ROW(spA, k)) < TIPQP_NTASK; k++)
       for (c2 = c; c2 < TIPQP_NQ; c2++)
         for (k2 = SP_COL(spA, c2); k2 < SP_COL(spA, c2 + 1); k2++)
-          if (SP_ROW(spA, k2) == r && !has_entry(spP, c, c2)) return 0;
+          if (SP_ROW(spA, k2) == r && !TIPQP_API(priv_sp_has)(spP, c, c2)) return 0;
   return 1;
 }
 

@@ -32,28 +32,12 @@
 #define NS TIPQP_NS
 #define NT TIPQP_NTASK
 
-/* CasADi's pattern column by column, also in the short dense form [nrow, ncol, 1]. */
-static casadi_int col_begin(const casadi_int *sp, casadi_int c) {
-  return sp[2] == 1 ? c * sp[0] : sp[2 + c];
-}
-
-static casadi_int row_of(const casadi_int *sp, casadi_int k) {
-  return sp[2] == 1 ? k % sp[0] : sp[3 + sp[1] + k];
-}
-
-static int has_entry(const casadi_int *sp, casadi_int r, casadi_int c) {
-  casadi_int k;
-  for (k = col_begin(sp, c); k < col_begin(sp, c + 1); k++)
-    if (row_of(sp, k) == r) return 1;
-  return 0;
-}
-
 /* 1 if (r, c), r <= c < NQ, is in P_el's pattern: P's own qd entry or a coupling row in both columns. */
 static int el_has(const casadi_int *spP, const casadi_int *spA, casadi_int r, casadi_int c) {
   int j;
-  if (has_entry(spP, r, c)) return 1;
+  if (TIPQP_API(priv_sp_has)(spP, r, c)) return 1;
   for (j = 0; j < NS; j++)
-    if (has_entry(spA, NT + j, r) && has_entry(spA, NT + j, c)) return 1;
+    if (TIPQP_API(priv_sp_has)(spA, NT + j, r) && TIPQP_API(priv_sp_has)(spA, NT + j, c)) return 1;
   return 0;
 }
 
@@ -63,10 +47,10 @@ static int s_structure_ok(const casadi_int *spP, const casadi_int *spA) {
   casadi_int c, k;
   int j;
   for (c = TIPQP_COL_S; c < TIPQP_QP_N; c++)
-    for (k = col_begin(spP, c); k < col_begin(spP, c + 1); k++)
-      if (row_of(spP, k) != c) return 0;
+    for (k = SP_COL(spP, c); k < SP_COL(spP, c + 1); k++)
+      if (SP_ROW(spP, k) != c) return 0;
   for (j = 0; j < NS; j++)
-    if (!has_entry(spA, TIPQP_ROW_COUPLE + j, TIPQP_COL_S + j)) return 0;
+    if (!TIPQP_API(priv_sp_has)(spA, TIPQP_ROW_COUPLE + j, TIPQP_COL_S + j)) return 0;
   return 1;
 }
 
@@ -87,8 +71,8 @@ int TIPQP_API(priv_osqp_pattern_ok)(const casadi_int *spP, const casadi_int *spA
     }
     if (k != P->p[c + 1]) return 0;
     k = A->p[c];
-    for (ka = col_begin(spA, c); ka < col_begin(spA, c + 1) && row_of(spA, ka) < TIPQP_OSQP_M; ka++) {
-      if (k >= A->p[c + 1] || A->i[k] != row_of(spA, ka)) return 0;
+    for (ka = SP_COL(spA, c); ka < SP_COL(spA, c + 1) && SP_ROW(spA, ka) < TIPQP_OSQP_M; ka++) {
+      if (k >= A->p[c + 1] || A->i[k] != SP_ROW(spA, ka)) return 0;
       k++;
     }
     if (k != A->p[c + 1]) return 0;
