@@ -97,7 +97,7 @@ static void general_row(tipqp_daqp_data *d, int i, double lo, double hi, double 
  * bounds, the task and TPC rows the general rows. */
 static void el_daqp_bounds(tipqp_planner *p) {
   tipqp_daqp_data d = tipqp_daqp_arrays(p->daqp_el);
-  const tipqp_osqp_el *e = &p->el;
+  const tipqp_qp_el *e = &p->el;
   double inf = TIPQP_API(priv_qp_infty)();
   int i;
   for (i = 0; i < TIPQP_NQ; i++) d.lo[i] = e->l[TIPQP_ROW_RATE + i], d.hi[i] = e->u[TIPQP_ROW_RATE + i];

@@ -38,13 +38,13 @@ typedef struct tipqp_layout {
 #define TIPQP_EL_M (TIPQP_NTASK + TIPQP_NS + TIPQP_NQ)
 #define TIPQP_EL_P_MAX (TIPQP_NQ * (TIPQP_NQ + 1) / 2)
 #define TIPQP_OSQP_M TIPQP_EL_M /* OSQP's rows (its generated workspace's m) */
-typedef struct tipqp_osqp_el {
+typedef struct tipqp_qp_el {
   double *W;         /* [NQ*NQ] P_el dense (upper triangle, row-major) */
   double *Px, *Ax;   /* [EL_P_MAX], [A_NNZ]: OSQP's CSC values of P_el (gathered from W) and A_el */
   double *q, *l, *u; /* [NQ], [EL_M], [EL_M]: q_el and A_el's bounds in its row order */
   double *AT;        /* [NS*NQ] the coupling rows' qd part A_T, dense row-major */
   double *BT, *D;    /* [NS] the coupling rows' l = u, P's s diagonal */
-} tipqp_osqp_el;
+} tipqp_qp_el;
 
 #define TIPQP_MAGIC 0x74697071u /* "tipq": marks an initialised planner */
 
@@ -99,7 +99,7 @@ struct tipqp_planner {
   double *cmd;       /* [QP_N] [braking command clipped into the rate box; its s] (fallback.c) */
   double *tpc_hi;    /* [NS] the step's tightened s-bound upper bounds, the TPC (least tip shifts them) */
   double row_tol;    /* a re-solve's x is accepted when it meets every row within this (step.c tighten_rows) */
-  tipqp_osqp_el el;  /* the QP with s eliminated, rebuilt by an update of OSQP or of DAQP's eliminated form */
+  tipqp_qp_el el;    /* the QP with s eliminated, rebuilt by an update of OSQP or of DAQP's eliminated form */
   int have_last_safe;
   tipqp_backend backend; /* the QP solver of every solve (qp_backend.c) */
   tipqp_daqp *daqp;      /* DAQP's workspace of the diagonal form, inside the planner's block (daqp_glue.c) */

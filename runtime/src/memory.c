@@ -49,7 +49,7 @@ static void carve(cursor *c, const tipqp_layout *L, tipqp_planner *p) {
       take(c, TIPQP_QP_N * sizeof(double)),    take(c, TIPQP_QP_N * sizeof(double)),
       take(c, TIPQP_NS * sizeof(double)),
   };
-  double *el[] = {/* the QP with s eliminated (tipqp_osqp_el, qp_eliminate.c) */
+  double *el[] = {/* the QP with s eliminated (tipqp_qp_el, qp_eliminate.c) */
                   take(c, TIPQP_NQ * TIPQP_NQ * sizeof(double)),
                   take(c, TIPQP_EL_P_MAX * sizeof(double)),
                   take(c, TIPQP_A_NNZ * sizeof(double)),
@@ -67,7 +67,7 @@ static void carve(cursor *c, const tipqp_layout *L, tipqp_planner *p) {
     p->Px = d[0], p->qlin = d[1], p->Ax = d[2], p->qp_lo = d[3], p->qp_hi = d[4], p->task_vel = d[5];
     p->x = d[6], p->Ax_qd = d[7], p->ee_p_C = d[8], p->ee_R_C = d[9], p->last_safe = d[10];
     p->Jd = d[11], p->xbest = d[12], p->cmd = d[13], p->tpc_hi = d[14];
-    p->el = (tipqp_osqp_el){
+    p->el = (tipqp_qp_el){
         .W = el[0], .Px = el[1], .Ax = el[2], .q = el[3], .l = el[4], .u = el[5], .AT = el[6], .BT = el[7], .D = el[8]};
   }
 }

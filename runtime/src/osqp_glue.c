@@ -98,7 +98,7 @@ void TIPQP_API(priv_osqp_eps)(double *eps_abs, double *eps_rel) {
 /* P_el's values in OSQP's CSC order from the dense upper triangle qp_eliminate.c forms. */
 static void gather_P(tipqp_planner *p) {
   const OSQPCscMatrix *Pel = S.work->data->P->csc;
-  tipqp_osqp_el *e = &p->el;
+  tipqp_qp_el *e = &p->el;
   casadi_int c, k;
   for (c = 0; c < NQ; c++)
     for (k = Pel->p[c]; k < Pel->p[c + 1]; k++) e->Px[k] = e->W[Pel->i[k] * NQ + c];

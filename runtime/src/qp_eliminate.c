@@ -26,7 +26,7 @@ static double shifted(double b, double v, double absent, double inf) {
 }
 
 void TIPQP_API(priv_el_bounds)(tipqp_planner *p) {
-  tipqp_osqp_el *e = &p->el;
+  tipqp_qp_el *e = &p->el;
   double inf = TIPQP_API(priv_qp_infty)();
   int i;
   for (i = 0; i < NT; i++) e->l[i] = p->qp_lo[i], e->u[i] = p->qp_hi[i];
@@ -47,7 +47,7 @@ int TIPQP_API(priv_el_s_cost_zero)(const tipqp_planner *p) {
 
 int TIPQP_API(priv_el_substitute)(tipqp_planner *p) {
   const casadi_int *spP = p->qp.fn->sparsity_out(TIPQP_QP_OUT_P), *spA = p->qp.fn->sparsity_out(TIPQP_QP_OUT_A);
-  tipqp_osqp_el *e = &p->el;
+  tipqp_qp_el *e = &p->el;
   casadi_int r, c, k, end, n = 0;
   int j;
   memset(e->AT, 0, NS * NQ * sizeof(double));
@@ -85,7 +85,7 @@ int TIPQP_API(priv_el_substitute)(tipqp_planner *p) {
 }
 
 void TIPQP_API(priv_el_restore_x)(tipqp_planner *p, const double *qd) {
-  const tipqp_osqp_el *e = &p->el;
+  const tipqp_qp_el *e = &p->el;
   int i, j;
   for (i = 0; i < NQ; i++) p->x[i] = qd[i];
   for (j = 0; j < NS; j++) {
