@@ -39,8 +39,8 @@ void TIPQP_API(priv_el_bounds)(tipqp_planner *p) {
 
 int TIPQP_API(priv_el_s_cost_zero)(const tipqp_planner *p) {
   const casadi_int *spP = p->qp.fn->sparsity_out(TIPQP_QP_OUT_P);
-  casadi_int k;
-  for (k = SP_COL(spP, TIPQP_COL_S); k < SP_COL(spP, TIPQP_QP_N); k++)
+  casadi_int k, end = SP_COL(spP, TIPQP_QP_N);
+  for (k = SP_COL(spP, TIPQP_COL_S); k < end; k++)
     if (p->Px[k] != 0.0) return 0; /* only the diagonal in the s columns (memory.c diag_form_ok) */
   return 1;
 }

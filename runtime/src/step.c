@@ -146,7 +146,8 @@ static void tighten_rows(tipqp_planner *p) {
   for (i = 0; i < TIPQP_QP_M; i++) p->Ax_qd[i] = 0.0;
   for (c = 0; c < TIPQP_COL_S; c++) {
     double xmax = fmax(fabs(p->qp_lo[b0 + c]), fabs(p->qp_hi[b0 + c]));
-    for (k = SP_COL(spA, c); k < SP_COL(spA, c + 1); k++) p->Ax_qd[SP_ROW(spA, k)] += fabs(p->Ax[k]) * xmax;
+    const casadi_int end = SP_COL(spA, c + 1); /* read once: a call into casadi_sparsity.c */
+    for (k = SP_COL(spA, c); k < end; k++) p->Ax_qd[SP_ROW(spA, k)] += fabs(p->Ax[k]) * xmax;
   }
   for (i = 0; i < TIPQP_QP_M; i++)
     if (p->Ax_qd[i] > S) S = p->Ax_qd[i];
